@@ -34,6 +34,15 @@ if(TARGET apps_plan_test)
   add_dependencies(apps_plan_test nullspace)
 endif()
 
+# `nullspace map` against the library's collision space.
+nullspace_add_test(apps_map_test
+  SOURCES map_test.cpp
+  LIBS nullspace::world
+  LABELS e2e)
+if(TARGET apps_map_test)
+  add_dependencies(apps_map_test nullspace)
+endif()
+
 nullspace_add_test(apps_lecture_test
   SOURCES lecture_test.cpp
   LIBS nlohmann_json::nlohmann_json nullspace::models

@@ -221,28 +221,5 @@ TEST(CheckScenes, SummaryCountsObstaclesAndModes) {
   EXPECT_EQ(bad.err.rfind("error: ", 0), 0u) << bad.err;
 }
 
-TEST(MapCommand, WritesTheKnownObstacles) {
-  char tmpl[] = "/tmp/nullspace_map_cmdXXXXXX";
-  const std::string dir = mkdtemp(tmpl);
-  const std::string out = dir + "/m.bt";
-  const auto r = test::run_nullspace("map '" + test::source_path("world/scenes/panda_table.yaml") + "' -o '" +
-                                     out + "'");
-  EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("occupied voxels"), std::string::npos) << r.out;
-  std::ifstream in(out, std::ios::binary);
-  std::string first;
-  std::getline(in, first);
-  EXPECT_EQ(first, "# Octomap OcTree binary file");
-  const auto no_dir = test::run_nullspace("map '" + test::source_path("world/scenes/panda_table.yaml") +
-                                          "' -o '" + dir + "/missing/dir/m.bt'");
-  EXPECT_EQ(no_dir.status, 2);
-  EXPECT_NE(no_dir.err.find("cannot write"), std::string::npos) << no_dir.err;
-  const auto bad_ext = test::run_nullspace("map '" + test::source_path("world/scenes/panda_table.yaml") +
-                                           "' -o '" + dir + "/m.png'");
-  EXPECT_EQ(bad_ext.status, 2);
-  EXPECT_EQ(bad_ext.out, "");
-  std::system(("rm -rf '" + dir + "'").c_str());
-}
-
 }  // namespace
 }  // namespace nullspace

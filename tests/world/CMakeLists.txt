@@ -13,7 +13,6 @@ nullspace_add_test(world_geometry_test
 nullspace_add_test(world_collision_test
   SOURCES voxel_map_test.cpp distance_field_test.cpp collision_checker_test.cpp
   LIBS nullspace::world nullspace_allocation_counter)
-add_dependencies(world_collision_test nullspace)
 
 nullspace_add_test(world_mbm_test
   SOURCES mbm_test.cpp

@@ -11,6 +11,7 @@
 
 #include "models/error.hpp"
 #include "models/kinematics.hpp"
+#include "temp_dir.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {
@@ -18,24 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/nullspace_scene_testXXXXXX";
-    path_ = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const std::string& path() const { return path_; }
-  std::string write(const std::string& name, const std::string& text) const {
-    const std::string p = path_ + "/" + name;
-    fs::create_directories(fs::path(p).parent_path());
-    std::ofstream(p) << text;
-    return p;
-  }
-
- private:
-  std::string path_;
-};
+using test::TempDir;
 
 std::string panda() {
   return test::source_path("models/urdf/panda.urdf");

@@ -1,18 +1,19 @@
 // The voxel map: OctoMap-aligned keys, rasterization that occupies every voxel a primitive
 // touches and none farther than a voxel diagonal outside it, voxel sources transformed by
-// their pose, and a .bt round trip (library and `nullspace map`) that keeps every voxel.
+// their pose, and a .bt round trip that keeps every voxel (`nullspace map` writes the same voxels:
+// tests/apps/map_test.cpp).
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
 #include <Eigen/Geometry>
-#include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
 #include <tuple>
 
-#include "run_command.hpp"
+#include "temp_dir.hpp"
 #include "test_util.hpp"
+#include "voxel_keys.hpp"
 #include "world/collision_space.hpp"
 #include "world/scene.hpp"
 #include "world/voxel_grid.hpp"
@@ -20,9 +21,8 @@
 namespace nullspace {
 namespace {
 
-namespace fs = std::filesystem;
 using T = ConvexShape::Type;
-using Key = std::tuple<int, int, int>;
+using Key = test::VoxelKey;
 
 double uniform(std::mt19937& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);
@@ -48,28 +48,7 @@ ConvexShape random_primitive(T type, std::mt19937& rng) {
   return {};
 }
 
-std::set<Key> occupied_keys(const octomap::OcTree& tree) {
-  std::set<Key> keys;
-  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
-    if (!tree.isNodeOccupied(*it)) continue;
-    const int cube = 1 << (tree.getTreeDepth() - it.getDepth());
-    const octomap::OcTreeKey k = it.getIndexKey();
-    for (int dx = 0; dx < cube; ++dx)
-      for (int dy = 0; dy < cube; ++dy)
-        for (int dz = 0; dz < cube; ++dz) keys.emplace(k[0] + dx, k[1] + dy, k[2] + dz);
-  }
-  return keys;
-}
-
-std::set<Key> occupied_keys(const VoxelGrid& g) {
-  std::set<Key> keys;
-  for (long i = 0; i < g.num_cells(); ++i) {
-    if (!g.occupied(i)) continue;
-    const Eigen::Vector3i c = g.cell(i) + g.key_min();
-    keys.emplace(c.x(), c.y(), c.z());
-  }
-  return keys;
-}
+using test::occupied_keys;
 
 TEST(VoxelGrid, KeysAreOctoMapKeys) {
   std::mt19937 rng(2);
@@ -141,18 +120,7 @@ TEST(VoxelGrid, PointsLandInTheirVoxel) {
   EXPECT_FALSE(grid.add_point(Eigen::Vector3d(2, 0, 0), 0));
 }
 
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/nullspace_voxel_testXXXXXX";
-    path_ = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
+using test::TempDir;
 
 std::string scene_text(const std::string& obstacles, const std::string& resolution = "0.02") {
   return "robot:\n  urdf: " + test::source_path("models/urdf/panda.urdf") +
@@ -222,23 +190,8 @@ TEST(VoxelMap, BinaryRoundTripKeepsEveryVoxel) {
   EXPECT_DOUBLE_EQ(back.getResolution(), 0.02);
   EXPECT_EQ(occupied_keys(back), expected);
 
-  // The command line writes the same voxels.
-  const auto r = test::run_nullspace("map '" + dir.file("s.yaml") + "' -o '" + dir.file("cli.bt") + "'");
-  ASSERT_EQ(r.status, 0) << r.err;
-  octomap::OcTree cli(0.1);
-  ASSERT_TRUE(cli.readBinary(dir.file("cli.bt")));
-  EXPECT_EQ(occupied_keys(cli), expected);
-  // .ot is the full format, same voxels.
-  const auto r2 = test::run_nullspace("map '" + dir.file("s.yaml") + "' -o '" + dir.file("cli.ot") + "'");
-  ASSERT_EQ(r2.status, 0) << r2.err;
-  std::unique_ptr<octomap::AbstractOcTree> full(octomap::AbstractOcTree::read(dir.file("cli.ot")));
-  ASSERT_TRUE(full);
-  auto* full_tree = dynamic_cast<octomap::OcTree*>(full.get());
-  ASSERT_NE(full_tree, nullptr);
-  EXPECT_EQ(occupied_keys(*full_tree), expected);
-
   // And the written map, used as the only obstacle of a scene, maps to the same voxels again.
-  std::ofstream(dir.file("again.yaml")) << scene_text("    - {name: map, shape: octomap, file: cli.bt}\n");
+  std::ofstream(dir.file("again.yaml")) << scene_text("    - {name: map, shape: octomap, file: lib.bt}\n");
   const Scene again = load_scene(dir.file("again.yaml"));
   const CollisionSpace again_space = CollisionSpace::build(again, opt);
   EXPECT_EQ(occupied_keys(*again_space.map()), expected);

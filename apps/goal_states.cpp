@@ -11,13 +11,7 @@ namespace nullspace::apps {
 std::vector<Eigen::VectorXd> goal_states(const Scene& scene, StateChecker& checker, double valid_threshold,
                                          std::uint32_t seed) {
   if (scene.goal.kind == GoalKind::Joints) return {scene.goal.joints};
-  PoseTarget target;
-  target.frame = scene.robot.tip_frame;
-  target.X_FT = scene.robot.X_TO;
-  target.X_WG = scene.goal.X_WG;
-  target.axes = scene.goal.axes;
-  target.position_tolerance = scene.goal.position_tolerance;
-  target.orientation_tolerance = scene.goal.orientation_tolerance;
+  const PoseTarget target = pose_target(scene);
   IkOptions io;
   io.seed = seed;
   const IkResult ik = solve_pose_goal(scene.model, target, scene.robot.start, &checker, valid_threshold, io);

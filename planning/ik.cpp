@@ -9,6 +9,7 @@
 
 #include "models/kinematics.hpp"
 #include "models/robot_data.hpp"
+#include "world/scene.hpp"
 
 namespace nullspace {
 namespace {
@@ -56,6 +57,17 @@ void pose_error(const RobotModel& model, const PoseTarget& target, const Eigen::
   RobotData data(model);
   Eigen::VectorXd e;
   error_and_jacobian(model, data, target, q, e, nullptr, position, orientation);
+}
+
+PoseTarget pose_target(const Scene& scene) {
+  PoseTarget target;
+  target.frame = scene.robot.tip_frame;
+  target.X_FT = scene.robot.X_TO;
+  target.X_WG = scene.goal.X_WG;
+  target.axes = scene.goal.axes;
+  target.position_tolerance = scene.goal.position_tolerance;
+  target.orientation_tolerance = scene.goal.orientation_tolerance;
+  return target;
 }
 
 IkResult solve_pose_goal(const RobotModel& model, const PoseTarget& target, const Eigen::VectorXd& first_seed,

@@ -28,6 +28,11 @@ struct PoseTarget {
   double orientation_tolerance = 0.02;  // rad
 };
 
+struct Scene;
+/// The pose goal of a scene whose goal is a pose (goal.pose): its tip frame and tool offset,
+/// the goal pose, the controlled axes and the tolerances.
+PoseTarget pose_target(const Scene& scene);
+
 struct IkOptions {
   int seeds = 200;              // initial guesses: the given one, then uniform within the limits
   int iterations = 200;         // per seed

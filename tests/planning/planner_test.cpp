@@ -188,13 +188,7 @@ world:
   const Scene scene = load_scene_from_string(text, "pose.yaml");
   ASSERT_EQ(scene.goal.kind, GoalKind::Pose);
   test::SphereChecker checker(scene.model, scene.world.obstacles, 0.0, &scene.robot.start);
-  PoseTarget target;
-  target.frame = scene.robot.tip_frame;
-  target.X_FT = scene.robot.X_TO;
-  target.X_WG = scene.goal.X_WG;
-  target.axes = scene.goal.axes;
-  target.position_tolerance = scene.goal.position_tolerance;
-  target.orientation_tolerance = scene.goal.orientation_tolerance;
+  const PoseTarget target = pose_target(scene);
   Planner planner(scene.model, checker);
   const IkResult ik =
       solve_pose_goal(scene.model, target, scene.robot.start, &checker, planner.valid_threshold());

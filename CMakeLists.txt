@@ -34,8 +34,15 @@ target_compile_features(nullspace_options INTERFACE cxx_std_20)
 if(NULLSPACE_SANITIZE)
   # UBSan reports stay recoverable so that scripts/sanitizers/ubsan.supp can apply; the
   # UBSAN_OPTIONS of scripts/test (halt_on_error=1) make every unsuppressed report fatal.
-  target_compile_options(nullspace_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
-  target_link_options(nullspace_options INTERFACE -fsanitize=address,undefined)
+  #
+  # All of UBSan but its alignment check. That check instruments every load and store of every
+  # inlined Eigen expression and costs the sanitizer build a third of its compile time (planning/
+  # ik.cpp: 96 s with it, 58 s without). On x86-64 a misaligned scalar access is defined by the
+  # hardware, and the misaligned SSE/AVX access that Eigen's fixed-size types could suffer faults
+  # at once, in either build.
+  target_compile_options(nullspace_options INTERFACE -fsanitize=address,undefined -fno-sanitize=alignment
+                                                     -fno-omit-frame-pointer)
+  target_link_options(nullspace_options INTERFACE -fsanitize=address,undefined -fno-sanitize=alignment)
   # Under AddressSanitizer Eigen stops trusting glibc's 16-byte malloc alignment and switches to
   # its own offset allocator. Our binaries would then free (or allocate) Eigen buffers differently
   # from the uninstrumented libraries that share those inline functions with them (OMPL's

@@ -25,3 +25,9 @@ add_executable(nullspace
 target_link_libraries(nullspace PRIVATE nullspace_app_support nullspace_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
                                         fmt::fmt)
 install(TARGETS nullspace RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(NULLSPACE_SANITIZE)
+  # The sanitizer tree runs the unit tests only; the command line is exercised by the end-to-end
+  # tests of the Release tree. Build it there on demand only (its command files were 19 % of that
+  # tree's compile time).
+  set_target_properties(nullspace nullspace_app_support PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()

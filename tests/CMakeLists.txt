@@ -14,18 +14,22 @@ target_link_libraries(nullspace_test_support INTERFACE GTest::gtest GTest::gtest
 add_library(nullspace_allocation_counter OBJECT allocation_counter.cpp)
 target_link_libraries(nullspace_allocation_counter PRIVATE nullspace_warnings)
 
-# nullspace_add_test(NAME SOURCES... LIBS ... [LABELS ...])
+# nullspace_add_test(NAME SOURCES... LIBS ... [LABELS ...] [COST c] [NOT_SANITIZED])
 # The sanitizer tree runs the unit tests only (scripts/test --sanitize excludes the labels "long"
-# and "e2e"), so it does not build the others; code after a call that configures such a target
-# checks if(TARGET ...).
+# and "e2e"), so it does not build the others, nor those marked NOT_SANITIZED; code after a call
+# that configures such a target checks if(TARGET ...). COST (ctest's property, default 0) makes
+# ctest -j start the binary's tests first on a tree that has no timings recorded yet, as in CI.
 function(nullspace_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
-  if(NULLSPACE_SANITIZE AND ("long" IN_LIST ARG_LABELS OR "e2e" IN_LIST ARG_LABELS))
+  cmake_parse_arguments(ARG "NOT_SANITIZED" "COST" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT ARG_COST)
+    set(ARG_COST 0)
+  endif()
+  if(NULLSPACE_SANITIZE AND (ARG_NOT_SANITIZED OR "long" IN_LIST ARG_LABELS OR "e2e" IN_LIST ARG_LABELS))
     return()
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE nullspace_test_support ${ARG_LIBS})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}" COST ${ARG_COST})
 endfunction()
 
 add_subdirectory(models)

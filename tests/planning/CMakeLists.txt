@@ -4,10 +4,12 @@ nullspace_add_test(planning_test
   SOURCES motion_bound_test.cpp time_parameterization_test.cpp
   LIBS nullspace::planning)
 
-# Planner tests: the planner on a test checker, paths re-checked by FCL.
+# Planner tests: the planner on a test checker, paths re-checked by FCL. They hold the longest
+# unit test (the certifier's dense cross-check: 122 s under the sanitizers), so they start first.
 nullspace_add_test(planning_planner_test
   SOURCES planner_test.cpp motion_certifier_test.cpp
-  LIBS nullspace::planning nullspace::world fcl fmt::fmt)
+  LIBS nullspace::planning nullspace::world fcl fmt::fmt
+  COST 100)
 
 # MotionBenchMaker: a subset in the default suite, all 300 problems under the "long" label.
 nullspace_add_test(planning_mbm_test

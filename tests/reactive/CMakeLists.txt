@@ -10,7 +10,9 @@ nullspace_add_test(reactive_dynamic_test
 
 # No allocation in a control tick: reactive/ and models/ compiled into the test with
 # EIGEN_RUNTIME_NO_MALLOC and a live eigen_assert (no_malloc_support.hpp), plus a counting
-# global operator new (tests/allocation_counter.hpp).
+# global operator new (tests/allocation_counter.hpp). Not in the sanitizer tree: it would compile
+# reactive/ and models/ a second time (12 % of that tree's compile time) to run code that
+# reactive_test and reactive_dynamic_test already run there.
 get_target_property(_reactive_sources nullspace_reactive SOURCES)
 get_target_property(_reactive_dir nullspace_reactive SOURCE_DIR)
 list(TRANSFORM _reactive_sources PREPEND "${_reactive_dir}/")
@@ -20,7 +22,10 @@ list(TRANSFORM _models_sources PREPEND "${_models_dir}/")
 nullspace_add_test(reactive_no_malloc_test
   SOURCES no_malloc_test.cpp ${_reactive_sources} ${_models_sources}
   LIBS Eigen3::Eigen nullspace_options urdfdom::urdfdom_model PkgConfig::TINYXML PkgConfig::CONSOLE_BRIDGE fmt::fmt
-       nullspace_allocation_counter)
-target_include_directories(reactive_no_malloc_test PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(reactive_no_malloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-target_compile_options(reactive_no_malloc_test PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/no_malloc_support.hpp)
+       nullspace_allocation_counter
+  NOT_SANITIZED)
+if(TARGET reactive_no_malloc_test)
+  target_include_directories(reactive_no_malloc_test PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(reactive_no_malloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(reactive_no_malloc_test PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/no_malloc_support.hpp)
+endif()

@@ -38,8 +38,8 @@ if(NULLSPACE_SANITIZE)
   # All of UBSan but its alignment check. That check instruments every load and store of every
   # inlined Eigen expression and costs the sanitizer build a third of its compile time (planning/
   # ik.cpp: 96 s with it, 58 s without). On x86-64 a misaligned scalar access is defined by the
-  # hardware, and the misaligned SSE/AVX access that Eigen's fixed-size types could suffer faults
-  # at once, in either build.
+  # hardware, and a misaligned fixed-size Eigen object, the case that matters, makes Eigen's
+  # aligned SSE2 loads (movapd) fault at once, in either build.
   target_compile_options(nullspace_options INTERFACE -fsanitize=address,undefined -fno-sanitize=alignment
                                                      -fno-omit-frame-pointer)
   target_link_options(nullspace_options INTERFACE -fsanitize=address,undefined -fno-sanitize=alignment)

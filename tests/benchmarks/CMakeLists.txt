@@ -26,6 +26,7 @@ target_link_libraries(dynamic_benchmark PRIVATE nullspace::reactive benchmark::b
 find_package(fcl REQUIRED)
 add_executable(world_benchmark world_benchmark.cpp)
 target_compile_definitions(world_benchmark PRIVATE NULLSPACE_SHARED_DIR="${NULLSPACE_SHARED_DIR}")
+target_include_directories(world_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(world_benchmark PRIVATE nullspace::world fcl benchmark::benchmark nullspace_warnings)
 
 add_executable(reactive_benchmark reactive_benchmark.cpp)
@@ -44,5 +45,6 @@ add_executable(planning_benchmark planning_benchmark.cpp)
 target_compile_definitions(planning_benchmark PRIVATE
   NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   NULLSPACE_SHARED_DIR="${NULLSPACE_SHARED_DIR}")
+target_include_directories(planning_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(planning_benchmark PRIVATE nullspace::planning nullspace::world fcl benchmark::benchmark
                                                  nullspace_warnings)

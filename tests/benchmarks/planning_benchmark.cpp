@@ -87,11 +87,13 @@ void load_problems(const Settings& settings) {
   };
   for (const char* family : {"table_pick", "box", "bookshelf_small"}) {
     std::vector<std::string> files;
-    for (const auto& e : std::filesystem::directory_iterator(std::string(NULLSPACE_SHARED_DIR) + "/benchmarks/mbm-panda/" + family)) {
+    for (const auto& e : std::filesystem::directory_iterator(std::string(NULLSPACE_SHARED_DIR) +
+                                                             "/benchmarks/mbm-panda/" + family)) {
       if (e.path().extension() == ".yaml") files.push_back(e.path().string());
     }
     std::sort(files.begin(), files.end());
-    for (int i = 0; i < std::min<int>(settings.per_family, static_cast<int>(files.size())); ++i) add(family, files[i]);
+    for (int i = 0; i < std::min<int>(settings.per_family, static_cast<int>(files.size())); ++i)
+      add(family, files[i]);
   }
   if (settings.scenes) {
     std::vector<std::string> files;
@@ -114,15 +116,16 @@ void load_problems(const Settings& settings) {
   }
 }
 
-void run(benchmark::State& state, const std::string& backend, const std::string& planner_name, const Settings& settings) {
+void run(benchmark::State& state, const std::string& backend, const std::string& planner_name,
+         const Settings& settings) {
   Row row{backend, planner_name, {}};
   for (auto _ : state) {
     for (const auto& p : g_problems) {
       CollisionSpaceChecker ours(*p->collision);
       std::unique_ptr<test::FclChecker> fcl;
       if (backend == "fcl") {
-        fcl = std::make_unique<test::FclChecker>(p->scene.model, p->scene.world.obstacles, p->collision->margin(),
-                                                 p->collision->self_pairs());
+        fcl = std::make_unique<test::FclChecker>(p->scene.model, p->scene.world.obstacles,
+                                                 p->collision->margin(), p->collision->self_pairs());
       }
       StateChecker& checker = fcl ? static_cast<StateChecker&>(*fcl) : ours;
       PlannerOptions options;
@@ -167,9 +170,9 @@ void run(benchmark::State& state, const std::string& backend, const std::string&
 }
 
 void print_table() {
-  std::printf("\n%-8s %-16s %-9s %7s %7s | %-23s | %-15s | %9s %9s | %-15s | %-15s | %8s\n", "backend", "planner",
-              "family", "solved", "refused", "solve ms med/p95", "solve cpu ms", "simp ms", "time ms", "total ms med/p95",
-              "total cpu ms", "checks");
+  std::printf("\n%-8s %-16s %-9s %7s %7s | %-23s | %-15s | %9s %9s | %-15s | %-15s | %8s\n", "backend",
+              "planner", "family", "solved", "refused", "solve ms med/p95", "solve cpu ms", "simp ms",
+              "time ms", "total ms med/p95", "total cpu ms", "checks");
   std::map<std::string, double> ours_plan, ours_total;
   for (const Row& row : g_rows) {
     for (const std::string family : {"all", "table_pick", "box", "bookshelf_small", "shipped"}) {
@@ -192,23 +195,29 @@ void print_table() {
         checks.push_back(s.checks);
       }
       if (valid + refused == 0) continue;
-      std::printf("%-8s %-16s %-9.9s %3d/%-3d %7d | %9.2f / %-11.2f | %6.2f / %-6.2f | %9.2f %9.2f | %6.2f / %-6.2f | %6.2f / %-6.2f | %8.0f\n",
-                  row.backend.c_str(), row.planner.c_str(), family.c_str(), solved, valid, refused, quantile(plan, 0.5),
-                  quantile(plan, 0.95), quantile(plan_cpu, 0.5), quantile(plan_cpu, 0.95), quantile(simp, 0.5),
-                  quantile(param, 0.5), quantile(total, 0.5), quantile(total, 0.95), quantile(total_cpu, 0.5),
-                  quantile(total_cpu, 0.95), quantile(checks, 0.5));
+      std::printf(
+          "%-8s %-16s %-9.9s %3d/%-3d %7d | %9.2f / %-11.2f | %6.2f / %-6.2f | %9.2f %9.2f | %6.2f / %-6.2f "
+          "| %6.2f / %-6.2f | %8.0f\n",
+          row.backend.c_str(), row.planner.c_str(), family.c_str(), solved, valid, refused,
+          quantile(plan, 0.5), quantile(plan, 0.95), quantile(plan_cpu, 0.5), quantile(plan_cpu, 0.95),
+          quantile(simp, 0.5), quantile(param, 0.5), quantile(total, 0.5), quantile(total, 0.95),
+          quantile(total_cpu, 0.5), quantile(total_cpu, 0.95), quantile(checks, 0.5));
       if (family == "all" && row.backend == "ours") {
         ours_plan[row.planner] = quantile(plan_cpu, 0.5);
         ours_total[row.planner] = quantile(total_cpu, 0.5);
       }
-      if (family == "all" && row.backend == "fcl" && ours_plan.count(row.planner) && ours_plan[row.planner] > 0) {
+      if (family == "all" && row.backend == "fcl" && ours_plan.count(row.planner) &&
+          ours_plan[row.planner] > 0) {
         std::printf("%-8s %-16s FCL / ours (median CPU): solve %.1fx, total %.1fx\n", "", row.planner.c_str(),
-                    quantile(plan_cpu, 0.5) / ours_plan[row.planner], quantile(total_cpu, 0.5) / ours_total[row.planner]);
+                    quantile(plan_cpu, 0.5) / ours_plan[row.planner],
+                    quantile(total_cpu, 0.5) / ours_total[row.planner]);
       }
     }
   }
-  std::printf("\nVAMP (resources/README.md, Ryzen 9 7950X, SIMD RRT-Connect, all 7 Panda families): planning median 35 us, "
-              "planning + simplification median 99 us, p95 442 us.\n");
+  std::printf(
+      "\nVAMP (resources/README.md, Ryzen 9 7950X, SIMD RRT-Connect, all 7 Panda families): planning median "
+      "35 us, "
+      "planning + simplification median 99 us, p95 442 us.\n");
 }
 
 }  // namespace
@@ -220,13 +229,21 @@ int main(int argc, char** argv) {
   Settings settings;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto value = [&](const std::string& key) { return a.rfind(key, 0) == 0 ? a.substr(key.size()) : std::string(); };
-    if (const auto v = value("--planners="); !v.empty()) settings.planners = split(v);
-    else if (const auto v2 = value("--backends="); !v2.empty()) settings.backends = split(v2);
-    else if (const auto v3 = value("--per_family="); !v3.empty()) settings.per_family = std::stoi(v3);
-    else if (const auto v4 = value("--time="); !v4.empty()) settings.time = std::stod(v4);
-    else if (const auto v5 = value("--optimizing_time="); !v5.empty()) settings.optimizing_time = std::stod(v5);
-    else if (const auto v6 = value("--scenes="); !v6.empty()) settings.scenes = v6 != "0";
+    auto value = [&](const std::string& key) {
+      return a.rfind(key, 0) == 0 ? a.substr(key.size()) : std::string();
+    };
+    if (const auto v = value("--planners="); !v.empty())
+      settings.planners = split(v);
+    else if (const auto v2 = value("--backends="); !v2.empty())
+      settings.backends = split(v2);
+    else if (const auto v3 = value("--per_family="); !v3.empty())
+      settings.per_family = std::stoi(v3);
+    else if (const auto v4 = value("--time="); !v4.empty())
+      settings.time = std::stod(v4);
+    else if (const auto v5 = value("--optimizing_time="); !v5.empty())
+      settings.optimizing_time = std::stod(v5);
+    else if (const auto v6 = value("--scenes="); !v6.empty())
+      settings.scenes = v6 != "0";
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
@@ -236,8 +253,9 @@ int main(int argc, char** argv) {
   load_problems(settings);
   for (const auto& backend : settings.backends) {
     for (const auto& planner : settings.planners) {
-      benchmark::RegisterBenchmark(("plan/" + backend + "/" + planner).c_str(),
-                                   [backend, planner, settings](benchmark::State& s) { run(s, backend, planner, settings); })
+      benchmark::RegisterBenchmark(
+          ("plan/" + backend + "/" + planner).c_str(),
+          [backend, planner, settings](benchmark::State& s) { run(s, backend, planner, settings); })
           ->Iterations(1)
           ->Unit(benchmark::kMillisecond);
     }

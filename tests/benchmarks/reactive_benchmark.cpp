@@ -7,17 +7,14 @@
 // urdfdom, runs in the same binary for reference.
 //
 // Each tick is timed on its own over a pool of 256 random states, references and pair sets
-// (fixed seed), by the wall clock (steady_clock) and by the thread's CPU clock (leaves out
-// preemption by other processes). Counters: median, p99 and p99.9 in µs of both. A table at
-// the end repeats them. Budget (DESIGN.md): exact velocity strategy with a null-space objective,
-// median ≤ 15 µs, p99.9 ≤ 60 µs.
+// (fixed seed), by the wall clock and by the thread's CPU clock (tick_timing.hpp). Counters: median, p99 and
+// p99.9 in µs of both. A table at the end repeats them. Budget (DESIGN.md): exact velocity strategy with a
+// null-space objective, median ≤ 15 µs, p99.9 ≤ 60 µs.
 #include <benchmark/benchmark.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <kdl/chain.hpp>
 #include <kdl/chainiksolvervel_wdls.hpp>
 #include <kdl/frames.hpp>
@@ -29,86 +26,21 @@
 #include <string>
 #include <vector>
 
-#include "models/kinematics.hpp"
 #include "reactive/kinematic_controller.hpp"
 #include "test_util.hpp"
+#include "tick_timing.hpp"
 
 namespace nullspace {
 namespace {
 
-constexpr int kPool = 256;
-constexpr int kPairs = 16;
+using bench::kPool;
+using bench::Row;
 
-struct Pool {
-  Pool() : model(RobotModel::from_urdf_file(test::source_path("models/urdf/panda.urdf"))) {
-    const int n = model.dof();
-    RobotData data(model);
-    std::mt19937 rng(2025);
-    const int tip = model.default_tip_frame();
-    for (int k = 0; k < kPool; ++k) {
-      RobotState s;
-      s.q = test::random_configuration(model, rng, 0.8);
-      s.qd = test::random_vector(n, rng, 0.3);
-      forward_kinematics(model, data, s.q);
-      const Transform X = frame_pose(model, data, tip);
-      reactive::PoseReference r;
-      r.X_WD.R = X.R;
-      r.X_WD.p = X.p + test::random_vector(3, rng, 0.01);
-      r.V_WD = test::random_vector(6, rng, 0.05);
-      std::vector<ProximityPair> pr;
-      for (int i = 0; i < kPairs; ++i) {
-        ProximityPair p;
-        p.body = 1 + i % (model.num_bodies() - 1);
-        p.obstacle = i;
-        p.p_robot = data.X_WB[p.body].p + test::random_vector(3, rng, 0.04);
-        p.normal = test::random_vector(3, rng, 1.0).normalized();
-        p.distance = std::uniform_real_distribution<double>(0.04, 0.14)(rng);  // d_m = 0.08, d_o = 0.15
-        p.p_obstacle = p.p_robot - p.distance * p.normal;
-        pr.push_back(p);
-      }
-      states.push_back(s);
-      refs.push_back(r);
-      pairs.push_back(pr);
-    }
-  }
-  RobotModel model;
-  std::vector<RobotState> states;
-  std::vector<reactive::PoseReference> refs;
-  std::vector<std::vector<ProximityPair>> pairs;
-};
-
-const Pool& pool() {
-  static const Pool p;
+const bench::TickPool& pool() {
+  static const bench::TickPool p(2025, 0.3);  // d_m = 0.08, d_o = 0.15: all pairs active
   return p;
 }
 
-double thread_cpu_us() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e6 * static_cast<double>(ts.tv_sec) + 1e-3 * static_cast<double>(ts.tv_nsec);
-}
-
-struct Stats {
-  double median = 0, p99 = 0, p999 = 0;
-};
-
-Stats percentiles(std::vector<double> v) {
-  Stats s;
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  auto at = [&](double f) {
-    return v[std::min(v.size() - 1, static_cast<size_t>(f * static_cast<double>(v.size())))];
-  };
-  s.median = at(0.5);
-  s.p99 = at(0.99);
-  s.p999 = at(0.999);
-  return s;
-}
-
-struct Row {
-  Stats wall, cpu;
-  int ticks = 0;
-};
 std::map<std::string, Row>& table() {
   static std::map<std::string, Row> t;
   return t;
@@ -117,30 +49,7 @@ std::map<std::string, Row>& table() {
 // Times fn() per call over the pool, sets the counters and records the row.
 template <typename F>
 void timed(benchmark::State& state, const std::string& name, F&& fn) {
-  std::vector<double> wall, cpu;
-  wall.reserve(1 << 20);
-  cpu.reserve(1 << 20);
-  int k = 0;
-  for (auto _ : state) {
-    const int i = k++ % kPool;
-    const double c0 = thread_cpu_us();
-    const auto t0 = std::chrono::steady_clock::now();
-    fn(i);
-    const auto t1 = std::chrono::steady_clock::now();
-    const double c1 = thread_cpu_us();
-    wall.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-    cpu.push_back(c1 - c0);
-  }
-  Row row;
-  row.wall = percentiles(wall);
-  row.cpu = percentiles(cpu);
-  row.ticks = static_cast<int>(wall.size());
-  state.counters["median_us"] = row.wall.median;
-  state.counters["p99_us"] = row.wall.p99;
-  state.counters["p99.9_us"] = row.wall.p999;
-  state.counters["cpu_median_us"] = row.cpu.median;
-  state.counters["cpu_p99.9_us"] = row.cpu.p999;
-  table()[name] = row;
+  table()[name] = bench::timed(state, std::forward<F>(fn));
 }
 
 struct Config {
@@ -152,7 +61,7 @@ struct Config {
 };
 
 void tick(benchmark::State& state, const Config& cfg) {
-  const Pool& p = pool();
+  const bench::TickPool& p = pool();
   reactive::KinematicControllerOptions o;
   o.avoidance.method = cfg.method;
   o.avoidance.priority = cfg.priority;
@@ -209,7 +118,7 @@ KDL::Chain kdl_chain(const std::string& path, const std::string& root, const std
 }
 
 void kdl_wdls(benchmark::State& state) {
-  const Pool& p = pool();
+  const bench::TickPool& p = pool();
   const KDL::Chain chain =
       kdl_chain(test::source_path("models/urdf/panda.urdf"), "panda_link0", "panda_link8");
   if (static_cast<int>(chain.getNrOfJoints()) != p.model.dof()) {
@@ -284,12 +193,12 @@ int main(int argc, char** argv) {
     const auto it = table().find(cfg.name);
     if (it == table().end()) continue;
     const auto& r = it->second;
-    std::printf("| %s | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d |\n", cfg.name.c_str(),
+    std::printf("| %s | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %ld |\n", cfg.name.c_str(),
                 r.wall.median, r.wall.p99, r.wall.p999, r.cpu.median, r.cpu.p999, r.ticks);
   }
   for (const auto& [name, r] : table()) {
     if (name.rfind("kdl", 0) != 0) continue;
-    std::printf("| %s | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d |\n", name.c_str(),
+    std::printf("| %s | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %ld |\n", name.c_str(),
                 r.wall.median, r.wall.p99, r.wall.p999, r.cpu.median, r.cpu.p999, r.ticks);
   }
   return 0;

@@ -10,10 +10,6 @@
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
 #include <fcl/broadphase/default_broadphase_callbacks.h>
 #include <fcl/geometry/octree/octree.h>
-#include <fcl/geometry/shape/box.h>
-#include <fcl/geometry/shape/capsule.h>
-#include <fcl/geometry/shape/cylinder.h>
-#include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
 #include <octomap/OcTree.h>
 
@@ -24,6 +20,7 @@
 #include <memory>
 #include <random>
 
+#include "fcl_shapes.hpp"
 #include "models/kinematics.hpp"
 #include "world/collision_checker.hpp"
 #include "world/collision_space.hpp"
@@ -34,12 +31,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fcl::Transform3d to_fcl(const Transform& X) {
-  fcl::Transform3d T = fcl::Transform3d::Identity();
-  T.linear() = X.R;
-  T.translation() = X.p;
-  return T;
-}
+using test::fcl_geometry;
+using test::to_fcl;
 
 /// MoveIt's way: one FCL object per robot collision shape and per obstacle, two broadphase
 /// managers, collide robot against world, stop at the first contact.
@@ -56,19 +49,7 @@ class FclWorld {
     }
     world_.setup();
     for (const CollisionShape& s : model.collision_shapes()) {
-      std::shared_ptr<fcl::CollisionGeometryd> g;
-      switch (s.type) {
-        case CollisionShape::Type::Sphere:
-          g = std::make_shared<fcl::Sphered>(s.radius);
-          break;
-        case CollisionShape::Type::Capsule:
-          g = std::make_shared<fcl::Capsuled>(s.radius, s.length);
-          break;
-        case CollisionShape::Type::Box:
-          g = std::make_shared<fcl::Boxd>(2.0 * s.half_extents);
-          break;
-      }
-      robot_objects_.push_back(std::make_unique<fcl::CollisionObjectd>(g));
+      robot_objects_.push_back(std::make_unique<fcl::CollisionObjectd>(fcl_geometry(s)));
       robot_.registerObject(robot_objects_.back().get());
     }
     robot_.setup();
@@ -100,20 +81,7 @@ std::vector<std::shared_ptr<fcl::CollisionGeometryd>> primitive_geometry(
   std::vector<std::shared_ptr<fcl::CollisionGeometryd>> out;
   for (const PrimitiveObstacle& p : space.primitives()) {
     const ConvexShape& s = p.shape;
-    switch (s.type) {
-      case ConvexShape::Type::Box:
-        out.push_back(std::make_shared<fcl::Boxd>(2.0 * s.half_extents));
-        break;
-      case ConvexShape::Type::Sphere:
-        out.push_back(std::make_shared<fcl::Sphered>(s.radius));
-        break;
-      case ConvexShape::Type::Cylinder:
-        out.push_back(std::make_shared<fcl::Cylinderd>(s.radius, 2.0 * s.half_length));
-        break;
-      case ConvexShape::Type::Capsule:
-        out.push_back(std::make_shared<fcl::Capsuled>(s.radius, 2.0 * s.half_length));
-        break;
-    }
+    out.push_back(fcl_geometry(s));
     poses.push_back(to_fcl(s.X_WS));
   }
   return out;

@@ -5,10 +5,6 @@
 #pragma once
 
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
-#include <fcl/geometry/shape/box.h>
-#include <fcl/geometry/shape/capsule.h>
-#include <fcl/geometry/shape/cylinder.h>
-#include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
@@ -20,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "fcl_shapes.hpp"
 #include "models/kinematics.hpp"
 #include "models/robot_data.hpp"
 #include "models/robot_model.hpp"
@@ -37,41 +34,14 @@ class FclChecker : public StateChecker {
     self_.assign(model.num_bodies() * model.num_bodies(), 0);
     for (auto [a, b] : self_pairs) self_[a * model.num_bodies() + b] = self_[b * model.num_bodies() + a] = 1;
     for (const CollisionShape& s : model.collision_shapes()) {
-      std::shared_ptr<fcl::CollisionGeometryd> g;
-      switch (s.type) {
-        case CollisionShape::Type::Sphere:
-          g = std::make_shared<fcl::Sphered>(s.radius);
-          break;
-        case CollisionShape::Type::Capsule:
-          g = std::make_shared<fcl::Capsuled>(s.radius, s.length);
-          break;
-        case CollisionShape::Type::Box:
-          g = std::make_shared<fcl::Boxd>(2.0 * s.half_extents);
-          break;
-      }
-      robot_.push_back(std::make_unique<fcl::CollisionObjectd>(g));
+      robot_.push_back(std::make_unique<fcl::CollisionObjectd>(fcl_geometry(s)));
       robot_.back()->setUserData(reinterpret_cast<void*>(static_cast<std::intptr_t>(robot_.size() - 1)));
     }
     for (const Obstacle& o : obstacles) {
       if (!o.known || !o.primitive()) continue;
-      std::shared_ptr<fcl::CollisionGeometryd> g;
-      switch (o.shape) {
-        case ObstacleShape::Box:
-          g = std::make_shared<fcl::Boxd>(o.size);
-          break;
-        case ObstacleShape::Sphere:
-          g = std::make_shared<fcl::Sphered>(o.radius);
-          break;
-        case ObstacleShape::Cylinder:
-          g = std::make_shared<fcl::Cylinderd>(o.radius, o.length);
-          break;
-        case ObstacleShape::Capsule:
-          g = std::make_shared<fcl::Capsuled>(o.radius, o.length);
-          break;
-        default:
-          continue;
-      }
-      auto obj = std::make_unique<fcl::CollisionObjectd>(g, transform(o.X_WO));
+      auto g = fcl_geometry(o);
+      if (!g) continue;
+      auto obj = std::make_unique<fcl::CollisionObjectd>(std::move(g), to_fcl(o.X_WO));
       obj->computeAABB();
       obj->setUserData(
           reinterpret_cast<void*>(static_cast<std::intptr_t>(-1 - static_cast<int>(names_.size()))));
@@ -176,18 +146,11 @@ class FclChecker : public StateChecker {
     return q->hit;
   }
 
-  static fcl::Transform3d transform(const Transform& X) {
-    fcl::Transform3d t = fcl::Transform3d::Identity();
-    t.linear() = X.R;
-    t.translation() = X.p;
-    return t;
-  }
-
   void update(const Eigen::Ref<const Eigen::VectorXd>& q) {
     forward_kinematics(model_, data_, q);
     const auto& shapes = model_.collision_shapes();
     for (std::size_t i = 0; i < shapes.size(); ++i) {
-      robot_[i]->setTransform(transform(data_.X_WB[shapes[i].body] * shapes[i].X_BS));
+      robot_[i]->setTransform(to_fcl(data_.X_WB[shapes[i].body] * shapes[i].X_BS));
       robot_[i]->computeAABB();
     }
     robot_manager_.update();

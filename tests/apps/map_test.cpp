@@ -13,6 +13,7 @@
 #include "temp_dir.hpp"
 #include "test_util.hpp"
 #include "voxel_keys.hpp"
+#include "voxel_scenes.hpp"
 #include "world/collision_space.hpp"
 #include "world/scene.hpp"
 
@@ -21,29 +22,10 @@ namespace {
 
 using test::occupied_keys;
 
-std::string scene_text(const std::string& obstacles) {
-  return "robot:\n  urdf: " + test::source_path("models/urdf/panda.urdf") +
-         "\n  start: [0, -0.3, 0, -2.2, 0, 2.0, 0.8]\ngoal:\n  pose: {xyz: [0.5, 0, 0.4]}\n"
-         "world:\n  bounds: {min: [-1, -1, -0.05], max: [1, 1, 1.5]}\n  resolution: 0.02\n  obstacles:\n" +
-         obstacles;
-}
-
 TEST(MapCommand, WritesTheVoxelsOfTheCollisionSpace) {
   test::TempDir dir;
-  dir.write("pile.xyz", "0 0 0\n0.013 0.002 0.05\n-0.03 0.04 0.01\n");
   // Every known shape, a point cloud, and an unknown obstacle that the map must leave out.
-  const std::string scene_file = dir.write(
-      "s.yaml",
-      scene_text("    - {name: table, shape: box, size: [0.6, 0.8, 0.04], pose: {xyz: [0.6, 0, 0.1], "
-                 "rpy: [0, 0, 0.3]}}\n"
-                 "    - {name: can, shape: cylinder, radius: 0.04, length: 0.12, pose: {xyz: [0.5, 0.2, "
-                 "0.19], rpy: [0.2, 0, 0]}}\n"
-                 "    - {name: ball, shape: sphere, radius: 0.05, pose: {xyz: [0.4, -0.3, 0.5]}}\n"
-                 "    - {name: rail, shape: capsule, radius: 0.03, length: 0.4, pose: {xyz: [0.3, 0.3, "
-                 "0.8], rpy: [0, 1.2, 0.4]}}\n"
-                 "    - {name: hidden, shape: sphere, radius: 0.05, known: false, pose: {xyz: [-0.4, "
-                 "-0.3, 0.5]}}\n"
-                 "    - {name: pile, shape: points, file: pile.xyz, pose: {xyz: [0.7, -0.2, 0.2]}}\n"));
+  const std::string scene_file = test::write_every_voxel_source_scene(dir);
   CollisionSpace::Options opt;
   opt.build_map = true;
   const CollisionSpace space = CollisionSpace::build(load_scene(scene_file), opt);
@@ -68,7 +50,7 @@ TEST(MapCommand, WritesTheVoxelsOfTheCollisionSpace) {
 
   // The written map, as the only obstacle of a scene, gives the same voxels again.
   const std::string again =
-      dir.write("again.yaml", scene_text("    - {name: map, shape: octomap, file: cli.bt}\n"));
+      dir.write("again.yaml", test::panda_voxel_scene("    - {name: map, shape: octomap, file: cli.bt}\n"));
   EXPECT_EQ(occupied_keys(*CollisionSpace::build(load_scene(again), opt).map()), expected);
 }
 

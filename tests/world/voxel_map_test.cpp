@@ -14,6 +14,7 @@
 #include "temp_dir.hpp"
 #include "test_util.hpp"
 #include "voxel_keys.hpp"
+#include "voxel_scenes.hpp"
 #include "world/collision_space.hpp"
 #include "world/scene.hpp"
 #include "world/voxel_grid.hpp"
@@ -122,12 +123,7 @@ TEST(VoxelGrid, PointsLandInTheirVoxel) {
 
 using test::TempDir;
 
-std::string scene_text(const std::string& obstacles, const std::string& resolution = "0.02") {
-  return "robot:\n  urdf: " + test::source_path("models/urdf/panda.urdf") +
-         "\n  start: [0, -0.3, 0, -2.2, 0, 2.0, 0.8]\ngoal:\n  pose: {xyz: [0.5, 0, 0.4]}\n"
-         "world:\n  bounds: {min: [-1, -1, -0.05], max: [1, 1, 1.5]}\n  resolution: " +
-         resolution + "\n  obstacles:\n" + obstacles;
-}
+using test::panda_voxel_scene;
 
 TEST(VoxelMap, OctomapSourcesFollowTheirPose) {
   TempDir dir;
@@ -137,7 +133,7 @@ TEST(VoxelMap, OctomapSourcesFollowTheirPose) {
   for (const auto& p : pts) tree.updateNode(octomap::point3d(p.x(), p.y(), p.z()), true);
   ASSERT_TRUE(tree.writeBinary(dir.file("few.bt")));
   // Shifted by whole voxels and turned a quarter about z: the same cells, moved and turned.
-  std::ofstream(dir.file("s.yaml")) << scene_text(
+  std::ofstream(dir.file("s.yaml")) << panda_voxel_scene(
       "    - {name: few, shape: octomap, file: few.bt, pose: {xyz: [0.4, 0.2, 0.6], rpy: [0, 0, "
       "1.5707963267948966]}}\n");
   const Scene scene = load_scene(dir.file("s.yaml"));
@@ -164,18 +160,7 @@ TEST(VoxelMap, OctomapSourcesFollowTheirPose) {
 
 TEST(VoxelMap, BinaryRoundTripKeepsEveryVoxel) {
   TempDir dir;
-  std::ofstream(dir.file("pile.xyz")) << "0 0 0\n0.013 0.002 0.05\n-0.03 0.04 0.01\n";
-  std::ofstream(dir.file("s.yaml")) << scene_text(
-      "    - {name: table, shape: box, size: [0.6, 0.8, 0.04], pose: {xyz: [0.6, 0, 0.1], rpy: [0, 0, "
-      "0.3]}}\n"
-      "    - {name: can, shape: cylinder, radius: 0.04, length: 0.12, pose: {xyz: [0.5, 0.2, 0.19], rpy: "
-      "[0.2, 0, 0]}}\n"
-      "    - {name: ball, shape: sphere, radius: 0.05, pose: {xyz: [0.4, -0.3, 0.5]}}\n"
-      "    - {name: rail, shape: capsule, radius: 0.03, length: 0.4, pose: {xyz: [0.3, 0.3, 0.8], rpy: [0, "
-      "1.2, 0.4]}}\n"
-      "    - {name: hidden, shape: sphere, radius: 0.05, known: false, pose: {xyz: [-0.4, -0.3, 0.5]}}\n"
-      "    - {name: pile, shape: points, file: pile.xyz, pose: {xyz: [0.7, -0.2, 0.2]}}\n");
-  const Scene scene = load_scene(dir.file("s.yaml"));
+  const Scene scene = load_scene(test::write_every_voxel_source_scene(dir));
   CollisionSpace::Options opt;
   opt.build_map = true;
   const CollisionSpace space = CollisionSpace::build(scene, opt);
@@ -191,7 +176,8 @@ TEST(VoxelMap, BinaryRoundTripKeepsEveryVoxel) {
   EXPECT_EQ(occupied_keys(back), expected);
 
   // And the written map, used as the only obstacle of a scene, maps to the same voxels again.
-  std::ofstream(dir.file("again.yaml")) << scene_text("    - {name: map, shape: octomap, file: lib.bt}\n");
+  std::ofstream(dir.file("again.yaml"))
+      << panda_voxel_scene("    - {name: map, shape: octomap, file: lib.bt}\n");
   const Scene again = load_scene(dir.file("again.yaml"));
   const CollisionSpace again_space = CollisionSpace::build(again, opt);
   EXPECT_EQ(occupied_keys(*again_space.map()), expected);

@@ -36,8 +36,8 @@ if(NULLSPACE_SANITIZE)
   # UBSAN_OPTIONS of scripts/test (halt_on_error=1) make every unsuppressed report fatal.
   #
   # All of UBSan but its alignment check. That check instruments every load and store of every
-  # inlined Eigen expression and costs the sanitizer build a third of its compile time (planning/
-  # ik.cpp: 96 s with it, 58 s without). On x86-64 a misaligned scalar access is defined by the
+  # inlined Eigen expression and costs an Eigen-heavy file about 40 % of its compile time
+  # (planning/ik.cpp: 96 s with it, 58 s without). On x86-64 a misaligned scalar access is defined by the
   # hardware, and a misaligned fixed-size Eigen object, the case that matters, makes Eigen's
   # aligned SSE2 loads (movapd) fault at once, in either build.
   target_compile_options(nullspace_options INTERFACE -fsanitize=address,undefined -fno-sanitize=alignment

@@ -5,7 +5,7 @@ nullspace_add_test(planning_test
   LIBS nullspace::planning)
 
 # Planner tests: the planner on a test checker, paths re-checked by FCL. They hold the longest
-# unit test (the certifier's dense cross-check: 122 s under the sanitizers), so they start first.
+# unit test (the certifier's dense cross-check: 142 s under the sanitizers in CI), so they start first.
 nullspace_add_test(planning_planner_test
   SOURCES planner_test.cpp motion_certifier_test.cpp
   LIBS nullspace::planning nullspace::world fcl fmt::fmt

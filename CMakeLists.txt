@@ -15,6 +15,7 @@ endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
+include(cmake/nullspace_module.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(urdfdom REQUIRED)
@@ -50,7 +51,8 @@ if(NULLSPACE_SANITIZE)
   # "attempting free on address which was not malloc()-ed"). Keep the ordinary scheme.
   target_compile_definitions(nullspace_options INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
-install(TARGETS nullspace_warnings nullspace_options EXPORT nullspaceTargets)
+set_target_properties(nullspace_options PROPERTIES EXPORT_NAME options)
+install(TARGETS nullspace_options EXPORT nullspace-models-targets)
 
 # Module libraries; each directory defines nullspace_<module> and the alias nullspace::<module>.
 add_subdirectory(models)
@@ -58,13 +60,14 @@ add_subdirectory(reactive)
 add_subdirectory(world)
 add_subdirectory(planning)
 
+# nullspace::nullspace: every module.
 add_library(nullspace_all INTERFACE)
-target_link_libraries(nullspace_all INTERFACE nullspace_models nullspace_world)
-target_link_libraries(nullspace_all INTERFACE nullspace_planning)
-target_link_libraries(nullspace_all INTERFACE nullspace_reactive)
+target_link_libraries(nullspace_all INTERFACE nullspace::models nullspace::reactive nullspace::world
+                                              nullspace::planning)
 set_target_properties(nullspace_all PROPERTIES EXPORT_NAME nullspace)
 add_library(nullspace::nullspace ALIAS nullspace_all)
-install(TARGETS nullspace_all EXPORT nullspaceTargets)
+install(TARGETS nullspace_all EXPORT nullspace-all-targets)
+install(EXPORT nullspace-all-targets NAMESPACE nullspace:: DESTINATION ${NULLSPACE_CMAKE_DIR})
 
 add_subdirectory(apps)
 
@@ -73,12 +76,12 @@ if(NULLSPACE_TESTS)
   add_subdirectory(tests)
 endif()
 
-# Installed package: find_package(nullspace) then link nullspace::nullspace.
-install(EXPORT nullspaceTargets NAMESPACE nullspace:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nullspace)
+# Installed package: find_package(nullspace [COMPONENTS models reactive world planning]), then link
+# nullspace::<component>, or nullspace::nullspace for all of them (cmake/nullspaceConfig.cmake.in).
 configure_package_config_file(cmake/nullspaceConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/nullspaceConfig.cmake
-                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nullspace)
+                              INSTALL_DESTINATION ${NULLSPACE_CMAKE_DIR})
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/nullspaceConfigVersion.cmake
                                  COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/nullspaceConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/nullspaceConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nullspace)
+        DESTINATION ${NULLSPACE_CMAKE_DIR})
 install(DIRECTORY models/urdf DESTINATION ${CMAKE_INSTALL_DATADIR}/nullspace)

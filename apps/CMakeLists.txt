@@ -10,6 +10,7 @@ add_library(nullspace_app_support STATIC
   sim_state_checker.cpp
   svg_plot.cpp
 )
+target_include_directories(nullspace_app_support PUBLIC ${PROJECT_SOURCE_DIR})  # "apps/..."
 target_link_libraries(nullspace_app_support PUBLIC nullspace::nullspace fmt::fmt nlohmann_json::nlohmann_json
                       PRIVATE nullspace_warnings)
 

@@ -1,5 +1,6 @@
 # Sourced by scripts/test and scripts/demo: installs missing Debian packages, configures, builds.
-# Usage: nullspace_setup BUILD_DIR [extra cmake args...]
+#   nullspace_install_packages
+#   nullspace_build BUILD_DIR [--target TARGET]... [extra cmake args...]
 
 nullspace_packages=(
   build-essential cmake pkg-config
@@ -28,8 +29,13 @@ nullspace_install_packages() {
 nullspace_build() {
   local dir=$1
   shift
+  local targets=()
+  while (($#)) && [ "$1" = --target ]; do
+    targets+=(--target "$2")
+    shift 2
+  done
   local start=$SECONDS
   cmake -S "$root" -B "$root/$dir" -DCMAKE_BUILD_TYPE=Release "$@" >&2
-  cmake --build "$root/$dir" --parallel "$(nproc)" >&2
-  echo "setup: $dir configured and built in $((SECONDS - start)) s" >&2
+  cmake --build "$root/$dir" --parallel "$(nproc)" "${targets[@]}" >&2
+  echo "setup: $dir configured and built${targets:+ (${targets[*]})} in $((SECONDS - start)) s" >&2
 }

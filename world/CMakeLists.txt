@@ -20,14 +20,7 @@ add_library(nullspace_world
   voxel_grid.cpp
   yaml_reader.cpp
 )
-add_library(nullspace::world ALIAS nullspace_world)
-set_target_properties(nullspace_world PROPERTIES EXPORT_NAME world POSITION_INDEPENDENT_CODE ON)
-target_include_directories(nullspace_world PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/nullspace>)
+nullspace_module(world PATTERN scenes EXCLUDE)
 target_link_libraries(nullspace_world
   PUBLIC nullspace::models nullspace_options yaml-cpp octomap octomath
-  PRIVATE nullspace_warnings PkgConfig::BULLET dynamicedt3d fmt::fmt)
-install(TARGETS nullspace_world EXPORT nullspaceTargets)
-install(DIRECTORY ./ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nullspace/world FILES_MATCHING PATTERN "*.hpp"
-        PATTERN scenes EXCLUDE)
+  PRIVATE $<BUILD_INTERFACE:nullspace_warnings> PkgConfig::BULLET dynamicedt3d fmt::fmt)

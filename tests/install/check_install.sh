@@ -1,14 +1,28 @@
 #!/usr/bin/env bash
-# Installs the built tree into a scratch prefix, builds tests/install/consumer against it with
-# find_package(nullspace), and runs it on a shipped robot.
+# Installs the built tree into a scratch prefix, then, against that installation only:
+#  - tests/install/consumer: find_package(nullspace COMPONENTS reactive) loads no Bullet, OctoMap
+#    or OMPL, and the program it builds runs;
+#  - examples/: both programs build and run (a self-motion leaves the tip in place; a scene plans).
 set -euo pipefail
 build=$1
 src=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+fail() { echo "install: $*" >&2; exit 1; }
 cmake --install "$build" --prefix "$work/prefix" >/dev/null
-cmake -S "$src/tests/install/consumer" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/prefix" \
-  -DCMAKE_BUILD_TYPE=Release >/dev/null
+configure() { cmake -S "$1" -B "$2" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release >"$2.log" 2>&1 \
+  || { cat "$2.log" >&2; fail "configuring $1 against the installed package failed"; }; }
+
+configure "$src/tests/install/consumer" "$work/consumer"
 cmake --build "$work/consumer" >/dev/null
-"$work/consumer/consumer" "$work/prefix/share/nullspace/urdf/lwr4.urdf" | grep -q '^dof 7 '
-echo "install: find_package(nullspace) consumer built and ran"
+"$work/consumer/consumer" "$work/prefix/share/nullspace/urdf/lwr4.urdf" | grep -q '^dof 7 ' || fail "consumer"
+
+configure "$src/examples" "$work/examples"
+cmake --build "$work/examples" --parallel 2 >/dev/null
+motion=$("$work/examples/null_space_motion" "$work/prefix/share/nullspace/urdf/panda.urdf")
+echo "$motion"
+# The joints move by a tenth of a radian or more; the tip by under a millimetre (Euler steps of 1 ms).
+echo "$motion" | awk '/self-motion/ { j = $5; t = $9; ok = (j >= 0.1 && t < 1e-3) } END { exit ok ? 0 : 1 }' \
+  || fail "null_space_motion: the self-motion moved the tip or did not move the joints"
+"$work/examples/plan_scene" "$src/world/scenes/shelf.yaml" | grep -E '^shelf: planned in ' || fail "plan_scene"
+echo "install: find_package(nullspace) consumer and examples built against the installed tree and ran"

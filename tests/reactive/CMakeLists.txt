@@ -25,7 +25,7 @@ nullspace_add_test(reactive_no_malloc_test
        nullspace_allocation_counter
   NOT_SANITIZED)
 if(TARGET reactive_no_malloc_test)
-  target_include_directories(reactive_no_malloc_test PRIVATE ${PROJECT_SOURCE_DIR})
+  target_include_directories(reactive_no_malloc_test PRIVATE ${NULLSPACE_INCLUDE_ROOT})
   target_compile_definitions(reactive_no_malloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(reactive_no_malloc_test PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/no_malloc_support.hpp)
 endif()

@@ -1,6 +1,17 @@
-# A project outside nullspace that finds the installed package and links it.
+# A project outside nullspace that asks for one component of the installed package: kinematics
+# and the controllers must come without Bullet, OctoMap or OMPL being looked for.
 cmake_minimum_required(VERSION 3.22)
 project(nullspace_consumer LANGUAGES CXX)
-find_package(nullspace REQUIRED)
+find_package(nullspace REQUIRED COMPONENTS reactive)
+foreach(target nullspace::world nullspace::planning nullspace::nullspace PkgConfig::BULLET)
+  if(TARGET ${target})
+    message(FATAL_ERROR "find_package(nullspace COMPONENTS reactive) defined ${target}")
+  endif()
+endforeach()
+foreach(found ompl_FOUND OMPL_FOUND octomap_FOUND OCTOMAP_FOUND yaml-cpp_FOUND)
+  if(DEFINED ${found})
+    message(FATAL_ERROR "find_package(nullspace COMPONENTS reactive) looked for ${found}")
+  endif()
+endforeach()
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE nullspace::nullspace)
+target_link_libraries(consumer PRIVATE nullspace::reactive)

@@ -1,8 +1,8 @@
 // Loads a URDF given on the command line through the installed library; prints its DOF.
 #include <cstdio>
 
-#include "models/dynamics.hpp"
-#include "models/robot_model.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/robot_model.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 2) return 2;

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "models/error.hpp"
+#include "nullspace/models/error.hpp"
 
 namespace nullspace::apps {
 namespace {

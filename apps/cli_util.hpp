@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "models/robot_model.hpp"
+#include "nullspace/models/robot_model.hpp"
 
 namespace nullspace::apps {
 

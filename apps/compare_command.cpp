@@ -16,8 +16,8 @@
 
 #include "apps/commands.hpp"
 #include "apps/run_settings.hpp"
-#include "models/error.hpp"
-#include "world/scene.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace::apps {
 namespace {

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <limits>
 
-#include "models/error.hpp"
-#include "models/kinematics.hpp"
-#include "reactive/velocity_strategy.hpp"
-#include "world/yaml_reader.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/velocity_strategy.hpp"
+#include "nullspace/world/yaml_reader.hpp"
 
 namespace nullspace::apps {
 namespace {

@@ -16,14 +16,14 @@
 
 #include "apps/reference.hpp"
 #include "apps/run_settings.hpp"
-#include "models/robot_data.hpp"
-#include "models/types.hpp"
-#include "reactive/measures.hpp"
-#include "reactive/task_solver.hpp"
-#include "reactive/task_stack.hpp"
-#include "reactive/tasks.hpp"
-#include "reactive/velocity_limits.hpp"
-#include "world/scene.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/reactive/measures.hpp"
+#include "nullspace/reactive/task_solver.hpp"
+#include "nullspace/reactive/task_stack.hpp"
+#include "nullspace/reactive/tasks.hpp"
+#include "nullspace/reactive/velocity_limits.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace::apps {
 

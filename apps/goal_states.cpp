@@ -2,9 +2,9 @@
 
 #include <fmt/format.h>
 
-#include "models/error.hpp"
-#include "planning/ik.hpp"
-#include "world/yaml_reader.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/planning/ik.hpp"
+#include "nullspace/world/yaml_reader.hpp"
 
 namespace nullspace::apps {
 

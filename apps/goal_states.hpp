@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "planning/state_checker.hpp"
-#include "world/scene.hpp"
+#include "nullspace/planning/state_checker.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace::apps {
 

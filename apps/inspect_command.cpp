@@ -10,9 +10,9 @@
 
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
-#include "models/dynamics.hpp"
-#include "models/error.hpp"
-#include "models/kinematics.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/models/kinematics.hpp"
 
 namespace nullspace::apps {
 namespace {

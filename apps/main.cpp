@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
-#include "models/error.hpp"
+#include "nullspace/models/error.hpp"
 
 int main(int argc, char** argv) {
   using namespace nullspace::apps;

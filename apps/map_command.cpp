@@ -7,11 +7,11 @@
 #include <memory>
 
 #include "apps/commands.hpp"
-#include "models/error.hpp"
-#include "world/collision_checker.hpp"
-#include "world/collision_space.hpp"
-#include "world/scene.hpp"
-#include "world/scene_states.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/world/collision_checker.hpp"
+#include "nullspace/world/collision_space.hpp"
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/scene_states.hpp"
 
 namespace nullspace::apps {
 namespace {

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "models/error.hpp"
+#include "nullspace/models/error.hpp"
 
 namespace nullspace::apps {
 

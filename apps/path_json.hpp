@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <string>
 
-#include "models/robot_model.hpp"
-#include "models/types.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/types.hpp"
 
 namespace nullspace::apps {
 

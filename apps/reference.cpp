@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 
 namespace nullspace::apps {
 

@@ -4,9 +4,9 @@
 
 #include <Eigen/Core>
 
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
-#include "models/types.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/types.hpp"
 
 namespace nullspace::apps {
 

@@ -8,7 +8,7 @@
 #include <fstream>
 
 #include "apps/svg_plot.hpp"
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 
 namespace nullspace::apps {
 namespace {

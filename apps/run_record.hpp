@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "models/robot_model.hpp"
-#include "world/scene.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace::apps {
 

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "planning/planner.hpp"
-#include "world/yaml_reader.hpp"
+#include "nullspace/planning/planner.hpp"
+#include "nullspace/world/yaml_reader.hpp"
 
 namespace nullspace::apps {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "world/scene.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace::apps {
 

@@ -2,9 +2,9 @@
 // planner's collision space for `run` until world/'s collision space adapter is wired in.
 #pragma once
 
-#include "planning/state_checker.hpp"
-#include "world/scene.hpp"
-#include "world/simulation.hpp"
+#include "nullspace/planning/state_checker.hpp"
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/simulation.hpp"
 
 namespace nullspace::apps {
 

@@ -1,7 +1,7 @@
-#include "models/dynamics.hpp"
+#include "nullspace/models/dynamics.hpp"
 
-#include "models/joint_motion.hpp"
-#include "models/kinematics.hpp"
+#include "nullspace/models/joint_motion.hpp"
+#include "nullspace/models/kinematics.hpp"
 
 namespace nullspace {
 namespace {

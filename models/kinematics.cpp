@@ -1,9 +1,9 @@
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 
 #include <cmath>
 
-#include "models/joint_motion.hpp"
-#include "models/sincos.hpp"
+#include "nullspace/models/joint_motion.hpp"
+#include "nullspace/models/sincos.hpp"
 
 namespace nullspace {
 

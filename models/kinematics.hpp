@@ -5,8 +5,8 @@
 
 #include <Eigen/Core>
 
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
 
 namespace nullspace {
 

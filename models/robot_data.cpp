@@ -1,4 +1,4 @@
-#include "models/robot_data.hpp"
+#include "nullspace/models/robot_data.hpp"
 
 namespace nullspace {
 

@@ -5,8 +5,8 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "models/robot_model.hpp"
-#include "models/spatial.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/spatial.hpp"
 
 namespace nullspace {
 

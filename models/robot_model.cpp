@@ -1,4 +1,4 @@
-#include "models/robot_model.hpp"
+#include "nullspace/models/robot_model.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "models/sincos.hpp"
+#include "nullspace/models/sincos.hpp"
 
 #include <algorithm>
 #include <bit>

@@ -1,4 +1,4 @@
-#include "models/spatial.hpp"
+#include "nullspace/models/spatial.hpp"
 
 #include <cmath>
 

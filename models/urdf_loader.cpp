@@ -15,8 +15,8 @@
 #include <set>
 #include <sstream>
 
-#include "models/error.hpp"
-#include "models/robot_model.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/models/robot_model.hpp"
 
 namespace nullspace {
 namespace {

@@ -1,4 +1,4 @@
-#include "planning/collision_space_checker.hpp"
+#include "nullspace/planning/collision_space_checker.hpp"
 
 namespace nullspace {
 

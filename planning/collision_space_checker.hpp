@@ -5,8 +5,8 @@
 // planner's motion certificates need.
 #pragma once
 
-#include "planning/state_checker.hpp"
-#include "world/collision_checker.hpp"
+#include "nullspace/planning/state_checker.hpp"
+#include "nullspace/world/collision_checker.hpp"
 
 namespace nullspace {
 

@@ -1,4 +1,4 @@
-#include "planning/ik.hpp"
+#include "nullspace/planning/ik.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/SVD>
@@ -7,9 +7,9 @@
 #include <numbers>
 #include <random>
 
-#include "models/kinematics.hpp"
-#include "models/robot_data.hpp"
-#include "world/scene.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

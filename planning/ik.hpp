@@ -11,9 +11,9 @@
 #include <limits>
 #include <vector>
 
-#include "models/robot_model.hpp"
-#include "models/spatial.hpp"
-#include "planning/state_checker.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/spatial.hpp"
+#include "nullspace/planning/state_checker.hpp"
 
 namespace nullspace {
 

@@ -1,4 +1,4 @@
-#include "planning/motion_bound.hpp"
+#include "nullspace/planning/motion_bound.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -13,7 +13,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "models/robot_model.hpp"
+#include "nullspace/models/robot_model.hpp"
 
 namespace nullspace {
 

@@ -1,4 +1,4 @@
-#include "planning/motion_certifier.hpp"
+#include "nullspace/planning/motion_certifier.hpp"
 
 #include <algorithm>
 

@@ -14,8 +14,8 @@
 #include <limits>
 #include <vector>
 
-#include "planning/motion_bound.hpp"
-#include "planning/state_checker.hpp"
+#include "nullspace/planning/motion_bound.hpp"
+#include "nullspace/planning/state_checker.hpp"
 
 namespace nullspace {
 

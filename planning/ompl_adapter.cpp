@@ -1,4 +1,4 @@
-#include "planning/ompl_adapter.hpp"
+#include "nullspace/planning/ompl_adapter.hpp"
 
 #include <ompl/geometric/planners/est/EST.h>
 #include <ompl/geometric/planners/informedtrees/BITstar.h>
@@ -15,7 +15,7 @@
 #include <cstring>
 #include <numbers>
 
-#include "planning/motion_bound.hpp"
+#include "nullspace/planning/motion_bound.hpp"
 
 namespace nullspace::ompl_adapter {
 namespace {

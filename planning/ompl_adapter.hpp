@@ -15,8 +15,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "models/robot_model.hpp"
-#include "planning/motion_certifier.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/planning/motion_certifier.hpp"
 
 namespace nullspace::ompl_adapter {
 

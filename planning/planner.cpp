@@ -1,4 +1,4 @@
-#include "planning/planner.hpp"
+#include "nullspace/planning/planner.hpp"
 
 #include <fmt/format.h>
 #include <ompl/base/OptimizationObjective.h>
@@ -20,7 +20,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "planning/ompl_adapter.hpp"
+#include "nullspace/planning/ompl_adapter.hpp"
 
 namespace nullspace {
 namespace {

@@ -10,12 +10,12 @@
 #include <string_view>
 #include <vector>
 
-#include "models/robot_model.hpp"
-#include "models/types.hpp"
-#include "planning/motion_bound.hpp"
-#include "planning/motion_certifier.hpp"
-#include "planning/state_checker.hpp"
-#include "planning/time_parameterization.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/planning/motion_bound.hpp"
+#include "nullspace/planning/motion_certifier.hpp"
+#include "nullspace/planning/state_checker.hpp"
+#include "nullspace/planning/time_parameterization.hpp"
 
 namespace nullspace {
 

@@ -1,4 +1,4 @@
-#include "planning/time_parameterization.hpp"
+#include "nullspace/planning/time_parameterization.hpp"
 
 #include <algorithm>
 #include <cmath>

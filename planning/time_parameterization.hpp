@@ -9,8 +9,8 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "models/robot_model.hpp"
-#include "models/types.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/types.hpp"
 
 namespace nullspace {
 

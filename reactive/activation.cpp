@@ -1,4 +1,4 @@
-#include "reactive/activation.hpp"
+#include "nullspace/reactive/activation.hpp"
 
 #include <algorithm>
 #include <cmath>

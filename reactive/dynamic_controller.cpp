@@ -1,12 +1,12 @@
-#include "reactive/dynamic_controller.hpp"
+#include "nullspace/reactive/dynamic_controller.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
-#include "reactive/velocity_limits.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/velocity_limits.hpp"
 
 namespace nullspace::reactive {
 

@@ -47,15 +47,15 @@
 #include <Eigen/Core>
 #include <span>
 
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
-#include "models/spatial.hpp"
-#include "models/types.hpp"
-#include "reactive/activation.hpp"
-#include "reactive/generalized_inverse.hpp"
-#include "reactive/measures.hpp"
-#include "reactive/tasks.hpp"
-#include "reactive/virtual_forces.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/spatial.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/reactive/activation.hpp"
+#include "nullspace/reactive/generalized_inverse.hpp"
+#include "nullspace/reactive/measures.hpp"
+#include "nullspace/reactive/tasks.hpp"
+#include "nullspace/reactive/virtual_forces.hpp"
 
 namespace nullspace::reactive {
 

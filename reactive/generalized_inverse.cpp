@@ -1,4 +1,4 @@
-#include "reactive/generalized_inverse.hpp"
+#include "nullspace/reactive/generalized_inverse.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -20,7 +20,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
-#include "reactive/svd.hpp"
+#include "nullspace/reactive/svd.hpp"
 
 namespace nullspace::reactive {
 

@@ -1,11 +1,11 @@
-#include "reactive/kinematic_controller.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 
 namespace nullspace::reactive {
 

@@ -25,14 +25,14 @@
 #include <optional>
 #include <span>
 
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
-#include "models/types.hpp"
-#include "reactive/measures.hpp"
-#include "reactive/task_solver.hpp"
-#include "reactive/tasks.hpp"
-#include "reactive/velocity_limits.hpp"
-#include "reactive/velocity_strategy.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/reactive/measures.hpp"
+#include "nullspace/reactive/task_solver.hpp"
+#include "nullspace/reactive/tasks.hpp"
+#include "nullspace/reactive/velocity_limits.hpp"
+#include "nullspace/reactive/velocity_strategy.hpp"
 
 namespace nullspace::reactive {
 

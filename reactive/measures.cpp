@@ -1,10 +1,10 @@
-#include "reactive/measures.hpp"
+#include "nullspace/reactive/measures.hpp"
 
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
 
-#include "models/dynamics.hpp"
+#include "nullspace/models/dynamics.hpp"
 
 namespace nullspace::reactive {
 namespace {

@@ -19,10 +19,10 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
-#include "models/spatial.hpp"
-#include "reactive/svd.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/spatial.hpp"
+#include "nullspace/reactive/svd.hpp"
 
 namespace nullspace::reactive {
 

@@ -1,4 +1,4 @@
-#include "reactive/svd.hpp"
+#include "nullspace/reactive/svd.hpp"
 
 #include <algorithm>
 #include <cassert>

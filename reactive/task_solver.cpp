@@ -1,4 +1,4 @@
-#include "reactive/task_solver.hpp"
+#include "nullspace/reactive/task_solver.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -26,8 +26,8 @@
 
 #include <Eigen/Core>
 
-#include "reactive/generalized_inverse.hpp"
-#include "reactive/task_stack.hpp"
+#include "nullspace/reactive/generalized_inverse.hpp"
+#include "nullspace/reactive/task_stack.hpp"
 
 namespace nullspace::reactive {
 

@@ -1,4 +1,4 @@
-#include "reactive/task_stack.hpp"
+#include "nullspace/reactive/task_stack.hpp"
 
 namespace nullspace::reactive {
 

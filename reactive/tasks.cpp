@@ -1,4 +1,4 @@
-#include "reactive/tasks.hpp"
+#include "nullspace/reactive/tasks.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 
 namespace nullspace::reactive {
 

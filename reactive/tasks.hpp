@@ -8,12 +8,12 @@
 #include <span>
 #include <vector>
 
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
-#include "models/spatial.hpp"
-#include "models/types.hpp"
-#include "reactive/activation.hpp"
-#include "reactive/task_stack.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/spatial.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/reactive/activation.hpp"
+#include "nullspace/reactive/task_stack.hpp"
 
 namespace nullspace::reactive {
 

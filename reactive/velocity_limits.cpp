@@ -1,4 +1,4 @@
-#include "reactive/velocity_limits.hpp"
+#include "nullspace/reactive/velocity_limits.hpp"
 
 #include <algorithm>
 #include <cmath>

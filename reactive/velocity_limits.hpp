@@ -15,9 +15,9 @@
 #include <Eigen/Core>
 #include <span>
 
-#include "models/robot_model.hpp"
-#include "models/types.hpp"
-#include "reactive/tasks.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/reactive/tasks.hpp"
 
 namespace nullspace::reactive {
 

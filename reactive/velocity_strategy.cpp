@@ -1,4 +1,4 @@
-#include "reactive/velocity_strategy.hpp"
+#include "nullspace/reactive/velocity_strategy.hpp"
 
 namespace nullspace::reactive {
 

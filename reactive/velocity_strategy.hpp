@@ -15,10 +15,10 @@
 
 #include <Eigen/Core>
 
-#include "reactive/activation.hpp"
-#include "reactive/task_solver.hpp"
-#include "reactive/task_stack.hpp"
-#include "reactive/tasks.hpp"
+#include "nullspace/reactive/activation.hpp"
+#include "nullspace/reactive/task_solver.hpp"
+#include "nullspace/reactive/task_stack.hpp"
+#include "nullspace/reactive/tasks.hpp"
 
 namespace nullspace::reactive {
 

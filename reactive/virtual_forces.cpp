@@ -1,4 +1,4 @@
-#include "reactive/virtual_forces.hpp"
+#include "nullspace/reactive/virtual_forces.hpp"
 
 #include <algorithm>
 #include <cmath>

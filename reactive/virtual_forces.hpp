@@ -21,8 +21,8 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "reactive/activation.hpp"
-#include "reactive/tasks.hpp"
+#include "nullspace/reactive/activation.hpp"
+#include "nullspace/reactive/tasks.hpp"
 
 namespace nullspace::reactive {
 

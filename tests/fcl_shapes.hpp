@@ -9,10 +9,10 @@
 
 #include <memory>
 
-#include "models/robot_model.hpp"
-#include "models/spatial.hpp"
-#include "world/obstacle.hpp"
-#include "world/shape_distance.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/spatial.hpp"
+#include "nullspace/world/obstacle.hpp"
+#include "nullspace/world/shape_distance.hpp"
 
 namespace nullspace::test {
 

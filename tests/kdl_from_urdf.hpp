@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "models/robot_model.hpp"
+#include "nullspace/models/robot_model.hpp"
 
 namespace nullspace::test::kdl {
 

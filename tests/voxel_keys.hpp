@@ -8,7 +8,7 @@
 #include <set>
 #include <tuple>
 
-#include "world/voxel_grid.hpp"
+#include "nullspace/world/voxel_grid.hpp"
 
 namespace nullspace::test {
 

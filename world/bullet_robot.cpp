@@ -1,4 +1,4 @@
-#include "world/bullet_robot.hpp"
+#include "nullspace/world/bullet_robot.hpp"
 
 #include <Eigen/Eigenvalues>
 

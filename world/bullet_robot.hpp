@@ -19,7 +19,7 @@
 #include <memory>
 #include <vector>
 
-#include "models/robot_model.hpp"
+#include "nullspace/models/robot_model.hpp"
 
 namespace nullspace::detail {
 

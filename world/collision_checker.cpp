@@ -1,11 +1,11 @@
-#include "world/collision_checker.hpp"
+#include "nullspace/world/collision_checker.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 
 namespace nullspace {
 namespace {

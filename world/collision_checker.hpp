@@ -22,10 +22,10 @@
 #include <utility>
 #include <vector>
 
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
-#include "models/types.hpp"
-#include "world/collision_space.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/world/collision_space.hpp"
 
 namespace nullspace {
 

@@ -1,4 +1,4 @@
-#include "world/collision_space.hpp"
+#include "nullspace/world/collision_space.hpp"
 
 #include <fmt/format.h>
 #include <octomap/OcTree.h>
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "models/error.hpp"
+#include "nullspace/models/error.hpp"
 
 namespace nullspace {
 namespace {

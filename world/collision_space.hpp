@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "world/distance_field.hpp"
-#include "world/scene.hpp"
-#include "world/shape_distance.hpp"
-#include "world/voxel_grid.hpp"
+#include "nullspace/world/distance_field.hpp"
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/shape_distance.hpp"
+#include "nullspace/world/voxel_grid.hpp"
 
 namespace octomap {
 class OcTree;

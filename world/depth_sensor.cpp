@@ -1,4 +1,4 @@
-#include "world/depth_sensor.hpp"
+#include "nullspace/world/depth_sensor.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -16,9 +16,9 @@
 #include <memory>
 #include <vector>
 
-#include "world/distance_field.hpp"
-#include "world/sensing.hpp"
-#include "world/voxel_grid.hpp"
+#include "nullspace/world/distance_field.hpp"
+#include "nullspace/world/sensing.hpp"
+#include "nullspace/world/voxel_grid.hpp"
 
 namespace nullspace::detail {
 

@@ -1,4 +1,4 @@
-#include "world/distance_field.hpp"
+#include "nullspace/world/distance_field.hpp"
 
 #include <dynamicEDT3D/dynamicEDT3D.h>
 

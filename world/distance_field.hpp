@@ -18,7 +18,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "world/voxel_grid.hpp"
+#include "nullspace/world/voxel_grid.hpp"
 
 namespace nullspace {
 

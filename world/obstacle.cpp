@@ -1,4 +1,4 @@
-#include "world/obstacle.hpp"
+#include "nullspace/world/obstacle.hpp"
 
 namespace nullspace {
 

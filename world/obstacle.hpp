@@ -8,8 +8,8 @@
 #include <string_view>
 #include <vector>
 
-#include "models/spatial.hpp"
-#include "world/yaml_reader.hpp"
+#include "nullspace/models/spatial.hpp"
+#include "nullspace/world/yaml_reader.hpp"
 
 namespace octomap {
 class OcTree;

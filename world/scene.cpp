@@ -1,4 +1,4 @@
-#include "world/scene.hpp"
+#include "nullspace/world/scene.hpp"
 
 #include <fmt/format.h>
 #include <octomap/OcTree.h>
@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "models/error.hpp"
-#include "models/kinematics.hpp"
-#include "world/voxel_files.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/world/voxel_files.hpp"
 
 namespace nullspace {
 namespace {

@@ -12,11 +12,11 @@
 #include <utility>
 #include <vector>
 
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
-#include "models/spatial.hpp"
-#include "world/obstacle.hpp"
-#include "world/yaml_reader.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/spatial.hpp"
+#include "nullspace/world/obstacle.hpp"
+#include "nullspace/world/yaml_reader.hpp"
 
 namespace nullspace {
 

@@ -1,6 +1,6 @@
-#include "world/scene_states.hpp"
+#include "nullspace/world/scene_states.hpp"
 
-#include "models/error.hpp"
+#include "nullspace/models/error.hpp"
 
 namespace nullspace {
 

@@ -4,8 +4,8 @@
 
 #include <optional>
 
-#include "world/collision_checker.hpp"
-#include "world/scene.hpp"
+#include "nullspace/world/collision_checker.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 

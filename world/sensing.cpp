@@ -1,12 +1,12 @@
-#include "world/sensing.hpp"
+#include "nullspace/world/sensing.hpp"
 
 #include <fmt/format.h>
 
 #include <cmath>
 
-#include "world/scene.hpp"
-#include "world/voxel_grid.hpp"
-#include "world/yaml_reader.hpp"
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/voxel_grid.hpp"
+#include "nullspace/world/yaml_reader.hpp"
 
 namespace nullspace {
 

@@ -10,7 +10,7 @@
 #include <Eigen/Core>
 #include <string_view>
 
-#include "models/spatial.hpp"
+#include "nullspace/models/spatial.hpp"
 
 namespace nullspace {
 

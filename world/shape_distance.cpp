@@ -1,4 +1,4 @@
-#include "world/shape_distance.hpp"
+#include "nullspace/world/shape_distance.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>

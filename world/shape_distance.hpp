@@ -13,7 +13,7 @@
 
 #include <Eigen/Core>
 
-#include "models/spatial.hpp"
+#include "nullspace/models/spatial.hpp"
 
 namespace nullspace {
 

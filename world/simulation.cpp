@@ -1,4 +1,4 @@
-#include "world/simulation.hpp"
+#include "nullspace/world/simulation.hpp"
 
 #include <BulletCollision/NarrowPhaseCollision/btGjkEpaPenetrationDepthSolver.h>
 #include <BulletCollision/NarrowPhaseCollision/btGjkPairDetector.h>
@@ -11,9 +11,9 @@
 #include <octomap/OcTree.h>
 #include <random>
 
-#include "models/dynamics.hpp"
-#include "world/bullet_robot.hpp"
-#include "world/depth_sensor.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/world/bullet_robot.hpp"
+#include "nullspace/world/depth_sensor.hpp"
 
 namespace nullspace {
 

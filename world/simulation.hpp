@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "models/robot_model.hpp"
-#include "models/types.hpp"
-#include "world/obstacle.hpp"
-#include "world/sensing.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/world/obstacle.hpp"
+#include "nullspace/world/sensing.hpp"
 
 namespace octomap {
 class OcTree;

@@ -1,4 +1,4 @@
-#include "world/voxel_files.hpp"
+#include "nullspace/world/voxel_files.hpp"
 
 #include <fmt/format.h>
 #include <octomap/ColorOcTree.h>
@@ -11,7 +11,7 @@
 #include <iostream>
 #include <sstream>
 
-#include "models/error.hpp"
+#include "nullspace/models/error.hpp"
 
 namespace nullspace {
 namespace {

@@ -1,4 +1,4 @@
-#include "world/voxel_grid.hpp"
+#include "nullspace/world/voxel_grid.hpp"
 
 #include <octomap/OcTree.h>
 

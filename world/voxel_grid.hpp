@@ -8,7 +8,7 @@
 #include <memory>
 #include <vector>
 
-#include "world/shape_distance.hpp"
+#include "nullspace/world/shape_distance.hpp"
 
 namespace octomap {
 class OcTree;

@@ -1,4 +1,4 @@
-#include "world/yaml_reader.hpp"
+#include "nullspace/world/yaml_reader.hpp"
 
 #include <fmt/format.h>
 
@@ -7,7 +7,7 @@
 #include <set>
 #include <sstream>
 
-#include "models/error.hpp"
+#include "nullspace/models/error.hpp"
 
 namespace nullspace {
 

@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "models/spatial.hpp"
+#include "nullspace/models/spatial.hpp"
 
 namespace nullspace {
 

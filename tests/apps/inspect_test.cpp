@@ -4,8 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "run_command.hpp"
 #include "test_util.hpp"
 

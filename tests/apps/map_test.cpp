@@ -14,8 +14,8 @@
 #include "test_util.hpp"
 #include "voxel_keys.hpp"
 #include "voxel_scenes.hpp"
-#include "world/collision_space.hpp"
-#include "world/scene.hpp"
+#include "nullspace/world/collision_space.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "run_command.hpp"
 #include "test_util.hpp"
 

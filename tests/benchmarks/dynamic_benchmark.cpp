@@ -12,7 +12,7 @@
 #include <map>
 #include <string>
 
-#include "reactive/dynamic_controller.hpp"
+#include "nullspace/reactive/dynamic_controller.hpp"
 #include "tick_timing.hpp"
 
 namespace nullspace {

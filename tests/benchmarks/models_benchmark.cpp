@@ -19,8 +19,8 @@
 #include <vector>
 
 #include "kdl_from_urdf.hpp"
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {

@@ -22,10 +22,10 @@
 #include <vector>
 
 #include "../planning/fcl_checker.hpp"
-#include "planning/collision_space_checker.hpp"
-#include "planning/planner.hpp"
-#include "world/collision_space.hpp"
-#include "world/scene.hpp"
+#include "nullspace/planning/collision_space_checker.hpp"
+#include "nullspace/planning/planner.hpp"
+#include "nullspace/world/collision_space.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

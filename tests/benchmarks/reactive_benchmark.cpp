@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "reactive/kinematic_controller.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
 #include "test_util.hpp"
 #include "tick_timing.hpp"
 

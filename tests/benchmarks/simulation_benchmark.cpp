@@ -6,8 +6,8 @@
 #include <chrono>
 #include <random>
 
-#include "models/dynamics.hpp"
-#include "world/simulation.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/world/simulation.hpp"
 
 namespace nullspace {
 namespace {

@@ -14,10 +14,10 @@
 #include <random>
 #include <vector>
 
-#include "models/kinematics.hpp"
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
-#include "reactive/kinematic_controller.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
 #include "test_util.hpp"
 
 namespace nullspace::bench {

@@ -21,10 +21,10 @@
 #include <random>
 
 #include "fcl_shapes.hpp"
-#include "models/kinematics.hpp"
-#include "world/collision_checker.hpp"
-#include "world/collision_space.hpp"
-#include "world/scene.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/world/collision_checker.hpp"
+#include "nullspace/world/collision_space.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

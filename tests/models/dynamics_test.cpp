@@ -4,8 +4,8 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {

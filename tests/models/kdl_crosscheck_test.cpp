@@ -20,8 +20,8 @@
 #include <kdl/treeidsolver_recursive_newton_euler.hpp>
 
 #include "kdl_from_urdf.hpp"
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {

@@ -4,7 +4,7 @@
 
 #include <Eigen/Geometry>
 
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {

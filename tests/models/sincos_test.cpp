@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "models/sincos.hpp"
+#include "nullspace/models/sincos.hpp"
 
 namespace nullspace {
 namespace {

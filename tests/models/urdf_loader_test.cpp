@@ -3,9 +3,9 @@
 
 #include <fstream>
 
-#include "models/error.hpp"
-#include "models/kinematics.hpp"
-#include "models/robot_model.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/robot_model.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {

@@ -17,11 +17,11 @@
 #include <vector>
 
 #include "fcl_shapes.hpp"
-#include "models/kinematics.hpp"
-#include "models/robot_data.hpp"
-#include "models/robot_model.hpp"
-#include "planning/state_checker.hpp"
-#include "world/obstacle.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/robot_data.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/planning/state_checker.hpp"
+#include "nullspace/world/obstacle.hpp"
 
 namespace nullspace::test {
 

@@ -7,11 +7,11 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "planning/planner.hpp"
+#include "nullspace/planning/planner.hpp"
 #include "planning_test_util.hpp"
 #include "sphere_checker.hpp"
 #include "test_util.hpp"
-#include "world/scene.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

@@ -1,12 +1,12 @@
 // MotionBound bounds how far collision geometry moves; wrapping joints take the short way.
-#include "planning/motion_bound.hpp"
+#include "nullspace/planning/motion_bound.hpp"
 
 #include <gtest/gtest.h>
 
 #include <numbers>
 #include <random>
 
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {

@@ -1,7 +1,7 @@
 // The certificate never accepts a motion that touches an obstacle: random motions among the
 // obstacles of a MotionBenchMaker shelf, each compared with a dense sampling by the same
 // checker, whose clearances must also respect the certificate's lower bound.
-#include "planning/motion_certifier.hpp"
+#include "nullspace/planning/motion_certifier.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 
 #include "sphere_checker.hpp"
 #include "test_util.hpp"
-#include "world/scene.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

@@ -2,19 +2,19 @@
 // infeasible scene, invalid starts and goals, a Cartesian goal for a 7-DOF arm, every planner,
 // and reproducibility. Every returned path is re-checked densely by FCL (independent of the
 // checker the planner used) and its timing against the limits.
-#include "planning/planner.hpp"
+#include "nullspace/planning/planner.hpp"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
 
-#include "models/kinematics.hpp"
-#include "planning/ik.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/planning/ik.hpp"
 #include "planning_test_util.hpp"
 #include "sphere_checker.hpp"
 #include "test_util.hpp"
-#include "world/scene.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

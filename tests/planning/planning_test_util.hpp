@@ -8,8 +8,8 @@
 #include <string>
 
 #include "fcl_checker.hpp"
-#include "models/types.hpp"
-#include "planning/time_parameterization.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/planning/time_parameterization.hpp"
 
 namespace nullspace::test {
 

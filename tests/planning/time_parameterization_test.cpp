@@ -1,6 +1,6 @@
 // Blended paths are continuous and tangent-continuous; their timing respects the limits,
 // starts and ends at rest, and is as fast as bang-bang on a straight line.
-#include "planning/time_parameterization.hpp"
+#include "nullspace/planning/time_parameterization.hpp"
 
 #include <gtest/gtest.h>
 

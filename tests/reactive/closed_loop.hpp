@@ -10,9 +10,9 @@
 #include <functional>
 #include <vector>
 
-#include "models/kinematics.hpp"
-#include "models/types.hpp"
-#include "reactive/kinematic_controller.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
 
 namespace nullspace::test {
 

@@ -22,12 +22,12 @@
 #include <string>
 #include <tuple>
 
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
-#include "reactive/generalized_inverse.hpp"
-#include "reactive/task_solver.hpp"
-#include "reactive/tasks.hpp"
-#include "reactive/velocity_strategy.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/generalized_inverse.hpp"
+#include "nullspace/reactive/task_solver.hpp"
+#include "nullspace/reactive/tasks.hpp"
+#include "nullspace/reactive/velocity_strategy.hpp"
 #include "reactive_test_util.hpp"
 
 namespace nullspace::reactive {

@@ -12,11 +12,11 @@
 #include <functional>
 #include <vector>
 
-#include "models/kinematics.hpp"
-#include "models/spatial.hpp"
-#include "models/types.hpp"
-#include "reactive/dynamic_controller.hpp"
-#include "world/simulation.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/spatial.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/reactive/dynamic_controller.hpp"
+#include "nullspace/world/simulation.hpp"
 
 namespace nullspace::test {
 

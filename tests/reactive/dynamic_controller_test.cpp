@@ -13,13 +13,13 @@
 #include <limits>
 #include <random>
 
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
-#include "reactive/dynamic_controller.hpp"
-#include "reactive/virtual_forces.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/dynamic_controller.hpp"
+#include "nullspace/reactive/virtual_forces.hpp"
 #include "allocation_counter.hpp"
 #include "reactive_test_util.hpp"
-#include "world/simulation.hpp"
+#include "nullspace/world/simulation.hpp"
 
 namespace nullspace::reactive {
 namespace {

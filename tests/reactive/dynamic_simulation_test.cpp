@@ -15,10 +15,10 @@
 #include <cstdio>
 
 #include "dynamic_closed_loop.hpp"
-#include "models/kinematics.hpp"
-#include "reactive/dynamic_controller.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/dynamic_controller.hpp"
 #include "reactive_test_util.hpp"
-#include "world/simulation.hpp"
+#include "nullspace/world/simulation.hpp"
 
 namespace nullspace::reactive {
 namespace {

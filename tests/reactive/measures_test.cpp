@@ -8,9 +8,9 @@
 #include <cmath>
 #include <random>
 
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
-#include "reactive/measures.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/measures.hpp"
 #include "reactive_test_util.hpp"
 
 namespace nullspace::reactive {

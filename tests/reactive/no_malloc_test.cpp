@@ -12,11 +12,11 @@
 #include <random>
 #include <string>
 
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
-#include "reactive/generalized_inverse.hpp"
-#include "reactive/kinematic_controller.hpp"
-#include "reactive/measures.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/generalized_inverse.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
+#include "nullspace/reactive/measures.hpp"
 #include "allocation_counter.hpp"
 #include "reactive_test_util.hpp"
 

@@ -11,7 +11,7 @@
 #include <cstdio>
 
 #include "closed_loop.hpp"
-#include "reactive/kinematic_controller.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
 #include "reactive_test_util.hpp"
 
 namespace nullspace::reactive {

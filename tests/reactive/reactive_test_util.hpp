@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "models/kinematics.hpp"
-#include "models/robot_model.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/robot_model.hpp"
 #include "test_util.hpp"
 
 namespace nullspace::test {

@@ -5,7 +5,7 @@
 #include <Eigen/SVD>
 #include <random>
 
-#include "reactive/svd.hpp"
+#include "nullspace/reactive/svd.hpp"
 #include "reactive_test_util.hpp"
 
 namespace nullspace::reactive {

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <random>
 
-#include "models/kinematics.hpp"
-#include "reactive/activation.hpp"
-#include "reactive/task_stack.hpp"
-#include "reactive/tasks.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/activation.hpp"
+#include "nullspace/reactive/task_stack.hpp"
+#include "nullspace/reactive/tasks.hpp"
 #include "reactive_test_util.hpp"
 
 namespace nullspace::reactive {

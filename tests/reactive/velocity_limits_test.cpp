@@ -3,13 +3,13 @@
 // them with the largest task scale that fits, deceleration removes a_max·dt per tick, and the
 // protective stop's look-ahead counts the robot's approach over a period and half a stop but a
 // moving obstacle's over one period only. Every expectation is worked out from the definitions.
-#include "reactive/velocity_limits.hpp"
+#include "nullspace/reactive/velocity_limits.hpp"
 
 #include <gtest/gtest.h>
 
 #include <random>
 
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "reactive_test_util.hpp"
 
 namespace nullspace::reactive {

@@ -1,7 +1,7 @@
 // Robot–world proximity and state validity: every answer of the checker (with its pruning,
 // caches and early exits) against a plain loop over every robot shape and obstacle; octomap
 // mode never calls a colliding state free; no allocation on the hot path.
-#include "world/collision_checker.hpp"
+#include "nullspace/world/collision_checker.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,10 +10,10 @@
 #include <fstream>
 #include <random>
 
-#include "models/kinematics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "allocation_counter.hpp"
 #include "test_util.hpp"
-#include "world/scene.hpp"
+#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

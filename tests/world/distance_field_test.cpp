@@ -1,7 +1,7 @@
 // The distance field: exact centre distances (DynamicEDT3D against brute force), and bounds
 // that are never optimistic against the analytic distance of the primitive that was
 // rasterized, and stay within the documented gap.
-#include "world/distance_field.hpp"
+#include "nullspace/world/distance_field.hpp"
 
 #include <gtest/gtest.h>
 

@@ -8,12 +8,12 @@
 #include <filesystem>
 #include <map>
 
-#include "models/error.hpp"
+#include "nullspace/models/error.hpp"
 #include "test_util.hpp"
-#include "world/collision_checker.hpp"
-#include "world/collision_space.hpp"
-#include "world/scene.hpp"
-#include "world/scene_states.hpp"
+#include "nullspace/world/collision_checker.hpp"
+#include "nullspace/world/collision_space.hpp"
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/scene_states.hpp"
 
 namespace nullspace {
 namespace {

@@ -1,6 +1,6 @@
 // Scene loading: every core key has the meaning SCENE_FORMAT.md gives it, defaults are the
 // documented ones, and files are found relative to the scene.
-#include "world/scene.hpp"
+#include "nullspace/world/scene.hpp"
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "models/error.hpp"
-#include "models/kinematics.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "temp_dir.hpp"
 #include "test_util.hpp"
 

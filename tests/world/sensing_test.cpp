@@ -2,7 +2,7 @@
 // is outside the field of view, hidden behind another obstacle, beyond its range, or the
 // robot itself), forgets where a moving obstacle was, and the pairs it gives are within the
 // documented voxel bound of the exact ones. The `sensing:` section is validated strictly.
-#include "world/sensing.hpp"
+#include "nullspace/world/sensing.hpp"
 
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
@@ -11,11 +11,11 @@
 #include <cstring>
 #include <random>
 
-#include "models/error.hpp"
+#include "nullspace/models/error.hpp"
 #include "allocation_counter.hpp"
 #include "test_util.hpp"
-#include "world/scene.hpp"
-#include "world/simulation.hpp"
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/simulation.hpp"
 
 namespace nullspace {
 namespace {

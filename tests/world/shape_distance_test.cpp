@@ -2,7 +2,7 @@
 // dense surface samples, pair distances by their witness points (an upper bound that is
 // attained) and by sampling the surface of A (no point of A is closer to B), penetration by
 // translating along the reported normal.
-#include "world/shape_distance.hpp"
+#include "nullspace/world/shape_distance.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,13 +1,13 @@
 // The simulation agrees with models/, sees contacts on the step they happen, moves obstacles
 // exactly, senses true distances, and is deterministic.
-#include "world/simulation.hpp"
+#include "nullspace/world/simulation.hpp"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
 
-#include "models/dynamics.hpp"
-#include "models/kinematics.hpp"
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {

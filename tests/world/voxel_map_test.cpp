@@ -15,9 +15,9 @@
 #include "test_util.hpp"
 #include "voxel_keys.hpp"
 #include "voxel_scenes.hpp"
-#include "world/collision_space.hpp"
-#include "world/scene.hpp"
-#include "world/voxel_grid.hpp"
+#include "nullspace/world/collision_space.hpp"
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/voxel_grid.hpp"
 
 namespace nullspace {
 namespace {

@@ -1,11 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-set(NULLSPACE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "the shared/ folder beside the repository")
 add_library(nullspace_test_support INTERFACE)
 target_compile_definitions(nullspace_test_support INTERFACE
   NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  NULLSPACE_SHARED_DIR="${NULLSPACE_SHARED_DIR}"
   NULLSPACE_BINARY="$<TARGET_FILE:nullspace>")
 target_include_directories(nullspace_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(nullspace_test_support INTERFACE GTest::gtest GTest::gtest_main nullspace_warnings)

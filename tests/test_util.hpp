@@ -2,10 +2,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "nullspace/models/robot_model.hpp"
@@ -23,7 +26,48 @@ inline constexpr bool kSanitized = false;
 
 
 inline std::string source_path(const std::string& rel) { return std::string(NULLSPACE_SOURCE_DIR) + "/" + rel; }
-inline std::string shared_path(const std::string& rel) { return std::string(NULLSPACE_SHARED_DIR) + "/" + rel; }
+/// The data folders of the repository: the MotionBenchMaker problems with their robot
+/// (benchmarks/mbm-panda/) and the real-world URDFs (robots/real/).
+inline std::string mbm_path(const std::string& rel) { return source_path("benchmarks/mbm-panda/" + rel); }
+inline std::string real_robot_path(const std::string& rel) { return source_path("robots/real/" + rel); }
+
+/// The files of `dir` with extension `ext` (".yaml"), sorted; empty when the folder is missing
+/// or unreadable. It never throws: lists of test parameters are built while a test binary
+/// registers its tests, which gtest_discover_tests runs at build time, so an exception there
+/// would break the build instead of failing a test. The test that needs the files checks the
+/// count and reports missing_data(dir).
+inline std::vector<std::string> files_in(const std::string& dir, const std::string& ext) {
+  std::vector<std::string> out;
+  try {
+    std::error_code ec;
+    for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+      if (it->path().extension() == ext) out.push_back(it->path().string());
+    }
+  } catch (...) {
+    out.clear();
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+/// The 300 MotionBenchMaker problem files, family by family in the given order, each family
+/// sorted; empty families when the data folder is missing (see files_in).
+inline std::vector<std::string> mbm_problems(const std::vector<std::string>& families = {"bookshelf_small", "box",
+                                                                                         "table_pick"}) {
+  std::vector<std::string> out;
+  for (const auto& f : families) {
+    const auto files = files_in(mbm_path(f), ".yaml");
+    out.insert(out.end(), files.begin(), files.end());
+  }
+  return out;
+}
+
+/// The failure message of a test whose data folder is missing or incomplete.
+inline std::string missing_data(const std::string& dir) {
+  std::error_code ec;
+  return "test data " + dir + (std::filesystem::is_directory(dir, ec) ? " is incomplete" : " is missing") +
+         " (the repository's benchmarks/ and robots/ folders must be checked out with the sources)";
+}
 
 /// The robots every model test runs on: the shipped ones and the real-world URDFs.
 inline std::vector<std::string> shipped_robots() {
@@ -31,8 +75,7 @@ inline std::vector<std::string> shipped_robots() {
           source_path("models/urdf/panda.urdf"), source_path("models/urdf/dual_arm.urdf")};
 }
 inline std::vector<std::string> real_robots() {
-  return {shared_path("robots-real/iiwa14.urdf"), shared_path("robots-real/panda_arm.urdf"),
-          shared_path("benchmarks/mbm-panda/panda_spherized.urdf")};
+  return {real_robot_path("iiwa14.urdf"), real_robot_path("panda_arm.urdf"), mbm_path("panda_spherized.urdf")};
 }
 inline std::vector<std::string> all_robots() {
   auto all = shipped_robots();

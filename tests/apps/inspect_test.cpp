@@ -75,7 +75,7 @@ TEST(InspectCommand, PlanarRobotWithAxes) {
 }
 
 TEST(InspectCommand, RealRobotLoadsWithWarnings) {
-  const auto r = test::run_nullspace("inspect '" + test::shared_path("robots-real/panda_arm.urdf") + "'");
+  const auto r = test::run_nullspace("inspect '" + test::real_robot_path("panda_arm.urdf") + "'");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.err.find("warning: "), std::string::npos);
   EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;

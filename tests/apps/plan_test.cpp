@@ -18,7 +18,7 @@ namespace nullspace {
 namespace {
 
 std::string mbm(const std::string& rel) {
-  return test::shared_path("benchmarks/mbm-panda/" + rel);
+  return test::mbm_path(rel);
 }
 
 std::string temp_path(const std::string& name) {

@@ -4,9 +4,7 @@ find_package(benchmark REQUIRED)
 find_package(orocos_kdl REQUIRED)  # Debian's config: variables only, no imported target
 
 add_executable(models_benchmark models_benchmark.cpp)
-target_compile_definitions(models_benchmark PRIVATE
-  NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  NULLSPACE_SHARED_DIR="${NULLSPACE_SHARED_DIR}")
+target_compile_definitions(models_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(models_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_include_directories(models_benchmark SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(models_benchmark PRIVATE
@@ -17,22 +15,18 @@ target_compile_definitions(simulation_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${
 target_link_libraries(simulation_benchmark PRIVATE nullspace::world benchmark::benchmark nullspace_warnings)
 
 add_executable(dynamic_benchmark dynamic_benchmark.cpp)
-target_compile_definitions(dynamic_benchmark PRIVATE
-  NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  NULLSPACE_SHARED_DIR="${NULLSPACE_SHARED_DIR}")
+target_compile_definitions(dynamic_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(dynamic_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(dynamic_benchmark PRIVATE nullspace::reactive benchmark::benchmark nullspace_warnings)
 
 find_package(fcl REQUIRED)
 add_executable(world_benchmark world_benchmark.cpp)
-target_compile_definitions(world_benchmark PRIVATE NULLSPACE_SHARED_DIR="${NULLSPACE_SHARED_DIR}")
+target_compile_definitions(world_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(world_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(world_benchmark PRIVATE nullspace::world fcl benchmark::benchmark nullspace_warnings)
 
 add_executable(reactive_benchmark reactive_benchmark.cpp)
-target_compile_definitions(reactive_benchmark PRIVATE
-  NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  NULLSPACE_SHARED_DIR="${NULLSPACE_SHARED_DIR}")
+target_compile_definitions(reactive_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(reactive_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_include_directories(reactive_benchmark SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(reactive_benchmark PRIVATE
@@ -42,9 +36,7 @@ target_link_libraries(reactive_benchmark PRIVATE
 # same run (see docs/benchmarks.md, "Planning").
 find_package(fcl REQUIRED)
 add_executable(planning_benchmark planning_benchmark.cpp)
-target_compile_definitions(planning_benchmark PRIVATE
-  NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  NULLSPACE_SHARED_DIR="${NULLSPACE_SHARED_DIR}")
+target_compile_definitions(planning_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(planning_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(planning_benchmark PRIVATE nullspace::planning nullspace::world fcl benchmark::benchmark
                                                  nullspace_warnings)

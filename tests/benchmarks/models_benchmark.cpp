@@ -204,7 +204,7 @@ int main(int argc, char** argv) {
   std::vector<std::unique_ptr<Robot>> robots;
   robots.push_back(std::make_unique<Robot>("panda", test::source_path("models/urdf/panda.urdf")));
   robots.push_back(std::make_unique<Robot>("lwr4", test::source_path("models/urdf/lwr4.urdf")));
-  robots.push_back(std::make_unique<Robot>("panda_arm", test::shared_path("robots-real/panda_arm.urdf")));
+  robots.push_back(std::make_unique<Robot>("panda_arm", test::real_robot_path("panda_arm.urdf")));
   // Ours and KDL side by side, quantity by quantity.
   for (const auto& r : robots) {
     for (const std::string& quantity : kQuantities) {

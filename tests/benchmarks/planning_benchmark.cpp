@@ -1,4 +1,4 @@
-// Planning on the 300 MotionBenchMaker problems (../shared/benchmarks/mbm-panda/) and on the
+// Planning on the 300 MotionBenchMaker problems (benchmarks/mbm-panda/) and on the
 // shipped scenes (world/scenes/): per planner and collision backend, the success rate and the
 // solve, simplification, timing and total times (median, p95; wall clock and thread CPU), with
 // the same OMPL planner on FCL (the same robot spheres against the same primitives, the same
@@ -18,12 +18,14 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "../planning/fcl_checker.hpp"
 #include "nullspace/planning/collision_space_checker.hpp"
 #include "nullspace/planning/planner.hpp"
+#include "test_util.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
 
@@ -86,12 +88,8 @@ void load_problems(const Settings& settings) {
     g_problems.push_back(std::move(p));
   };
   for (const char* family : {"table_pick", "box", "bookshelf_small"}) {
-    std::vector<std::string> files;
-    for (const auto& e : std::filesystem::directory_iterator(std::string(NULLSPACE_SHARED_DIR) +
-                                                             "/benchmarks/mbm-panda/" + family)) {
-      if (e.path().extension() == ".yaml") files.push_back(e.path().string());
-    }
-    std::sort(files.begin(), files.end());
+    const std::vector<std::string> files = test::files_in(test::mbm_path(family), ".yaml");
+    if (files.empty()) throw std::runtime_error(test::missing_data(test::mbm_path(family)));
     for (int i = 0; i < std::min<int>(settings.per_family, static_cast<int>(files.size())); ++i)
       add(family, files[i]);
   }
@@ -250,7 +248,12 @@ int main(int argc, char** argv) {
     }
   }
   seed_ompl(1);
-  load_problems(settings);
+  try {
+    load_problems(settings);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
   for (const auto& backend : settings.backends) {
     for (const auto& planner : settings.planners) {
       benchmark::RegisterBenchmark(

@@ -16,12 +16,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <random>
+#include <stdexcept>
 
 #include "fcl_shapes.hpp"
 #include "nullspace/models/kinematics.hpp"
+#include "test_util.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
@@ -29,7 +30,6 @@
 namespace nullspace {
 namespace {
 
-namespace fs = std::filesystem;
 
 using test::fcl_geometry;
 using test::to_fcl;
@@ -104,13 +104,8 @@ struct Setup {
 Setup& setup() {
   static Setup s = [] {
     Setup out;
-    const std::string root = std::string(NULLSPACE_SHARED_DIR) + "/benchmarks/mbm-panda/";
-    std::vector<std::string> files;
-    for (const char* family : {"bookshelf_small", "box", "table_pick"}) {
-      for (const auto& e : fs::directory_iterator(root + family)) {
-        if (e.path().extension() == ".yaml") files.push_back(e.path().string());
-      }
-    }
+    std::vector<std::string> files = test::mbm_problems();
+    if (files.size() != 300) throw std::runtime_error(test::missing_data(test::mbm_path("")));
     std::sort(files.begin(), files.end());
     std::mt19937 rng(42);
     for (std::size_t i = 0; i < files.size(); ++i) {
@@ -290,7 +285,12 @@ BENCHMARK(BM_DistanceFieldBuild)
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  nullspace::setup();
+  try {
+    nullspace::setup();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

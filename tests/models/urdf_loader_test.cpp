@@ -187,7 +187,7 @@ INSTANTIATE_TEST_SUITE_P(Real, RealRobotTest, ::testing::ValuesIn(test::real_rob
                          test::robot_test_name<::testing::TestParamInfo<std::string>>);
 
 TEST(UrdfLoader, MeshOnlyLinksGetSkeletonCapsulesWithAWarning) {
-  const RobotModel m = RobotModel::from_urdf_file(test::shared_path("robots-real/panda_arm.urdf"));
+  const RobotModel m = RobotModel::from_urdf_file(test::real_robot_path("panda_arm.urdf"));
   int generated = 0;
   for (const auto& s : m.collision_shapes()) generated += s.generated;
   EXPECT_GT(generated, 0);
@@ -197,7 +197,7 @@ TEST(UrdfLoader, MeshOnlyLinksGetSkeletonCapsulesWithAWarning) {
 }
 
 TEST(UrdfLoader, SpherizedPandaKeepsEverySphere) {
-  const RobotModel m = RobotModel::from_urdf_file(test::shared_path("benchmarks/mbm-panda/panda_spherized.urdf"));
+  const RobotModel m = RobotModel::from_urdf_file(test::mbm_path("panda_spherized.urdf"));
   int spheres = 0;
   for (const auto& s : m.collision_shapes()) spheres += s.type == CollisionShape::Type::Sphere && !s.generated;
   EXPECT_EQ(spheres, 59);

@@ -1,4 +1,4 @@
-// The MotionBenchMaker problems (../shared/benchmarks/mbm-panda/, read in place): every valid
+// The MotionBenchMaker problems (benchmarks/mbm-panda/, read in place): every valid
 // problem is solved, the one invalid goal (table_pick 0041) is refused naming the link and the
 // obstacle, and every returned path passes FCL's dense re-check. The default suite runs a
 // subset (MBM_SUBSET); the whole set is the "long" test.
@@ -19,12 +19,9 @@ namespace {
 std::vector<std::string> problems() {
   std::vector<std::string> all;
   for (const char* family : {"table_pick", "box", "bookshelf_small"}) {
-    std::vector<std::string> files;
-    for (const auto& e :
-         std::filesystem::directory_iterator(test::shared_path("benchmarks/mbm-panda/") + family)) {
-      if (e.path().extension() == ".yaml") files.push_back(e.path().string());
-    }
-    std::sort(files.begin(), files.end());
+    // Never throws (the list is built while the binary registers its tests); a missing folder
+    // gives no problems and fails MotionBenchMakerData.AllProblemsPresent below.
+    const std::vector<std::string> files = test::files_in(test::mbm_path(family), ".yaml");
 #ifdef MBM_SUBSET
     // A few of each family, and the invalid one.
     for (std::size_t i = 0; i < files.size(); ++i) {
@@ -64,6 +61,12 @@ TEST_P(MotionBenchMaker, SolvedAndCollisionFreeOrRefused) {
   test::expect_within_limits(r.trajectory, planner.options().timing);
   EXPECT_LT((r.trajectory.points.back().q - scene.goal.joints).norm(), 1e-9);
 }
+
+// Without the data folder the suite below has no instances; this test says why.
+TEST(MotionBenchMakerData, AllProblemsPresent) {
+  EXPECT_EQ(test::mbm_problems().size(), 300u) << test::missing_data(test::mbm_path(""));
+}
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(MotionBenchMaker);
 
 INSTANTIATE_TEST_SUITE_P(Problems, MotionBenchMaker, ::testing::ValuesIn(problems()),
                          [](const ::testing::TestParamInfo<std::string>& param) {

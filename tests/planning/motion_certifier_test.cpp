@@ -28,7 +28,7 @@ double dense_min(test::SphereChecker& checker, const MotionBound& bound, const E
 }
 
 TEST(MotionCertifier, NeverAcceptsAMotionThroughAnObstacle) {
-  const Scene scene = load_scene(test::shared_path("benchmarks/mbm-panda/bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
+  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
   test::SphereChecker checker(scene.model, scene.world.obstacles, 0.0, &scene.robot.start);
   const MotionBound bound(scene.model);
   MotionCertifier certifier(checker, bound, 0.002);

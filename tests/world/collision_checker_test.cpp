@@ -26,9 +26,9 @@ std::vector<std::string> robots() {
           test::source_path("models/urdf/lwr4.urdf"),
           test::source_path("models/urdf/panda.urdf"),
           test::source_path("models/urdf/dual_arm.urdf"),
-          test::shared_path("robots-real/iiwa14.urdf"),
-          test::shared_path("robots-real/panda_arm.urdf"),
-          test::shared_path("benchmarks/mbm-panda/panda_spherized.urdf")};
+          test::real_robot_path("iiwa14.urdf"),
+          test::real_robot_path("panda_arm.urdf"),
+          test::mbm_path("panda_spherized.urdf")};
 }
 
 double uniform(std::mt19937& rng, double lo, double hi) {
@@ -250,7 +250,7 @@ INSTANTIATE_TEST_SUITE_P(Robots, CheckerTest, ::testing::ValuesIn(robots()),
 
 TEST(Checker, HotPathDoesNotAllocate) {
   const RobotModel model =
-      RobotModel::from_urdf_file(test::shared_path("benchmarks/mbm-panda/panda_spherized.urdf"));
+      RobotModel::from_urdf_file(test::mbm_path("panda_spherized.urdf"));
   std::mt19937 rng(3);
   SceneWorld world = random_world(rng, 12, 1.3);
   // A voxel source too, so the distance-field path runs.

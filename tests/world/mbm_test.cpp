@@ -1,11 +1,10 @@
-// The 300 MotionBenchMaker problems (../shared/benchmarks/mbm-panda/): under the default
+// The 300 MotionBenchMaker problems (benchmarks/mbm-panda/): under the default
 // check every start and goal is valid except the goal of table_pick 0041, and the measured
 // facts of the benchmark's README hold (start clearance, goal clearance distribution). The
 // octomap mode's rejections at 2 cm and 1 cm are counted and printed (label "long").
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <filesystem>
 #include <map>
 
 #include "nullspace/models/error.hpp"
@@ -18,16 +17,8 @@
 namespace nullspace {
 namespace {
 
-namespace fs = std::filesystem;
-
 std::vector<std::string> problems() {
-  std::vector<std::string> out;
-  for (const char* family : {"bookshelf_small", "box", "table_pick"}) {
-    for (const auto& e :
-         fs::directory_iterator(test::shared_path(std::string("benchmarks/mbm-panda/") + family))) {
-      if (e.path().extension() == ".yaml") out.push_back(e.path().string());
-    }
-  }
+  std::vector<std::string> out = test::mbm_problems();
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -39,7 +30,7 @@ bool is_0041(const std::string& path) {
 #ifndef NULLSPACE_MBM_LONG
 TEST(MotionBenchMaker, EveryStartAndGoalValidExceptOne) {
   const auto files = problems();
-  ASSERT_EQ(files.size(), 300u);
+  ASSERT_EQ(files.size(), 300u) << test::missing_data(test::mbm_path(""));
   std::vector<double> start_clearance, goal_clearance;
   int invalid = 0;
   for (const auto& f : files) {
@@ -95,6 +86,7 @@ struct Rejections {
 Rejections octomap_rejections(double resolution, int stride) {
   Rejections r;
   const auto files = problems();
+  EXPECT_EQ(files.size(), 300u) << test::missing_data(test::mbm_path(""));
   for (std::size_t i = 0; i < files.size(); i += stride) {
     Scene scene = load_scene(files[i]);
     scene.world.resolution = resolution;

@@ -27,7 +27,7 @@ std::string panda() {
 
 TEST(Scene, MotionBenchMakerProblemLoadsAsPublished) {
   const Scene s =
-      load_scene(test::shared_path("benchmarks/mbm-panda/table_pick/mbm-table_pick_panda-0041.yaml"));
+      load_scene(test::mbm_path("table_pick/mbm-table_pick_panda-0041.yaml"));
   EXPECT_EQ(s.name, "mbm-table_pick_panda-0041");
   EXPECT_EQ(s.model.dof(), 7);
   EXPECT_EQ(s.robot.tip, "panda_grasptarget");
@@ -59,16 +59,9 @@ TEST(Scene, MotionBenchMakerProblemLoadsAsPublished) {
 }
 
 TEST(Scene, EveryMotionBenchMakerProblemLoads) {
-  int count = 0;
-  for (const char* family : {"table_pick", "box", "bookshelf_small"}) {
-    for (const auto& entry :
-         fs::directory_iterator(test::shared_path(std::string("benchmarks/mbm-panda/") + family))) {
-      if (entry.path().extension() != ".yaml") continue;
-      EXPECT_NO_THROW(load_scene(entry.path().string())) << entry.path();
-      ++count;
-    }
-  }
-  EXPECT_EQ(count, 300);
+  const auto files = test::mbm_problems();
+  EXPECT_EQ(files.size(), 300u) << test::missing_data(test::mbm_path(""));
+  for (const auto& f : files) EXPECT_NO_THROW(load_scene(f)) << f;
 }
 
 TEST(Scene, DefaultsAreTheDocumentedOnes) {

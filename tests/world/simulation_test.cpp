@@ -16,7 +16,7 @@ namespace {
 std::vector<std::string> sim_robots() {
   return {test::source_path("models/urdf/planar4r.urdf"), test::source_path("models/urdf/lwr4.urdf"),
           test::source_path("models/urdf/panda.urdf"), test::source_path("models/urdf/dual_arm.urdf"),
-          test::shared_path("robots-real/iiwa14.urdf")};
+          test::real_robot_path("iiwa14.urdf")};
 }
 
 class SimulationDynamicsTest : public ::testing::TestWithParam<std::string> {};

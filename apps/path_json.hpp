@@ -1,4 +1,4 @@
-// PATH.json (DESIGN.md): joint_names, points (t, q, qd), planner, plan_time_s, seed,
+// PATH.json (docs/planning.md): joint_names, points (t, q, qd), planner, plan_time_s, seed,
 // min_clearance_m.
 #pragma once
 

@@ -1,5 +1,5 @@
-// nullspace plan SCENE [-o PATH.json] [--planner NAME] [--time S] [--seed N] [--objective length|clearance]
-//                [--collision exact|octomap]
+// nullspace plan SCENE [-o PATH.json] [--planner NAME] [--time S] [--seed N] [--collision exact|octomap]
+// (the objective comes from the scene's plan: section)
 #include <fmt/format.h>
 
 #include <cmath>

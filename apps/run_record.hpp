@@ -52,7 +52,7 @@ struct RunRecord {
   std::string end_reason;           // "goal reached", "protective stop", "time limit"
 };
 
-/// The metrics of DESIGN.md (every key), from the record and the robot's limits.
+/// The metrics of docs/commands.md (every key), from the record and the robot's limits.
 nlohmann::json run_metrics(const RunRecord& record, const RobotModel& model);
 
 /// time, q_i, qd_i, operational point and reference, errors, clearance, contacts, activations.

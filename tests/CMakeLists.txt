@@ -51,3 +51,9 @@ if(NOT NULLSPACE_SANITIZE)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(install_find_package PROPERTIES LABELS e2e TIMEOUT 300)
 endif()
+
+# The source tree stands alone: no file names a folder outside it, every relative link of the
+# Markdown docs resolves, the docs cite no issue numbers (tests/docs/check_docs.sh).
+add_test(NAME docs_stand_alone
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_docs.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(docs_stand_alone PROPERTIES LABELS e2e TIMEOUT 60)

@@ -1,4 +1,4 @@
-// A scene file (docs/scenes.md, ../shared/docs/SCENE_FORMAT.md): the robot with its start,
+// A scene file (docs/scenes.md, the format's reference): the robot with its start,
 // the goal, and the world of obstacles. Loading validates everything that can be checked
 // without a collision space; every failure is an InputError with one line
 // "FILE:LINE:COL: what is wrong (expected ...)".

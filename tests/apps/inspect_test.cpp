@@ -1,4 +1,4 @@
-// `nullspace inspect`: the JSON contract of DESIGN.md, checked against the library by a
+// `nullspace inspect`: the JSON contract of docs/commands.md, checked against the library by a
 // second route, and bad input.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// `nullspace run` and `nullspace compare` end to end: the metrics contract of DESIGN.md and the
+// `nullspace run` and `nullspace compare` end to end: the metrics contract of docs/commands.md and the
 // expected outcomes of the global-versus-local scenes (docs/examples.md).
 #include <gtest/gtest.h>
 

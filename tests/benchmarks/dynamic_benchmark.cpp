@@ -5,7 +5,7 @@
 // Each tick is timed on its own over a pool of random states, references and pair sets (fixed
 // seed), by the wall clock and by the thread's CPU clock (tick_timing.hpp). The counters give
 // the median and the 99th and 99.9th percentiles in microseconds, and a table at the end
-// repeats them. Budget (issue 7): median ≤ 20 µs.
+// repeats them. Budget: median ≤ 20 µs.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>

@@ -8,7 +8,7 @@
 //
 // Each tick is timed on its own over a pool of 256 random states, references and pair sets
 // (fixed seed), by the wall clock and by the thread's CPU clock (tick_timing.hpp). Counters: median, p99 and
-// p99.9 in µs of both. A table at the end repeats them. Budget (DESIGN.md): exact velocity strategy with a
+// p99.9 in µs of both. A table at the end repeats them. Budget (docs/benchmarks.md): exact velocity strategy with a
 // null-space objective, median ≤ 15 µs, p99.9 ≤ 60 µs.
 #include <benchmark/benchmark.h>
 #include <urdf_parser/urdf_parser.h>

@@ -1,4 +1,4 @@
-// Scene loading: every core key has the meaning SCENE_FORMAT.md gives it, defaults are the
+// Scene loading: every core key has the meaning docs/scenes.md gives it, defaults are the
 // documented ones, and files are found relative to the scene.
 #include "nullspace/world/scene.hpp"
 

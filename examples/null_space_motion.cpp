@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
       nullspace::forward_kinematics(model, data, q);
       nullspace::frame_jacobian(model, data, tip, J);
       inverse.compute(J);
-      qd0 = middle - q;                 // the secondary objective: joints towards mid-range
+      qd0 = 3.0 * (middle - q);         // the secondary objective: joints towards mid-range
       inverse.project_null(qd0, qd);    // q̇ = (I − J⁺J) q̇₀: no tip velocity
       q += dt * qd;
     }

@@ -9,6 +9,7 @@ add_library(nullspace_planning
   motion_certifier.cpp
   ompl_adapter.cpp
   planner.cpp
+  problem_generator.cpp
   time_parameterization.cpp
 )
 nullspace_module(planning PATTERN ompl_adapter.hpp EXCLUDE)

@@ -29,3 +29,8 @@ nullspace_add_test(planning_every_planner_long_test
 if(TARGET planning_every_planner_long_test)
   target_compile_definitions(planning_every_planner_long_test PRIVATE NULLSPACE_EVERY_PLANNER_LONG)
 endif()
+
+# The seeded problem generator (planning/problem_generator.hpp) on the planar 4R, the LWR and the Panda.
+nullspace_add_test(planning_problem_generator_test
+  SOURCES problem_generator_test.cpp
+  LIBS nullspace::planning nullspace::world)

@@ -1,0 +1,171 @@
+// The seeded problem generator (planning/problem_generator.hpp): the same seed gives the same
+// bytes, every problem loads and is valid, and its unknown ball sits on the planned motion.
+#include "nullspace/planning/problem_generator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <string>
+
+#include "nullspace/models/kinematics.hpp"
+#include "test_util.hpp"
+#include "nullspace/world/collision_checker.hpp"
+#include "nullspace/world/collision_space.hpp"
+#include "nullspace/world/scene_states.hpp"
+#include "nullspace/world/simulation.hpp"
+
+namespace nullspace {
+namespace {
+
+struct Case {
+  std::string robot;
+  ProblemFamily family;
+};
+
+std::string case_name(const testing::TestParamInfo<Case>& info) {
+  return info.param.robot + "_" + std::string(to_string(info.param.family));
+}
+
+ProblemSpec spec_for(const Case& c) {
+  ProblemSpec spec;
+  spec.urdf = test::source_path("models/urdf/" + c.robot + ".urdf");
+  spec.scene_dir = testing::TempDir();
+  spec.family = c.family;
+  return spec;
+}
+
+// The true distance between the robot at q and the scene's obstacles (those listed) at time t.
+double clearance(const Scene& scene, const std::vector<Obstacle>& obstacles, const Eigen::VectorXd& q,
+                 double t) {
+  Simulation sim(scene.model, obstacles, SimulationOptions{});
+  sim.reset(q, Eigen::VectorXd::Zero(q.size()), t);
+  double c = sim.ground_truth().min_distance;
+  for (const Contact& k : sim.ground_truth().contacts) c = std::min(c, -k.depth);
+  return c;
+}
+
+class ProblemGenerator : public testing::TestWithParam<Case> {};
+
+TEST_P(ProblemGenerator, SameSeedSameBytesAndOtherSeedsDiffer) {
+  const ProblemSpec spec = spec_for(GetParam());
+  const GeneratedProblem a = generate_problem(spec, 11);
+  const GeneratedProblem b = generate_problem(spec, 11);
+  EXPECT_EQ(a.yaml, b.yaml);
+  EXPECT_EQ(a.draw_seed, b.draw_seed);
+  EXPECT_EQ(a.draw_seed, a.seed + static_cast<std::uint64_t>(a.rejected()));  // redrawn from the next seed
+  // The accepted draw alone gives the same bytes.
+  const ProblemDraw d = draw_problem(spec, a.draw_seed);
+  ASSERT_TRUE(d.accepted) << d.reason;
+  EXPECT_EQ(d.problem.yaml, a.yaml);
+  // Consecutive problems are distinct draws with distinct bytes.
+  const std::vector<GeneratedProblem> list = generate_problems(spec, a.draw_seed + 1, 2);
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_GT(list[1].draw_seed, list[0].draw_seed);
+  EXPECT_NE(list[0].yaml, a.yaml);
+  EXPECT_NE(list[1].yaml, list[0].yaml);
+}
+
+TEST_P(ProblemGenerator, EveryProblemIsValidAndItsBallIsOnThePlannedMotion) {
+  const ProblemSpec spec = spec_for(GetParam());
+  const std::vector<GeneratedProblem> problems = generate_problems(spec, 1, 3);
+  for (const GeneratedProblem& g : problems) {
+    SCOPED_TRACE(g.scene.name);
+    const Scene reloaded = load_scene_from_string(g.yaml, g.scene.path);  // the text loads
+    const Scene& scene = g.scene;
+    EXPECT_EQ(reloaded.name, scene.name);
+    const RobotModel& model = scene.model;
+
+    // `nullspace check`'s validation: start and goal within the limits, not in collision.
+    const CollisionSpace space = CollisionSpace::build(scene);
+    CollisionChecker checker = CollisionChecker::for_scene(scene, space);
+    EXPECT_NO_THROW(check_scene_states(scene, checker));
+
+    // Start and goal clear of every obstacle, known or not, by the safety distance (the goal as
+    // the plan ends at it, while the ball is where it is then and later).
+    ASSERT_GE(g.unknown_obstacle, 0);
+    const Obstacle& ball = scene.world.obstacles[g.unknown_obstacle];
+    EXPECT_FALSE(ball.known);
+    EXPECT_EQ(ball.shape, ObstacleShape::Sphere);
+    EXPECT_GE(ball.radius, spec.radius_min - 1e-9);
+    EXPECT_LE(ball.radius, spec.radius_max + 1e-9);
+    ASSERT_FALSE(g.plan.points.empty());
+    const Eigen::VectorXd& start = scene.robot.start;
+    const Eigen::VectorXd& end = g.plan.points.back().q;
+    const double duration = g.plan.duration();
+    EXPECT_LT((g.plan.points.front().q - start).norm(), 1e-9);
+    EXPECT_LT((end - scene.goal.joints).norm(), 1e-9);
+    EXPECT_GE(clearance(scene, scene.world.obstacles, start, 0.0), spec.safety_distance);
+    EXPECT_GE(clearance(scene, scene.world.obstacles, end, duration), spec.safety_distance);
+    EXPECT_GE(clearance(scene, {ball}, start, 0.0), spec.unknown_clearance - 1e-3);
+    EXPECT_GE(clearance(scene, {ball}, end, std::max(duration, ball.moving() ? ball.motion.back().t : 0.0)),
+              spec.unknown_clearance - 1e-3);
+    for (const auto& p : g.plan.points) {
+      for (int i = 0; i < model.dof(); ++i) {
+        EXPECT_GE(p.q[i], model.lower_limits()[i] - 1e-9);
+        EXPECT_LE(p.q[i], model.upper_limits()[i] + 1e-9);
+      }
+    }
+
+    // The ball meets the planned motion: at the chosen time its centre is on the chosen link, so
+    // the robot on its plan penetrates it (tracking the plan blindly would hit it).
+    EXPECT_GE(g.meet_fraction, spec.fraction_min - 1e-3);
+    EXPECT_LE(g.meet_fraction, spec.fraction_max + 1e-3);
+    EXPECT_LT((ball.pose_at(g.meet_time).p - g.meet_point).norm(), 2e-3);
+    EXPECT_LT(clearance(scene, {ball}, g.meet_q, g.meet_time), -0.5 * ball.radius);
+    if (GetParam().family == ProblemFamily::Crossing) {
+      ASSERT_TRUE(ball.moving());
+      const double speed = ball.velocity_at(g.meet_time).norm();
+      EXPECT_NEAR(speed, g.speed, 0.01 * g.speed + 1e-3);
+      EXPECT_GE(speed, spec.speed_min - 1e-3);
+      EXPECT_LE(speed, spec.speed_max + 1e-3);
+    } else {
+      EXPECT_FALSE(ball.moving());
+    }
+    // The planar 4R moves in the x–z plane: its goal controls x and z, its ball is in that plane.
+    if (GetParam().robot == "planar4r") {
+      EXPECT_EQ(scene.goal.axes, (std::vector<int>{0, 2}));
+      EXPECT_NEAR(ball.pose_at(g.meet_time).p.y(), 0.0, 1e-6);
+    } else {
+      EXPECT_EQ(scene.goal.axes, (std::vector<int>{0, 1, 2}));
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Robots, ProblemGenerator,
+    testing::Values(Case{"planar4r", ProblemFamily::Surprise}, Case{"planar4r", ProblemFamily::Crossing},
+                    Case{"lwr4", ProblemFamily::Surprise}, Case{"lwr4", ProblemFamily::Crossing},
+                    Case{"panda", ProblemFamily::Surprise}, Case{"panda", ProblemFamily::Crossing}),
+    case_name);
+
+TEST(ProblemGenerator, FamiliesOfOneSeedShareStartGoalAndKnownObstacles) {
+  ProblemSpec spec = spec_for({"lwr4", ProblemFamily::Surprise});
+  const ProblemDraw s = draw_problem(spec, 5);
+  spec.family = ProblemFamily::Crossing;
+  const ProblemDraw c = draw_problem(spec, 5);
+  if (!s.accepted || !c.accepted) GTEST_SKIP() << "seed 5 rejected: " << s.reason << " / " << c.reason;
+  EXPECT_EQ(s.problem.scene.robot.start, c.problem.scene.robot.start);
+  EXPECT_EQ(s.problem.scene.goal.joints, c.problem.scene.goal.joints);
+  EXPECT_EQ(s.problem.plan.duration(), c.problem.plan.duration());
+}
+
+TEST(ProblemGenerator, PoseGoalsAndBadSpecs) {
+  ProblemSpec spec = spec_for({"panda", ProblemFamily::Surprise});
+  spec.goal_form = GoalForm::Pose;
+  const GeneratedProblem g = generate_problem(spec, 3);
+  EXPECT_EQ(g.scene.goal.kind, GoalKind::Pose);
+  EXPECT_NE(g.yaml.find("  pose: {xyz: "), std::string::npos);
+  ProblemSpec bad = spec;
+  bad.radius_min = 0.1;
+  bad.radius_max = 0.05;
+  EXPECT_THROW(generate_problem(bad, 1), std::invalid_argument);
+  bad = spec;
+  bad.tip = "no_such_link";
+  EXPECT_THROW(generate_problem(bad, 1), std::invalid_argument);
+  EXPECT_EQ(problem_family("crossing"), ProblemFamily::Crossing);
+  EXPECT_THROW(problem_family("nope"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace nullspace

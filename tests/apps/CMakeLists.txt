@@ -50,3 +50,22 @@ nullspace_add_test(apps_lecture_test
 if(TARGET apps_lecture_test)
   add_dependencies(apps_lecture_test nullspace)
 endif()
+
+# Property runs over the generated problems (planning/problem_generator.hpp; issue 13): a slice
+# of one problem per robot × family in the default suite, asserting what holds today; all 204
+# problems, every property asserted, under the "long" label (tests/apps/property_test.cpp).
+nullspace_add_test(apps_property_test
+  SOURCES property_test.cpp
+  LIBS nullspace::planning nlohmann_json::nlohmann_json
+  LABELS e2e)
+if(TARGET apps_property_test)
+  add_dependencies(apps_property_test nullspace)
+endif()
+nullspace_add_test(apps_property_long_test
+  SOURCES property_test.cpp
+  LIBS nullspace::planning nlohmann_json::nlohmann_json
+  LABELS long)
+if(TARGET apps_property_long_test)
+  add_dependencies(apps_property_long_test nullspace)
+  target_compile_definitions(apps_property_long_test PRIVATE NULLSPACE_PROPERTY_LONG)
+endif()

@@ -1,0 +1,365 @@
+// Property runs over generated problems (issue 13, "How it is judged"): the seeded generator
+// (planning/problem_generator.hpp) makes problems with the planar 4R, the LWR and the Panda, of
+// the families surprise and crossing; each is checked with `nullspace check` and run with
+// `nullspace run` under hybrid and local with every kinematic (exact, redefined, approximate)
+// and dynamic (virtual-force, impedance) method, and once under global (it must hit the ball:
+// the problem is a real surprise). Per run:
+//
+//   finite       metrics.json has a finite number wherever one is due (no null, no NaN), and
+//                timeseries.csv no nan or inf
+//   limits       joint_limit_violations == 0
+//   velocity     max_joint_velocity_ratio <= 1 + 1e-3
+//   contact      hybrid with exact, redefined or virtual-force only: collided == false
+//   explained    a failed run says why: exit status 3 with an end_reason of "protective stop" or
+//                "time limit", or "goal reached" with a contact or a protective stop; success
+//                exactly when the exit status is 0
+//   global hits  global only: collided == true, and its plan (path.json) is the generator's plan
+// Global is judged on finite, explained and global hits only: it is the baseline that must hit
+// the ball, and the contact may push the arm past its limits.
+//
+// Two binaries from this file:
+//  - apps_property_long_test (label long): 34 problems per robot × family (204 in all, 2244
+//    runs), every property asserted. Each test prints its table of violations per method (and
+//    appends it to NULLSPACE_PROPERTY_REPORT). Today's controllers violate several properties on
+//    many problems (issue 13), so this suite FAILS until they are fixed; the table is its report.
+//  - apps_property_test (label e2e, CI): one problem for each robot (planar 4R crossing, LWR
+//    surprise, Panda crossing), asserting only what holds today on that slice: see kSliceAsserts
+//    below, which says what is left out and why. The tables are printed all the same.
+//
+// Environment: NULLSPACE_PROPERTY_PER_CELL (problems per robot × family), NULLSPACE_PROPERTY_FIRST_SEED
+// (default 1), NULLSPACE_PROPERTY_JOBS (runs at a time, default 2), NULLSPACE_PROPERTY_REPORT (a
+// file the tables are appended to).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "nullspace/planning/problem_generator.hpp"
+#include "run_command.hpp"
+#include "test_util.hpp"
+
+namespace nullspace {
+namespace {
+
+#ifdef NULLSPACE_PROPERTY_LONG
+constexpr int kDefaultPerCell = 34;
+constexpr bool kLong = true;
+#else
+constexpr int kDefaultPerCell = 1;
+constexpr bool kLong = false;
+#endif
+
+enum Property { kFinite, kLimits, kVelocity, kContact, kExplained, kGlobalHits, kNumProperties };
+constexpr const char* kPropertyNames[kNumProperties] = {"finite",  "limits",    "velocity",
+                                                        "contact", "explained", "global hits"};
+
+// What the CI slice asserts: the properties that hold on it today (finite, explained, global
+// hits). Not asserted there yet, each violated on the slice by today's controllers (issue 13,
+// being fixed elsewhere):
+//  - limits: local (every method) on the Panda crossing problem and hybrid impedance leave the
+//    joint limits;
+//  - velocity: the dynamic controller limits torques, not joint velocities (docs/commands.md),
+//    and virtual forces and impedances drive joints past their URDF velocity limits; kinematic
+//    runs exceed them too once in contact;
+//  - contact: hybrid exact and redefined touch the planar 4R's crossing ball, hybrid
+//    virtual-force the LWR's surprise ball.
+// The long suite asserts all of them.
+constexpr bool kSliceAsserts[kNumProperties] = {
+    /*finite=*/true,     /*limits=*/false,   /*velocity=*/false,
+    /*contact=*/false,   /*explained=*/true,
+    /*global hits=*/true};
+
+struct Method {
+  std::string strategy, controller, avoidance;
+  std::string label() const { return strategy + " " + (avoidance.empty() ? controller : avoidance); }
+  bool contact_free() const {
+    return strategy == "hybrid" &&
+           (avoidance == "exact" || avoidance == "redefined" || avoidance == "virtual-force");
+  }
+};
+
+const std::vector<Method>& methods() {
+  static const std::vector<Method> m = {
+      {"global", "kinematic", ""},
+      {"hybrid", "kinematic", "exact"},
+      {"hybrid", "kinematic", "redefined"},
+      {"hybrid", "kinematic", "approximate"},
+      {"hybrid", "dynamic", "virtual-force"},
+      {"hybrid", "dynamic", "impedance"},
+      {"local", "kinematic", "exact"},
+      {"local", "kinematic", "redefined"},
+      {"local", "kinematic", "approximate"},
+      {"local", "dynamic", "virtual-force"},
+      {"local", "dynamic", "impedance"},
+  };
+  return m;
+}
+
+int env_int(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::atoi(v) : fallback;
+}
+
+// Which properties a method is judged on: global is the baseline that must hit the ball (its
+// contact may push the arm past its limits: no method of issue 13 is at work there).
+bool applies(const Method& m, Property p) {
+  if (m.strategy == "global") return p == kFinite || p == kExplained || p == kGlobalHits;
+  if (p == kGlobalHits) return false;
+  if (p == kContact) return m.contact_free();
+  return true;
+}
+
+struct RunOutcome {
+  bool violated[kNumProperties] = {};
+  bool success = false, collided = false;
+  std::string detail;  // what was violated, for the failure message
+};
+
+bool is_finite_number(const nlohmann::json& v) {
+  return v.is_number() && std::isfinite(v.get<double>());
+}
+
+RunOutcome judge(const Method& method, const test::CommandResult& r, const std::string& dir,
+                 const GeneratedProblem& g) {
+  RunOutcome o;
+  auto violate = [&](Property p, const std::string& why) {
+    o.violated[p] = true;
+    o.detail += std::string(o.detail.empty() ? "" : "; ") + kPropertyNames[p] + ": " + why;
+  };
+  std::ifstream in(dir + "/metrics.json");
+  if (!in.good()) {
+    violate(kExplained, "no metrics.json (exit " + std::to_string(r.status) + "): " + r.err.substr(0, 200));
+    for (Property p : {kFinite, kLimits, kVelocity, kContact, kGlobalHits}) o.violated[p] = true;
+    return o;
+  }
+  nlohmann::json m;
+  try {
+    m = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    violate(kFinite, std::string("metrics.json does not parse: ") + e.what());
+    return o;
+  }
+  // finite
+  std::vector<std::string> due = {"min_clearance_m",
+                                  "final_position_error_m",
+                                  "final_orientation_error_rad",
+                                  "duration_s",
+                                  "path_length_ee_m",
+                                  "tracking_error_rms_m",
+                                  "joint_limit_violations",
+                                  "max_joint_velocity_ratio",
+                                  "wall_time_s",
+                                  "contact_steps",
+                                  "steps"};
+  if (method.strategy != "local") due.push_back("plan_time_s");
+  if (method.controller == "dynamic") due.push_back("max_torque_ratio");
+  for (const auto& key : due) {
+    if (!m.contains(key) || !is_finite_number(m[key]))
+      violate(kFinite, key + " = " + (m.contains(key) ? m[key].dump() : "missing"));
+  }
+  for (const char* key : {"mean", "p99", "max"}) {
+    if (!m.contains("control_step_us") || !is_finite_number(m["control_step_us"][key]))
+      violate(kFinite, std::string("control_step_us.") + key);
+  }
+  {
+    const std::string csv = test::read_file(dir + "/timeseries.csv");
+    if (csv.find("nan") != std::string::npos || csv.find("inf") != std::string::npos)
+      violate(kFinite, "timeseries.csv has nan or inf");
+  }
+  const bool success = m.value("success", false);
+  const bool collided = m.value("collided", false);
+  const bool stop = m.value("protective_stop", false);
+  o.success = success;
+  o.collided = collided;
+  // limits, velocity
+  if (m.contains("joint_limit_violations") && m["joint_limit_violations"].is_number() &&
+      m["joint_limit_violations"].get<double>() != 0.0)
+    violate(kLimits, "joint_limit_violations = " + m["joint_limit_violations"].dump());
+  if (m.contains("max_joint_velocity_ratio") && m["max_joint_velocity_ratio"].is_number() &&
+      m["max_joint_velocity_ratio"].get<double>() > 1.0 + 1e-3)
+    violate(kVelocity, "max_joint_velocity_ratio = " + m["max_joint_velocity_ratio"].dump());
+  // contact
+  if (method.contact_free() && collided)
+    violate(kContact, "collided (" + m["contact_steps"].dump() + " steps, min clearance " +
+                          m["min_clearance_m"].dump() + ")");
+  // explained
+  const std::string reason = m.value("end_reason", std::string());
+  if ((r.status == 0) != success)
+    violate(kExplained, "exit " + std::to_string(r.status) + " with success " + (success ? "true" : "false"));
+  if (r.status != 0 && r.status != 3) violate(kExplained, "exit " + std::to_string(r.status));
+  if (!success) {
+    const bool why = reason == "protective stop" || reason == "time limit" ||
+                     (reason == "goal reached" && (collided || stop));
+    if (!why) violate(kExplained, "failed with end_reason '" + reason + "'");
+  }
+  // global hits: the ball is on the plan, and the run's plan is the generator's
+  if (method.strategy == "global") {
+    if (!collided)
+      violate(kGlobalHits, "global did not collide (min clearance " + m["min_clearance_m"].dump() + ")");
+    std::ifstream pin(dir + "/path.json");
+    if (!pin.good()) {
+      violate(kGlobalHits, "no path.json");
+    } else {
+      const nlohmann::json path = nlohmann::json::parse(pin);
+      const auto& points = path["points"];
+      const double duration = points.empty() ? 0.0 : points.back()["t"].get<double>();
+      if (points.size() != g.plan.points.size() || std::abs(duration - g.plan.duration()) > 1e-6)
+        violate(kGlobalHits, "the run's plan is not the generator's (" + std::to_string(points.size()) +
+                                 " points, " + std::to_string(duration) + " s against " +
+                                 std::to_string(g.plan.points.size()) + ", " +
+                                 std::to_string(g.plan.duration()) + " s)");
+    }
+  }
+  return o;
+}
+
+struct Cell {
+  std::string robot;
+  ProblemFamily family;
+};
+
+std::string cell_name(const testing::TestParamInfo<Cell>& info) {
+  return info.param.robot + "_" + std::string(to_string(info.param.family));
+}
+
+class PropertyRuns : public testing::TestWithParam<Cell> {};
+
+TEST_P(PropertyRuns, OverGeneratedProblems) {
+  const Cell& cell = GetParam();
+  const int per_cell = env_int("NULLSPACE_PROPERTY_PER_CELL", kDefaultPerCell);
+  const int first_seed = env_int("NULLSPACE_PROPERTY_FIRST_SEED", 1);
+  const int jobs = std::max(1, env_int("NULLSPACE_PROPERTY_JOBS", 2));
+  const std::string family(to_string(cell.family));
+  const std::string dir = testing::TempDir() + "/property-" + cell.robot + "-" + family;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  ProblemSpec spec;
+  spec.urdf = test::source_path("models/urdf/" + cell.robot + ".urdf");
+  spec.scene_dir = dir;
+  spec.family = cell.family;
+  const std::vector<GeneratedProblem> problems =
+      generate_problems(spec, static_cast<std::uint64_t>(first_seed), per_cell);
+  int rejected = 0;
+  std::map<std::string, int> reasons;
+  std::vector<std::string> files;
+  for (const GeneratedProblem& g : problems) {
+    rejected += g.rejected();
+    for (const auto& [k, v] : g.rejections) reasons[k] += v;
+    const std::string file = dir + "/" + g.scene.name + ".yaml";
+    std::ofstream(file) << g.yaml;
+    files.push_back(file);
+    // Every generated file is a valid scene for `nullspace check`.
+    const auto c = test::run_nullspace("check '" + file + "'");
+    EXPECT_EQ(c.status, 0) << file << "\n" << c.err;
+  }
+  const double generate_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // Every run, `jobs` at a time.
+  const std::vector<Method>& ms = methods();
+  const std::size_t total = problems.size() * ms.size();
+  std::vector<RunOutcome> outcomes(total);
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    for (std::size_t k = next++; k < total; k = next++) {
+      const std::size_t p = k / ms.size(), mi = k % ms.size();
+      const Method& method = ms[mi];
+      const std::string out = dir + "/" + problems[p].scene.name + "/" + method.strategy + "-" +
+                              method.controller + (method.avoidance.empty() ? "" : "-" + method.avoidance);
+      std::string args =
+          "run '" + files[p] + "' --strategy " + method.strategy + " --controller " + method.controller;
+      if (!method.avoidance.empty()) args += " --avoidance " + method.avoidance;
+      const auto r = test::run_nullspace(args + " -o '" + out + "'");
+      outcomes[k] = judge(method, r, out, problems[p]);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // The table: per method, runs, successes, and the runs that violate each property.
+  std::string table = "\n### " + cell.robot + " × " + family + ": " + std::to_string(problems.size()) +
+                      " problems (" + std::to_string(rejected) + " draws rejected";
+  for (const auto& [k, v] : reasons) table += "; " + k + ": " + std::to_string(v);
+  table += "), generated in " + std::to_string(static_cast<int>(generate_s)) + " s, all runs in " +
+           std::to_string(static_cast<int>(total_s)) + " s\n\n";
+  table += "| method | runs | success | collided |";
+  for (int p = 0; p < kNumProperties; ++p) table += std::string(" ") + kPropertyNames[p] + " |";
+  table += "\n|---|---|---|---|";
+  for (int p = 0; p < kNumProperties; ++p) table += "---|";
+  table += "\n";
+  for (std::size_t mi = 0; mi < ms.size(); ++mi) {
+    int success = 0, collided = 0, count[kNumProperties] = {};
+    for (std::size_t p = 0; p < problems.size(); ++p) {
+      const RunOutcome& o = outcomes[p * ms.size() + mi];
+      success += o.success;
+      collided += o.collided;
+      for (int q = 0; q < kNumProperties; ++q)
+        count[q] += o.violated[q] && applies(ms[mi], static_cast<Property>(q));
+    }
+    table += "| ";
+    table += ms[mi].label();
+    table += " | " + std::to_string(problems.size());
+    table += " | " + std::to_string(success);
+    table += " | " + std::to_string(collided);
+    table += " |";
+    for (int q = 0; q < kNumProperties; ++q) {
+      table += " ";
+      table += applies(ms[mi], static_cast<Property>(q)) ? std::to_string(count[q]) : std::string("–");
+      table += " |";
+    }
+    table += "\n";
+  }
+  std::printf("%s", table.c_str());
+  std::fflush(stdout);
+  if (const char* report = std::getenv("NULLSPACE_PROPERTY_REPORT"); report && *report) {
+    static std::mutex mutex;
+    std::lock_guard<std::mutex> lock(mutex);
+    std::ofstream(report, std::ios::app) << table;
+  }
+
+  // The assertions.
+  for (std::size_t k = 0; k < total; ++k) {
+    const RunOutcome& o = outcomes[k];
+    for (int q = 0; q < kNumProperties; ++q) {
+      if (o.violated[q] && applies(ms[k % ms.size()], static_cast<Property>(q)) &&
+          (kLong || kSliceAsserts[q])) {
+        ADD_FAILURE() << problems[k / ms.size()].scene.name << ", " << ms[k % ms.size()].label() << ": "
+                      << o.detail;
+        break;
+      }
+    }
+  }
+}
+
+#ifdef NULLSPACE_PROPERTY_LONG
+INSTANTIATE_TEST_SUITE_P(
+    Generated, PropertyRuns,
+    testing::Values(Cell{"planar4r", ProblemFamily::Surprise}, Cell{"planar4r", ProblemFamily::Crossing},
+                    Cell{"lwr4", ProblemFamily::Surprise}, Cell{"lwr4", ProblemFamily::Crossing},
+                    Cell{"panda", ProblemFamily::Surprise}, Cell{"panda", ProblemFamily::Crossing}),
+    cell_name);
+#else
+// The slice: one problem for each robot, both families among them (35 s with two runs at a time).
+INSTANTIATE_TEST_SUITE_P(Generated, PropertyRuns,
+                         testing::Values(Cell{"planar4r", ProblemFamily::Crossing},
+                                         Cell{"lwr4", ProblemFamily::Surprise},
+                                         Cell{"panda", ProblemFamily::Crossing}),
+                         cell_name);
+#endif
+
+}  // namespace
+}  // namespace nullspace

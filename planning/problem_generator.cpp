@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -135,7 +136,7 @@ class KnownObstacleChecker final : public StateChecker {
 struct Box {
   std::string name;
   Eigen::Vector3d size, centre;
-  double yaw = 0.0;
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // written as rpy
 };
 
 struct Context {
@@ -319,17 +320,17 @@ std::vector<Box> known_boxes(const Context& c, Rng& rng) {
     const Eigen::Vector3d u = random_direction(c.motion_axes, rng);
     b.centre = c.origin + rng.uniform(0.3, 0.9) * arm * u;
     if (c.floor) b.centre.z() = std::max(b.centre.z(), c.floor_top + 0.5 * b.size.z());
-    if (c.moves_along(0) && c.moves_along(1)) b.yaw = rng.uniform(-std::numbers::pi, std::numbers::pi);
+    if (c.moves_along(0) && c.moves_along(1))
+      b.R = Eigen::AngleAxisd(rng.uniform(-std::numbers::pi, std::numbers::pi), Eigen::Vector3d::UnitZ())
+                .matrix();
     boxes.push_back(b);
   }
   return boxes;
 }
 
-// Signed distance from a point to a box (yaw about z only).
+// Signed distance from a point to a box.
 double point_box_distance(const Box& b, const Eigen::Vector3d& p) {
-  const double cy = std::cos(b.yaw), sy = std::sin(b.yaw);
-  const Eigen::Vector3d d = p - b.centre;
-  const Eigen::Vector3d local(cy * d.x() + sy * d.y(), -sy * d.x() + cy * d.y(), d.z());
+  const Eigen::Vector3d local = b.R.transpose() * (p - b.centre);
   const Eigen::Vector3d excess = local.cwiseAbs() - 0.5 * b.size;
   const double outside = excess.cwiseMax(0.0).norm();
   return outside > 0.0 ? outside : excess.maxCoeff();
@@ -390,7 +391,8 @@ std::string scene_yaml(const Context& c, const Draft& d) {
   for (const Box& b : d.boxes) {
     y += fmt::format("    - {{name: {}, shape: box, size: {}, pose: {{xyz: {}", b.name, vec3(b.size),
                      vec3(b.centre));
-    y += b.yaw != 0.0 ? fmt::format(", rpy: [0, 0, {}]}}}}\n", num(b.yaw)) : "}}\n";
+    y += b.R != Eigen::Matrix3d::Identity() ? fmt::format(", rpy: {}}}}}\n", vec3(rpy_from_rotation(b.R)))
+                                            : "}}\n";
   }
   if (d.ball) {
     const Ball& b = *d.ball;
@@ -437,6 +439,194 @@ Obstacle ball_obstacle(const Ball& b) {
   o.X_WO.p = b.motion.empty() ? b.position : b.motion.front().xyz;
   o.motion = b.motion;
   return o;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The known structures of the families trap, shelf, window and clutter, placed around the
+// start's and the goal's operational points.
+
+bool structure_family(ProblemFamily f) {
+  return f == ProblemFamily::Trap || f == ProblemFamily::Shelf || f == ProblemFamily::Window ||
+         f == ProblemFamily::Clutter;
+}
+
+Obstacle box_obstacle(const Box& b) {
+  Obstacle o;
+  o.name = b.name;
+  o.shape = ObstacleShape::Box;
+  o.size = b.size;
+  o.X_WO = Transform(b.R, b.centre);
+  return o;
+}
+
+// The robot at start and at goal clear of these boxes by `need`.
+bool clear_of(const Context& c, const std::vector<Box>& boxes, const Eigen::VectorXd& start,
+              const Eigen::VectorXd& goal, double need) {
+  if (boxes.empty()) return true;
+  std::vector<Obstacle> obstacles;
+  for (const Box& b : boxes) obstacles.push_back(box_obstacle(b));
+  Simulation sim(c.model, obstacles, SimulationOptions{});
+  return simulated_clearance(sim, start) >= need && simulated_clearance(sim, goal) >= need;
+}
+
+// A rotation [n u v]: n along `along` (within the axes the tip moves along), u across it (a planar
+// arm: in its plane; a spatial one: horizontal), v = n × u (a planar arm: out of its plane).
+bool structure_frame(const Context& c, const Eigen::Vector3d& along, Eigen::Matrix3d& F) {
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (int a : c.motion_axes) n[a] = along[a];
+  if (n.norm() < 1e-6) return false;
+  n.normalize();
+  Eigen::Vector3d u;
+  if (c.motion_axes.size() == 2) {
+    const int w = 3 - c.motion_axes[0] - c.motion_axes[1];
+    u = Eigen::Vector3d::Unit(w).cross(n);
+  } else if (c.motion_axes.size() == 3) {
+    u = Eigen::Vector3d::UnitZ().cross(n);
+    if (u.norm() < 0.1) u = Eigen::Vector3d::UnitX().cross(n);
+  } else {
+    return false;
+  }
+  u.normalize();
+  F.col(0) = n;
+  F.col(1) = u;
+  F.col(2) = n.cross(u);
+  return true;
+}
+
+Box frame_box(const std::string& name, const Eigen::Matrix3d& F, const Eigen::Vector3d& centre,
+              double along_n, double along_u, double along_v) {
+  return Box{name, Eigen::Vector3d(along_n, along_u, along_v), centre, F};
+}
+
+constexpr double kPlate = 0.02;  // m: the thickness of walls and boards
+
+// Trap: a U whose bottom stands across the straight line just before the goal, its sides
+// reaching back toward the start (the U opens toward it), as world/scenes/trap.yaml.
+bool trap(const Context& c, Rng& rng, const Eigen::Vector3d& s, const Eigen::Vector3d& g,
+          std::vector<Box>& out) {
+  Eigen::Matrix3d F;
+  if (!structure_frame(c, g - s, F)) return false;
+  const bool planar = c.motion_axes.size() == 2;
+  const double width = rng.uniform(0.3, 0.45), depth = rng.uniform(0.15, 0.25),
+               before = rng.uniform(0.08, 0.15);
+  const double height = planar ? 0.6 : rng.uniform(0.25, 0.35);
+  const Eigen::Vector3d n = F.col(0), u = F.col(1);
+  const Eigen::Vector3d b = g - before * n;
+  out.push_back(frame_box("trap_bottom", F, b, kPlate, width, height));
+  out.push_back(frame_box("trap_side1", F, b + 0.5 * width * u - 0.5 * depth * n, depth, kPlate, height));
+  out.push_back(frame_box("trap_side2", F, b - 0.5 * width * u - 0.5 * depth * n, depth, kPlate, height));
+  return true;
+}
+
+// Shelf: the goal between two horizontal boards, a back wall behind it, the shelf opening toward
+// the way the last link points at the goal (as world/scenes/shelf.yaml).
+bool shelf(const Context& c, Rng& rng, const Eigen::VectorXd& goal, std::vector<Box>& out) {
+  if (!c.moves_along(2)) return false;
+  RobotData data(c.model);
+  forward_kinematics(c.model, data, goal);
+  const Eigen::Vector3d g = frame_pose(c.model, data, c.tip_frame).p;
+  const int tip_body = c.model.frames()[c.tip_frame].body;
+  const int wrist = std::max(c.model.bodies()[tip_body].parent, 0);
+  Eigen::Vector3d a = g - data.X_WB[wrist].p;
+  a.z() = 0.0;
+  for (int k = 0; k < 2; ++k) {
+    if (!c.moves_along(k)) a[k] = 0.0;
+  }
+  if (a.norm() < 0.02) return false;
+  a.normalize();
+  Eigen::Matrix3d F;
+  F.col(0) = a;
+  F.col(1) = Eigen::Vector3d::UnitZ().cross(a);
+  F.col(2) = Eigen::Vector3d::UnitZ();
+  const bool planar = c.motion_axes.size() == 2;
+  const double depth = rng.uniform(0.25, 0.35), inside = rng.uniform(0.03, 0.08),
+               half_gap = rng.uniform(0.12, 0.2);
+  const double width = planar ? 0.6 : rng.uniform(0.4, 0.6);
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d mid = g + (0.5 * depth - inside) * a;
+  out.push_back(frame_box("shelf_low", F, mid - (half_gap + 0.5 * kPlate) * z, depth, width, kPlate));
+  out.push_back(frame_box("shelf_high", F, mid + (half_gap + 0.5 * kPlate) * z, depth, width, kPlate));
+  out.push_back(frame_box("shelf_back", F, g + (depth - inside + 0.5 * kPlate) * a, kPlate, width,
+                          2.0 * half_gap + 2.0 * kPlate));
+  return true;
+}
+
+// Window: a wall across the straight line between start and goal with a square opening near it
+// (a planar arm: a gap in a wall across its plane).
+bool window(const Context& c, Rng& rng, const Eigen::Vector3d& s, const Eigen::Vector3d& g,
+            std::vector<Box>& out) {
+  Eigen::Matrix3d F;
+  if (!structure_frame(c, g - s, F)) return false;
+  const bool planar = c.motion_axes.size() == 2;
+  const double at = rng.uniform(0.4, 0.6), opening = rng.uniform(0.25, 0.4), rim = rng.uniform(0.2, 0.35);
+  const double du = rng.uniform(-0.05, 0.05), dv = planar ? 0.0 : rng.uniform(-0.05, 0.05);
+  const Eigen::Vector3d u = F.col(1), v = F.col(2);
+  const Eigen::Vector3d h = s + at * (g - s) + du * u + dv * v;
+  const double off = 0.5 * (opening + rim);
+  const double tall = planar ? 0.6 : opening + 2.0 * rim;
+  out.push_back(frame_box("window_side1", F, h + off * u, kPlate, rim, tall));
+  out.push_back(frame_box("window_side2", F, h - off * u, kPlate, rim, tall));
+  if (!planar) {
+    out.push_back(frame_box("window_top", F, h + off * v, kPlate, opening, rim));
+    out.push_back(frame_box("window_bottom", F, h - off * v, kPlate, opening, rim));
+  }
+  return true;
+}
+
+// Clutter: 3–6 more boxes around the straight line between start and goal, each redrawn until
+// start and goal are clear of it (or left out).
+void clutter(const Context& c, Rng& rng, const Eigen::Vector3d& s, const Eigen::Vector3d& g,
+             const Eigen::VectorXd& start, const Eigen::VectorXd& goal, std::vector<Box>& out) {
+  const int count = rng.integer(3, 6);
+  for (int k = 0; k < count; ++k) {
+    for (int attempt = 0; attempt < c.spec.placement_tries; ++attempt) {
+      Box b{fmt::format("clutter{}", k + 1), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+      for (int a = 0; a < 3; ++a) b.size[a] = c.moves_along(a) ? rng.uniform(0.05, 0.2) : 0.6;
+      b.centre = s + rng.uniform(0.2, 0.8) * (g - s) +
+                 rng.uniform(0.08, 0.25) * random_direction(c.motion_axes, rng);
+      for (int a = 0; a < 3; ++a) {
+        if (!c.moves_along(a)) b.centre[a] = c.origin[a];
+      }
+      if (c.floor) b.centre.z() = std::max(b.centre.z(), c.floor_top + 0.5 * b.size.z());
+      if (c.moves_along(0) && c.moves_along(1))
+        b.R = Eigen::AngleAxisd(rng.uniform(-std::numbers::pi, std::numbers::pi), Eigen::Vector3d::UnitZ())
+                  .matrix();
+      if (clear_of(c, {b}, start, goal, c.spec.known_clearance)) {
+        out.push_back(b);
+        break;
+      }
+    }
+  }
+}
+
+// The family's structure, redrawn until start and goal are clear of it (spec.placement_tries).
+bool place_structure(const Context& c, Rng& rng, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+                     std::vector<Box>& out, std::string& why) {
+  RobotData data(c.model);
+  forward_kinematics(c.model, data, start);
+  const Eigen::Vector3d s = frame_pose(c.model, data, c.tip_frame).p;
+  forward_kinematics(c.model, data, goal);
+  const Eigen::Vector3d g = frame_pose(c.model, data, c.tip_frame).p;
+  const ProblemFamily f = c.spec.family;
+  if (f == ProblemFamily::Clutter) {
+    clutter(c, rng, s, g, start, goal, out);
+    if (out.empty()) why = "no placement of the clutter";
+    return !out.empty();
+  }
+  why = fmt::format("no placement of the {}", to_string(f));
+  for (int attempt = 0; attempt < c.spec.placement_tries; ++attempt) {
+    out.clear();
+    const bool made = f == ProblemFamily::Trap    ? trap(c, rng, s, g, out)
+                      : f == ProblemFamily::Shelf ? shelf(c, rng, goal, out)
+                                                  : window(c, rng, s, g, out);
+    if (!made) {
+      why = fmt::format("no {} for this robot or goal", to_string(f));
+      return false;
+    }
+    if (clear_of(c, out, start, goal, c.spec.known_clearance)) return true;
+  }
+  out.clear();
+  return false;
 }
 
 ProblemDraw reject(std::string reason) {
@@ -498,11 +688,39 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
     return reject("start or goal invalid in the collision space");
   }
 
+  // The family's own draws: a stream of their own.
+  Rng frng(seed ^ (0xa5a5a5a5ULL * (1 + static_cast<std::uint64_t>(spec.family))));
+  double start_clearance_all = start_clearance, goal_clearance_all = goal_clearance;
+  std::vector<std::string> structure_names;
+  if (structure_family(spec.family)) {
+    std::vector<Box> structure;
+    std::string why;
+    if (!place_structure(c, frng, scene.robot.start, goal_q, structure, why)) return reject(why);
+    for (const Box& b : structure) {
+      structure_names.push_back(b.name);
+      d.boxes.push_back(b);
+    }
+    try {
+      scene = load_scene_from_string(scene_yaml(c, d), scene_path);
+      const CollisionSpace space = CollisionSpace::build(scene);
+      CollisionChecker checker = CollisionChecker::for_scene(scene, space);
+      check_scene_states(scene, checker);
+      if (!checker.check(goal_q).valid()) return reject("goal invalid in the collision space");
+    } catch (const InputError&) {
+      return reject("start or goal invalid in the collision space");
+    }
+    KnownObstacleChecker all(scene);
+    start_clearance_all = all.clearance(scene.robot.start, 0.0);
+    goal_clearance_all = all.clearance(goal_q, 0.0);
+    if (std::min(start_clearance_all, goal_clearance_all) < spec.known_clearance)
+      return reject(fmt::format("no placement of the {}", family));
+  }
+
   // The plan, exactly as `nullspace run` makes it (apps/run_command.cpp).
   double margin = spec.safety_distance + spec.plan_margin;
   {
-    double cl = start_clearance;
-    if (scene.goal.kind == GoalKind::Joints) cl = std::min(cl, goal_clearance);
+    double cl = start_clearance_all;
+    if (scene.goal.kind == GoalKind::Joints) cl = std::min(cl, goal_clearance_all);
     if (cl > 0.0) margin = std::min(margin, 0.9 * cl);
   }
   KnownObstacleChecker checker(scene, margin);
@@ -532,8 +750,25 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
   if (!(duration > 0.0)) return reject("no plan");
   const Eigen::VectorXd& end_q = traj.points.back().q;
 
-  // The unknown ball, from its own stream.
-  Rng frng(seed ^ (0xa5a5a5a5ULL * (1 + static_cast<std::uint64_t>(spec.family))));
+  if (structure_family(spec.family)) {
+    std::string names;
+    for (const auto& n : structure_names) names += (names.empty() ? "" : ", ") + n;
+    d.comment = fmt::format(
+        "# Generated by nullspace's problem generator (planning/problem_generator.hpp): family {}, seed {}.\n"
+        "# The family's known obstacles: {}. A certified plan over them takes {:.3f} s.\n",
+        family, seed, names, duration);
+    ProblemDraw out;
+    out.accepted = true;
+    GeneratedProblem& g = out.problem;
+    g.seed = seed;
+    g.draw_seed = seed;
+    g.yaml = scene_yaml(c, d);
+    g.scene = load_scene_from_string(g.yaml, scene_path);
+    g.plan = traj;
+    return out;
+  }
+
+  // The unknown ball.
   std::vector<double> weights;
   const int m = static_cast<int>(c.chain.size());
   for (int k = 1; k <= m; ++k) weights.push_back(std::min(k, m + 1 - k));  // middle links preferred
@@ -680,18 +915,31 @@ std::string_view to_string(ProblemFamily family) {
       return "surprise";
     case ProblemFamily::Crossing:
       return "crossing";
+    case ProblemFamily::Trap:
+      return "trap";
+    case ProblemFamily::Shelf:
+      return "shelf";
+    case ProblemFamily::Window:
+      return "window";
+    case ProblemFamily::Clutter:
+      return "clutter";
   }
   return "?";
 }
 
 const std::vector<std::string>& problem_family_names() {
-  static const std::vector<std::string> names = {"surprise", "crossing"};
+  static const std::vector<std::string> names = {"surprise", "crossing", "trap",
+                                                 "shelf",    "window",   "clutter"};
   return names;
 }
 
 ProblemFamily problem_family(std::string_view name) {
   if (name == "surprise") return ProblemFamily::Surprise;
   if (name == "crossing") return ProblemFamily::Crossing;
+  if (name == "trap") return ProblemFamily::Trap;
+  if (name == "shelf") return ProblemFamily::Shelf;
+  if (name == "window") return ProblemFamily::Window;
+  if (name == "clutter") return ProblemFamily::Clutter;
   throw std::invalid_argument("unknown problem family '" + std::string(name) + "'");
 }
 

@@ -5,9 +5,17 @@
 //   surprise  a static unknown ball centred on a link (middle links preferred) where the plan
 //             puts it at a random fraction 0.3–0.7 of its duration;
 //   crossing  an unknown ball moving on a straight line across the planned motion at 2–30 cm/s,
-//             through that same point at the time the plan reaches it.
+//             through that same point at the time the plan reaches it;
+//   trap      a known U across the straight line just before the goal, open toward the start
+//             (world/scenes/trap.yaml): the straight line runs into its bottom;
+//   shelf     the goal between two known horizontal boards with a back wall, the shelf opening
+//             the way the goal's last link points (world/scenes/shelf.yaml);
+//   window    a known wall (a rim of 20–35 cm) across the straight line halfway, with a square
+//             opening (25–40 cm) near the line (a planar arm: a gap in a wall across its plane);
+//   clutter   3–6 more known boxes (5–20 cm) around the straight line.
 //
-// Tracking the plan blindly (the `global` strategy) therefore hits the unknown ball. Every draw
+// In surprise and crossing, tracking the plan blindly (the `global` strategy) hits the unknown
+// ball; the other families have known obstacles only, where the plan is what matters. Every draw
 // is checked before use: the start and the goal within the joint limits, clear of the known
 // obstacles and of the robot itself, clear of the unknown ball by a distance, a certified plan
 // over the known obstacles. A rejected draw is redrawn from the next seed and counted with its
@@ -33,7 +41,7 @@
 
 namespace nullspace {
 
-enum class ProblemFamily { Surprise, Crossing };
+enum class ProblemFamily { Surprise, Crossing, Trap, Shelf, Window, Clutter };
 
 std::string_view to_string(ProblemFamily family);
 /// The families by name, in enum order.
@@ -75,7 +83,7 @@ struct ProblemSpec {
   double fraction_min = 0.3, fraction_max = 0.7;  // of the plan's duration: when it meets the ball
   double speed_min = 0.02, speed_max = 0.30;      // m/s: crossing
   double crossing_travel = 0.3;  // m: the least a crossing ball travels after the meeting point
-  int placement_tries = 20;      // placements of the ball tried per draw before the draw is rejected
+  int placement_tries = 20;  // placements of the ball (or the structure, or each clutter box) tried per draw
 
   /// The plan, written into the scene's `plan:` section so that `nullspace run` plans the same.
   std::string planner = "rrtconnect";
@@ -98,8 +106,8 @@ struct GeneratedProblem {
   std::string yaml;      // the scene file's text
   Scene scene;           // that text, loaded (path: scene_dir/name.yaml)
   JointTrajectory plan;  // the plan over the known obstacles (what `nullspace run` computes)
-  /// Where the unknown ball meets the planned motion: the plan's time, the robot at that time, the
-  /// link and the point on it (world) where the ball's centre is then.
+  /// surprise, crossing: where the unknown ball meets the planned motion: the plan's time, the robot at that
+  /// time, the link and the point on it (world) where the ball's centre is then.
   double meet_time = 0.0;
   double meet_fraction = 0.0;  // meet_time / plan duration
   Eigen::VectorXd meet_q;
@@ -107,7 +115,7 @@ struct GeneratedProblem {
   Eigen::Vector3d meet_point = Eigen::Vector3d::Zero();
   double radius = 0.0;        // m
   double speed = 0.0;         // m/s (crossing; 0 for surprise)
-  int unknown_obstacle = -1;  // its index in scene.world.obstacles
+  int unknown_obstacle = -1;  // its index in scene.world.obstacles (−1: a family without one)
 };
 
 /// The outcome of one draw: accepted (problem set), or rejected with a reason.

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <ostream>
 #include <set>
 #include <string>
 
@@ -22,6 +24,10 @@ struct Case {
   std::string robot;
   ProblemFamily family;
 };
+
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.robot << " " << to_string(c.family);
+}
 
 std::string case_name(const testing::TestParamInfo<Case>& info) {
   return info.param.robot + "_" + std::string(to_string(info.param.family));
@@ -45,6 +51,10 @@ double clearance(const Scene& scene, const std::vector<Obstacle>& obstacles, con
   return c;
 }
 
+bool has_ball(ProblemFamily f) {
+  return f == ProblemFamily::Surprise || f == ProblemFamily::Crossing;
+}
+
 class ProblemGenerator : public testing::TestWithParam<Case> {};
 
 TEST_P(ProblemGenerator, SameSeedSameBytesAndOtherSeedsDiffer) {
@@ -58,6 +68,7 @@ TEST_P(ProblemGenerator, SameSeedSameBytesAndOtherSeedsDiffer) {
   const ProblemDraw d = draw_problem(spec, a.draw_seed);
   ASSERT_TRUE(d.accepted) << d.reason;
   EXPECT_EQ(d.problem.yaml, a.yaml);
+  if (!has_ball(GetParam().family)) return;  // the rest as for every family; the structures' draws cost more
   // Consecutive problems are distinct draws with distinct bytes.
   const std::vector<GeneratedProblem> list = generate_problems(spec, a.draw_seed + 1, 2);
   ASSERT_EQ(list.size(), 2u);
@@ -68,9 +79,13 @@ TEST_P(ProblemGenerator, SameSeedSameBytesAndOtherSeedsDiffer) {
 
 TEST_P(ProblemGenerator, EveryProblemIsValidAndItsBallIsOnThePlannedMotion) {
   const ProblemSpec spec = spec_for(GetParam());
-  const std::vector<GeneratedProblem> problems = generate_problems(spec, 1, 3);
+  const std::vector<GeneratedProblem> problems =
+      generate_problems(spec, 1, has_ball(GetParam().family) ? 3 : 2);
   for (const GeneratedProblem& g : problems) {
     SCOPED_TRACE(g.scene.name);
+    std::string rejected;
+    for (const auto& [reason, count] : g.rejections) rejected += "; " + reason + ": " + std::to_string(count);
+    std::printf("%s: %d draws rejected%s\n", g.scene.name.c_str(), g.rejected(), rejected.c_str());
     const Scene reloaded = load_scene_from_string(g.yaml, g.scene.path);  // the text loads
     const Scene& scene = g.scene;
     EXPECT_EQ(reloaded.name, scene.name);
@@ -83,12 +98,6 @@ TEST_P(ProblemGenerator, EveryProblemIsValidAndItsBallIsOnThePlannedMotion) {
 
     // Start and goal clear of every obstacle, known or not, by the safety distance (the goal as
     // the plan ends at it, while the ball is where it is then and later).
-    ASSERT_GE(g.unknown_obstacle, 0);
-    const Obstacle& ball = scene.world.obstacles[g.unknown_obstacle];
-    EXPECT_FALSE(ball.known);
-    EXPECT_EQ(ball.shape, ObstacleShape::Sphere);
-    EXPECT_GE(ball.radius, spec.radius_min - 1e-9);
-    EXPECT_LE(ball.radius, spec.radius_max + 1e-9);
     ASSERT_FALSE(g.plan.points.empty());
     const Eigen::VectorXd& start = scene.robot.start;
     const Eigen::VectorXd& end = g.plan.points.back().q;
@@ -97,15 +106,38 @@ TEST_P(ProblemGenerator, EveryProblemIsValidAndItsBallIsOnThePlannedMotion) {
     EXPECT_LT((end - scene.goal.joints).norm(), 1e-9);
     EXPECT_GE(clearance(scene, scene.world.obstacles, start, 0.0), spec.safety_distance);
     EXPECT_GE(clearance(scene, scene.world.obstacles, end, duration), spec.safety_distance);
-    EXPECT_GE(clearance(scene, {ball}, start, 0.0), spec.unknown_clearance - 1e-3);
-    EXPECT_GE(clearance(scene, {ball}, end, std::max(duration, ball.moving() ? ball.motion.back().t : 0.0)),
-              spec.unknown_clearance - 1e-3);
     for (const auto& p : g.plan.points) {
       for (int i = 0; i < model.dof(); ++i) {
         EXPECT_GE(p.q[i], model.lower_limits()[i] - 1e-9);
         EXPECT_LE(p.q[i], model.upper_limits()[i] + 1e-9);
       }
     }
+    // The planar 4R moves in the x–z plane: its goal controls x and z.
+    if (GetParam().robot == "planar4r") {
+      EXPECT_EQ(scene.goal.axes, (std::vector<int>{0, 2}));
+    } else {
+      EXPECT_EQ(scene.goal.axes, (std::vector<int>{0, 1, 2}));
+    }
+    if (!has_ball(GetParam().family)) {
+      // Known obstacles only: the family's own are there, named after it.
+      EXPECT_EQ(g.unknown_obstacle, -1);
+      int own = 0;
+      for (const Obstacle& o : scene.world.obstacles) {
+        EXPECT_TRUE(o.known);
+        own += o.name.rfind(std::string(to_string(GetParam().family)), 0) == 0;
+      }
+      EXPECT_GE(own, GetParam().family == ProblemFamily::Clutter ? 1 : 2);
+      continue;
+    }
+    ASSERT_GE(g.unknown_obstacle, 0);
+    const Obstacle& ball = scene.world.obstacles[g.unknown_obstacle];
+    EXPECT_FALSE(ball.known);
+    EXPECT_EQ(ball.shape, ObstacleShape::Sphere);
+    EXPECT_GE(ball.radius, spec.radius_min - 1e-9);
+    EXPECT_LE(ball.radius, spec.radius_max + 1e-9);
+    EXPECT_GE(clearance(scene, {ball}, start, 0.0), spec.unknown_clearance - 1e-3);
+    EXPECT_GE(clearance(scene, {ball}, end, std::max(duration, ball.moving() ? ball.motion.back().t : 0.0)),
+              spec.unknown_clearance - 1e-3);
 
     // The ball meets the planned motion: at the chosen time its centre is on the chosen link, so
     // the robot on its plan penetrates it (tracking the plan blindly would hit it).
@@ -122,12 +154,8 @@ TEST_P(ProblemGenerator, EveryProblemIsValidAndItsBallIsOnThePlannedMotion) {
     } else {
       EXPECT_FALSE(ball.moving());
     }
-    // The planar 4R moves in the x–z plane: its goal controls x and z, its ball is in that plane.
     if (GetParam().robot == "planar4r") {
-      EXPECT_EQ(scene.goal.axes, (std::vector<int>{0, 2}));
       EXPECT_NEAR(ball.pose_at(g.meet_time).p.y(), 0.0, 1e-6);
-    } else {
-      EXPECT_EQ(scene.goal.axes, (std::vector<int>{0, 1, 2}));
     }
   }
 }
@@ -137,6 +165,17 @@ INSTANTIATE_TEST_SUITE_P(
     testing::Values(Case{"planar4r", ProblemFamily::Surprise}, Case{"planar4r", ProblemFamily::Crossing},
                     Case{"lwr4", ProblemFamily::Surprise}, Case{"lwr4", ProblemFamily::Crossing},
                     Case{"panda", ProblemFamily::Surprise}, Case{"panda", ProblemFamily::Crossing}),
+    case_name);
+
+// The families of known obstacles only, on the same robots.
+INSTANTIATE_TEST_SUITE_P(
+    Structures, ProblemGenerator,
+    testing::Values(Case{"planar4r", ProblemFamily::Trap}, Case{"planar4r", ProblemFamily::Shelf},
+                    Case{"planar4r", ProblemFamily::Window}, Case{"planar4r", ProblemFamily::Clutter},
+                    Case{"lwr4", ProblemFamily::Trap}, Case{"lwr4", ProblemFamily::Shelf},
+                    Case{"lwr4", ProblemFamily::Window}, Case{"lwr4", ProblemFamily::Clutter},
+                    Case{"panda", ProblemFamily::Trap}, Case{"panda", ProblemFamily::Shelf},
+                    Case{"panda", ProblemFamily::Window}, Case{"panda", ProblemFamily::Clutter}),
     case_name);
 
 TEST(ProblemGenerator, FamiliesOfOneSeedShareStartGoalAndKnownObstacles) {
@@ -163,7 +202,7 @@ TEST(ProblemGenerator, PoseGoalsAndBadSpecs) {
   bad = spec;
   bad.tip = "no_such_link";
   EXPECT_THROW(generate_problem(bad, 1), std::invalid_argument);
-  EXPECT_EQ(problem_family("crossing"), ProblemFamily::Crossing);
+  for (const std::string& name : problem_family_names()) EXPECT_EQ(to_string(problem_family(name)), name);
   EXPECT_THROW(problem_family("nope"), std::invalid_argument);
 }
 

@@ -13,9 +13,13 @@
 //   explained    a failed run says why: exit status 3 with an end_reason of "protective stop" or
 //                "time limit", or "goal reached" with a contact or a protective stop; success
 //                exactly when the exit status is 0
-//   global hits  global only: collided == true, and its plan (path.json) is the generator's plan
+//   global hits  global only: it touches the ball (collided, or min_clearance_m <= 0.1 mm: Bullet's
+//                contact solver can hold a blocked link at +1e-9 m, which `collided` does not
+//                count), and its plan (path.json) is the generator's plan
 // Global is judged on finite, explained and global hits only: it is the baseline that must hit
-// the ball, and the contact may push the arm past its limits.
+// the ball, and the contact may push the arm past its limits. The table's "touched only" column
+// counts the runs that came within 0.1 mm of an obstacle without a contact counted (see global
+// hits): `collided` false, and yet the arm may have been blocked by the ball.
 //
 // Two binaries from this file:
 //  - apps_property_long_test (label long): 34 problems per robot × family (204 in all, 2244
@@ -41,6 +45,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <ostream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -123,8 +128,11 @@ bool applies(const Method& m, Property p) {
 struct RunOutcome {
   bool violated[kNumProperties] = {};
   bool success = false, collided = false;
-  std::string detail;  // what was violated, for the failure message
+  bool touched = false;  // min_clearance_m <= kTouch (with or without a contact counted)
+  std::string detail;    // what was violated, for the failure message
 };
+
+constexpr double kTouch = 1e-4;  // m
 
 bool is_finite_number(const nlohmann::json& v) {
   return v.is_number() && std::isfinite(v.get<double>());
@@ -182,6 +190,8 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
   const bool stop = m.value("protective_stop", false);
   o.success = success;
   o.collided = collided;
+  o.touched = m.contains("min_clearance_m") && m["min_clearance_m"].is_number() &&
+              m["min_clearance_m"].get<double>() <= kTouch;
   // limits, velocity
   if (m.contains("joint_limit_violations") && m["joint_limit_violations"].is_number() &&
       m["joint_limit_violations"].get<double>() != 0.0)
@@ -205,8 +215,9 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
   }
   // global hits: the ball is on the plan, and the run's plan is the generator's
   if (method.strategy == "global") {
-    if (!collided)
-      violate(kGlobalHits, "global did not collide (min clearance " + m["min_clearance_m"].dump() + ")");
+    if (!collided && !o.touched)
+      violate(kGlobalHits,
+              "global did not touch the ball (min clearance " + m["min_clearance_m"].dump() + ")");
     std::ifstream pin(dir + "/path.json");
     if (!pin.good()) {
       violate(kGlobalHits, "no path.json");
@@ -228,6 +239,10 @@ struct Cell {
   std::string robot;
   ProblemFamily family;
 };
+
+void PrintTo(const Cell& c, std::ostream* os) {
+  *os << c.robot << " " << to_string(c.family);
+}
 
 std::string cell_name(const testing::TestParamInfo<Cell>& info) {
   return info.param.robot + "_" + std::string(to_string(info.param.family));
@@ -296,17 +311,18 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
   for (const auto& [k, v] : reasons) table += "; " + k + ": " + std::to_string(v);
   table += "), generated in " + std::to_string(static_cast<int>(generate_s)) + " s, all runs in " +
            std::to_string(static_cast<int>(total_s)) + " s\n\n";
-  table += "| method | runs | success | collided |";
+  table += "| method | runs | success | collided | touched only |";
   for (int p = 0; p < kNumProperties; ++p) table += std::string(" ") + kPropertyNames[p] + " |";
-  table += "\n|---|---|---|---|";
+  table += "\n|---|---|---|---|---|";
   for (int p = 0; p < kNumProperties; ++p) table += "---|";
   table += "\n";
   for (std::size_t mi = 0; mi < ms.size(); ++mi) {
-    int success = 0, collided = 0, count[kNumProperties] = {};
+    int success = 0, collided = 0, touched = 0, count[kNumProperties] = {};
     for (std::size_t p = 0; p < problems.size(); ++p) {
       const RunOutcome& o = outcomes[p * ms.size() + mi];
       success += o.success;
       collided += o.collided;
+      touched += o.touched && !o.collided;
       for (int q = 0; q < kNumProperties; ++q)
         count[q] += o.violated[q] && applies(ms[mi], static_cast<Property>(q));
     }
@@ -315,6 +331,7 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
     table += " | " + std::to_string(problems.size());
     table += " | " + std::to_string(success);
     table += " | " + std::to_string(collided);
+    table += " | " + std::to_string(touched);
     table += " |";
     for (int q = 0; q < kNumProperties; ++q) {
       table += " ";

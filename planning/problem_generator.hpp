@@ -1,6 +1,6 @@
 // A seeded generator of random problems: scene files (docs/scenes.md) for any URDF with a tip,
-// each with a random start and goal, a few known boxes, a plan over the known obstacles, and
-// one obstacle the plan never saw, placed where the planned motion will be:
+// each with a random start and goal, a few known boxes, a plan over the known obstacles, and the
+// obstacles of its family:
 //
 //   surprise  a static unknown ball centred on a link (middle links preferred) where the plan
 //             puts it at a random fraction 0.3–0.7 of its duration;
@@ -19,8 +19,11 @@
 // is checked before use: the start and the goal within the joint limits, clear of the known
 // obstacles and of the robot itself, clear of the unknown ball by a distance, a certified plan
 // over the known obstacles. A rejected draw is redrawn from the next seed and counted with its
-// reason. The same spec and seed give byte-identical YAML (own uniform draws on std::mt19937_64,
-// fixed-precision numbers), on every platform.
+// reason. The families of one seed share its start, goal and random known boxes (paired
+// problems; each family draws its own obstacles from a stream of its own). The same spec and
+// seed give byte-identical YAML, in one process or in several (fixed-precision numbers; uniform
+// draws of our own on std::mt19937_64, which the standard specifies exactly, so they do not
+// depend on the standard library's distributions).
 //
 // The plan is the one `nullspace run --strategy hybrid|global` computes for the written scene:
 // the same Bullet checker of the known obstacles, margin (the safety distance plus the plan

@@ -52,8 +52,9 @@ if(TARGET apps_lecture_test)
 endif()
 
 # Property runs over the generated problems (planning/problem_generator.hpp; issue 13): a slice
-# of one problem per robot × family in the default suite, asserting what holds today; all 204
-# problems, every property asserted, under the "long" label (tests/apps/property_test.cpp).
+# of one problem for each robot in the default suite (33 runs, 36 s with two at a time), asserting
+# what holds today; all 204 problems (2244 runs, about an hour), every property asserted, under
+# the "long" label (tests/apps/property_test.cpp).
 nullspace_add_test(apps_property_test
   SOURCES property_test.cpp
   LIBS nullspace::planning nlohmann_json::nlohmann_json

@@ -55,7 +55,15 @@ bool has_ball(ProblemFamily f) {
   return f == ProblemFamily::Surprise || f == ProblemFamily::Crossing;
 }
 
-class ProblemGenerator : public testing::TestWithParam<Case> {};
+// Under the sanitizers, one problem per case and the ball families only (the structures' draws
+// cost the most, and run the same code).
+class ProblemGenerator : public testing::TestWithParam<Case> {
+ protected:
+  void SetUp() override {
+    if (test::kSanitized && !has_ball(GetParam().family))
+      GTEST_SKIP() << "sanitized tree: ball families only";
+  }
+};
 
 TEST_P(ProblemGenerator, SameSeedSameBytesAndOtherSeedsDiffer) {
   const ProblemSpec spec = spec_for(GetParam());
@@ -79,8 +87,10 @@ TEST_P(ProblemGenerator, SameSeedSameBytesAndOtherSeedsDiffer) {
 
 TEST_P(ProblemGenerator, EveryProblemIsValidAndItsBallIsOnThePlannedMotion) {
   const ProblemSpec spec = spec_for(GetParam());
-  const std::vector<GeneratedProblem> problems =
-      generate_problems(spec, 1, has_ball(GetParam().family) ? 3 : 2);
+  const std::vector<GeneratedProblem> problems = generate_problems(spec, 1,
+                                                                   test::kSanitized              ? 1
+                                                                   : has_ball(GetParam().family) ? 3
+                                                                                                 : 2);
   for (const GeneratedProblem& g : problems) {
     SCOPED_TRACE(g.scene.name);
     std::string rejected;
@@ -187,6 +197,21 @@ TEST(ProblemGenerator, FamiliesOfOneSeedShareStartGoalAndKnownObstacles) {
   EXPECT_EQ(s.problem.scene.robot.start, c.problem.scene.robot.start);
   EXPECT_EQ(s.problem.scene.goal.joints, c.problem.scene.goal.joints);
   EXPECT_EQ(s.problem.plan.duration(), c.problem.plan.duration());
+}
+
+TEST(ProblemGenerator, ATreeWithANamedTip) {
+  ProblemSpec spec = spec_for({"dual_arm", ProblemFamily::Crossing});
+  spec.tip = "left_tip";
+  const GeneratedProblem g = generate_problem(spec, 1);
+  EXPECT_NE(g.yaml.find("  tip: left_tip\n"), std::string::npos);
+  EXPECT_EQ(g.scene.robot.tip, "left_tip");
+  ASSERT_GE(g.unknown_obstacle, 0);
+  // The ball meets a link that moves the left tip.
+  const RobotModel& model = g.scene.model;
+  const int tip_body = model.frames()[g.scene.robot.tip_frame].body;
+  bool on_chain = false;
+  for (int b : model.support(tip_body)) on_chain = on_chain || model.bodies()[b].name == g.meet_link;
+  EXPECT_TRUE(on_chain) << g.meet_link;
 }
 
 TEST(ProblemGenerator, PoseGoalsAndBadSpecs) {

@@ -256,7 +256,8 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
   const int first_seed = env_int("NULLSPACE_PROPERTY_FIRST_SEED", 1);
   const int jobs = std::max(1, env_int("NULLSPACE_PROPERTY_JOBS", 2));
   const std::string family(to_string(cell.family));
-  const std::string dir = testing::TempDir() + "/property-" + cell.robot + "-" + family;
+  const std::string dir =
+      testing::TempDir() + (kLong ? "/property-long-" : "/property-") + cell.robot + "-" + family;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
 
@@ -364,14 +365,14 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
 
 #ifdef NULLSPACE_PROPERTY_LONG
 INSTANTIATE_TEST_SUITE_P(
-    Generated, PropertyRuns,
+    Long, PropertyRuns,
     testing::Values(Cell{"planar4r", ProblemFamily::Surprise}, Cell{"planar4r", ProblemFamily::Crossing},
                     Cell{"lwr4", ProblemFamily::Surprise}, Cell{"lwr4", ProblemFamily::Crossing},
                     Cell{"panda", ProblemFamily::Surprise}, Cell{"panda", ProblemFamily::Crossing}),
     cell_name);
 #else
 // The slice: one problem for each robot, both families among them (35 s with two runs at a time).
-INSTANTIATE_TEST_SUITE_P(Generated, PropertyRuns,
+INSTANTIATE_TEST_SUITE_P(Slice, PropertyRuns,
                          testing::Values(Cell{"planar4r", ProblemFamily::Crossing},
                                          Cell{"lwr4", ProblemFamily::Surprise},
                                          Cell{"panda", ProblemFamily::Crossing}),

@@ -389,8 +389,9 @@ const Eigen::VectorXd& MultiTaskController::update(const RobotState& state, cons
   const reactive::JointVelocityLimits::Fit fit = limits_.fit(qd_task_, qd_null_, qd_);
   report.limited = fit.limited;
   report.time_scale = fit.task_scale;
-  if (limits_.breaches(obstacles_, qd_, settings_.safety_distance)) {
+  if (const int breach = limits_.breach(obstacles_, qd_, settings_.safety_distance); breach >= 0) {
     latched_ = true;
+    stop_pair_ = obstacles_.point(breach).source;
     limits_.decelerate(state, qd_);
     report.time_scale = 0.0;
     return qd_;

@@ -90,6 +90,9 @@ class MultiTaskController {
   const Eigen::VectorXd& update(const RobotState& state, const reactive::PoseReference& tracking, Clock clock,
                                 std::span<const ProximityPair> pairs, const Eigen::VectorXd* q_ref, Report& report);
   bool protective_stop_latched() const { return latched_; }
+  /// While latched: the pair that latched the stop, as an index into the `pairs` of that
+  /// update() (JointVelocityLimits::breach); −1 otherwise.
+  int protective_stop_pair() const { return stop_pair_; }
 
   /// Each extra task's errors: the final one against its target at q, the largest against
   /// its reference over the run.
@@ -116,6 +119,7 @@ class MultiTaskController {
   reactive::JointVelocityLimits limits_;
   Eigen::VectorXd qd_, qd_task_, qd_null_, qd_n_, grad_;
   bool latched_ = false;
+  int stop_pair_ = -1;
 };
 
 /// Additional metrics.json keys of every run (docs/commands.md): `final_manipulability` (over

@@ -387,16 +387,21 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   out_.qdd = tau - base_;
   llt_.solveInPlace(out_.qdd);
   const double dt = options_.dt;
-  bool infeasible = false;
+  int breach = -1;  // the critical point that breaches worst
+  double worst = options_.safety_distance;
   for (int i = 0; i < obstacles_.size(); ++i) {
     const double d = obstacles_.point(i).distance;
     const auto Jd = obstacles_.normal_jacobian(i);
     const double ahead =
         d + dt * (Jd.dot(qd) - obstacles_.point(i).obstacle_rate) + 0.5 * dt * dt * Jd.dot(out_.qdd);
-    if (d < options_.safety_distance || ahead < options_.safety_distance) infeasible = true;
+    if (std::min(d, ahead) < worst) {
+      breach = i;
+      worst = std::min(d, ahead);
+    }
   }
-  if (infeasible) {
+  if (breach >= 0) {
     latched_ = true;
+    stop_pair_ = obstacles_.point(breach).source;
     brake(state, true, true);
     out_.status = DynamicStatus::ProtectiveStop;
     return out_;

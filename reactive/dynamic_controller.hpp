@@ -156,8 +156,11 @@ class DynamicController {
   void project_null_torque(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> y) const;
 
   /// Clears a latched protective stop.
-  void reset() { latched_ = false; }
+  void reset() { latched_ = false, stop_pair_ = -1; }
   bool protective_stop_latched() const { return latched_; }
+  /// While latched: the pair that latched the stop, as an index into the `pairs` of that
+  /// update() (the one whose distance, now or one period ahead, was smallest); −1 otherwise.
+  int protective_stop_pair() const { return stop_pair_; }
 
   const DynamicOutput& output() const { return out_; }
   const DynamicControllerOptions& options() const { return options_; }
@@ -194,6 +197,7 @@ class DynamicController {
   mutable Eigen::VectorXd w_, z_;  // scratch of project_null_torque
   bool have_hold_ = false, have_last_ = false, solved_ = false, have_phi_ = false;
   bool latched_ = false;
+  int stop_pair_ = -1;
 };
 
 }  // namespace nullspace::reactive

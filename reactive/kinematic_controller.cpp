@@ -166,8 +166,9 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   out_.task_scale = fit.task_scale;
   out_.null_scale = fit.null_scale;
 
-  // Safety: the protective stop's look-ahead (JointVelocityLimits::breaches).
-  const bool infeasible = limits_.breaches(obstacles_, out_.qd, options_.safety_distance);
+  // Safety: the protective stop's look-ahead (JointVelocityLimits::breach).
+  const int breach = limits_.breach(obstacles_, out_.qd, options_.safety_distance);
+  const bool infeasible = breach >= 0;
   if (avoid) {
     for (int i = 0; i < obstacles_.size(); ++i) {
       const ObstaclePoint& pt = obstacles_.point(i);
@@ -180,6 +181,7 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   }
   if (infeasible) {
     latched_ = true;
+    stop_pair_ = obstacles_.point(breach).source;
     decelerate(state);
     out_.status = ControlStatus::ProtectiveStop;
     return out_;

@@ -112,8 +112,11 @@ class KinematicController {
   }
 
   /// Clears a latched protective stop.
-  void reset() { latched_ = false; }
+  void reset() { latched_ = false, stop_pair_ = -1; }
   bool protective_stop_latched() const { return latched_; }
+  /// While latched: the pair that latched the stop, as an index into the `pairs` of that
+  /// update() (the one that breached worst, JointVelocityLimits::breach); −1 otherwise.
+  int protective_stop_pair() const { return stop_pair_; }
 
   const ControlOutput& output() const { return out_; }
   const KinematicControllerOptions& options() const { return options_; }
@@ -144,6 +147,7 @@ class KinematicController {
   Eigen::Vector3d com_ref_ = Eigen::Vector3d::Zero();
   bool have_com_ref_ = false, have_posture_ref_ = false;
   bool latched_ = false;
+  int stop_pair_ = -1;
 };
 
 }  // namespace nullspace::reactive

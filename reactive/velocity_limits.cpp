@@ -101,18 +101,24 @@ void JointVelocityLimits::decelerate(const RobotState& state, Eigen::VectorXd& q
   last_ = qd;
 }
 
-bool JointVelocityLimits::breaches(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd,
-                                   double safety_distance) const {
+int JointVelocityLimits::breach(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd,
+                                double safety_distance) const {
   const double t_stop = qd.cwiseAbs().maxCoeff() / max_deceleration_;
   const double horizon = dt_ + 0.5 * t_stop;
+  int worst = -1;
+  double worst_distance = safety_distance;
   for (int i = 0; i < obstacles.size(); ++i) {
     const ObstaclePoint& pt = obstacles.point(i);
     const double ddot = obstacles.normal_jacobian(i).dot(qd);
     const double ahead =
         pt.distance + dt_ * std::min(0.0, ddot - pt.obstacle_rate) + (horizon - dt_) * std::min(0.0, ddot);
-    if (pt.distance < safety_distance || ahead < safety_distance) return true;
+    const double d = std::min(pt.distance, ahead);
+    if (d < worst_distance) {
+      worst = i;
+      worst_distance = d;
+    }
   }
-  return false;
+  return worst;
 }
 
 }  // namespace nullspace::reactive

@@ -54,7 +54,12 @@ class JointVelocityLimits {
 
   /// Whether command qd leaves some critical point closer than safety_distance now, after one
   /// period, or after one period and half a stop (see the file comment).
-  bool breaches(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd, double safety_distance) const;
+  bool breaches(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd, double safety_distance) const {
+    return breach(obstacles, qd, safety_distance) >= 0;
+  }
+  /// The critical point (index into obstacles) that breaches worst: of those breaches() counts,
+  /// the one with the smallest distance now or ahead; −1 when none does.
+  int breach(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd, double safety_distance) const;
 
   const Eigen::VectorXd& lower() const { return lo_; }
   const Eigen::VectorXd& upper() const { return hi_; }

@@ -210,9 +210,15 @@ TEST_F(KinematicControllerTest, ProtectiveStopLatchesAndDeceleratesToRest) {
   close.p_robot = data_->X_WB[4].p;
   close.normal = Eigen::Vector3d::UnitY();
   close.distance = 0.015;  // inside the safety distance
-  const ControlOutput& first = c.update(s, ref, std::vector<ProximityPair>{close});
+  ProximityPair clear = close;
+  clear.body = 2;
+  clear.p_robot = data_->X_WB[2].p;
+  clear.distance = 0.4;
+  EXPECT_EQ(c.protective_stop_pair(), -1);
+  const ControlOutput& first = c.update(s, ref, std::vector<ProximityPair>{clear, close});
   EXPECT_EQ(first.status, ControlStatus::ProtectiveStop);
   EXPECT_TRUE(c.protective_stop_latched());
+  EXPECT_EQ(c.protective_stop_pair(), 1) << "the pair that latched it, as an index into that tick's pairs";
   Eigen::VectorXd prev = v;
   const int needed = static_cast<int>(std::ceil(v.cwiseAbs().maxCoeff() / (o.max_deceleration * o.dt)));
   int ticks = 0;
@@ -228,7 +234,9 @@ TEST_F(KinematicControllerTest, ProtectiveStopLatchesAndDeceleratesToRest) {
   }
   EXPECT_LE(ticks, needed + 1);
   EXPECT_EQ(s.qd.norm(), 0.0);
+  EXPECT_EQ(c.protective_stop_pair(), 1) << "kept while latched";
   c.reset();
+  EXPECT_EQ(c.protective_stop_pair(), -1);
   EXPECT_NE(c.update(s, ref).status, ControlStatus::ProtectiveStop);
 }
 

@@ -170,6 +170,39 @@ TEST(JointVelocityLimits, ProtectiveStopLooksAheadAPeriodAndHalfAStop) {
   }
 }
 
+TEST(JointVelocityLimits, BreachNamesTheCriticalPointThatBreachesWorst) {
+  const RobotModel model = panda();
+  const int n = model.dof();
+  JointVelocityLimits limits(model, 1.0, kDt, kDecel);
+  RobotData data(model);
+  forward_kinematics(model, data, 0.5 * (model.lower_limits() + model.upper_limits()));
+  ActivationParams wide;
+  wide.influence_distance = 1.0;
+  wide.unity_gain_distance = 0.5;
+  const double safety = 0.02;
+  // Three pairs on three bodies: clear, inside the safety distance, and deeper inside.
+  std::vector<ProximityPair> pairs;
+  for (const double d : {0.3, 0.015, 0.005}) {
+    ProximityPair pr;
+    pr.body = static_cast<int>(pairs.size()) + 3;
+    pr.obstacle = 0;
+    pr.p_robot = data.X_WB[pr.body].p;
+    pr.distance = d;
+    pr.p_obstacle = pr.p_robot - d * pr.normal;
+    pairs.push_back(pr);
+  }
+  ObstacleTasks obstacles(model, 4);
+  obstacles.update(model, data, pairs, wide);
+  ASSERT_EQ(obstacles.size(), 3);
+  const int worst = limits.breach(obstacles, Eigen::VectorXd::Zero(n), safety);
+  ASSERT_GE(worst, 0);
+  EXPECT_EQ(obstacles.point(worst).source, 2) << "the deepest pair, as an index into the input";
+  EXPECT_TRUE(limits.breaches(obstacles, Eigen::VectorXd::Zero(n), safety));
+  // Only the clear pair: no breach.
+  obstacles.update(model, data, std::span<const ProximityPair>(pairs.data(), 1), wide);
+  EXPECT_EQ(limits.breach(obstacles, Eigen::VectorXd::Zero(n), safety), -1);
+}
+
 TEST(JointVelocityLimits, InputChecks) {
   const RobotModel model = panda();
   const int n = model.dof();

@@ -17,10 +17,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Core keys, then the optional sections this project defines. A module that adds a section
-// adds its name here and validates the section's content where it parses it.
-const std::vector<std::string> kTopKeys = {"name",      "robot", "goal",    "world",
-                                           "collision", "plan",  "control", "sensing"};
+// Core keys, then the optional sections this project defines, then the optional description
+// (last, so that messages list the contract's keys first). A module that adds a section adds
+// its name here and validates the section's content where it parses it.
+const std::vector<std::string> kTopKeys = {"name", "robot",   "goal",    "world",      "collision",
+                                           "plan", "control", "sensing", "description"};
 const std::vector<std::string> kSceneSections = {"collision", "plan", "control", "sensing"};
 
 constexpr double kLimitSlack = 1e-9;  // rad or m: joint values this close to a limit are accepted
@@ -60,6 +61,10 @@ class SceneLoader {
     r_.expect_map(root, "scene", kTopKeys);
     scene.name = fs::path(r_.file()).stem().string();
     if (const YAML::Node n = YamlReader::optional(root, "name")) scene.name = r_.string(n, "name");
+    if (const YAML::Node n = YamlReader::optional(root, "description")) {
+      if (!n.IsScalar()) r_.fail(n, "description", "expected a string (text describing the scene)");
+      scene.description = n.Scalar();
+    }
 
     const YAML::Node robot = r_.required(root, "robot", "scene");
     const YAML::Node goal = r_.required(root, "goal", "scene");

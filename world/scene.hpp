@@ -77,6 +77,7 @@ struct SceneMarks {
 
 struct Scene {
   std::string name;  // `name`, default the file name without extension
+  std::string description;  // `description`: what the scene shows (reports), default empty
   std::string path;  // the scene file as given
   SceneRobot robot;
   RobotModel model;  // loaded from robot.urdf with the root at robot.X_WR

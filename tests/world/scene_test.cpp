@@ -74,6 +74,7 @@ TEST(Scene, DefaultsAreTheDocumentedOnes) {
                                      "  obstacles:\n    - {name: b, shape: sphere, radius: 0.1}\n");
   const Scene s = load_scene(path);
   EXPECT_EQ(s.name, "my-scene");
+  EXPECT_TRUE(s.description.empty());
   EXPECT_EQ(s.path, path);
   EXPECT_EQ(s.goal.kind, GoalKind::Pose);
   EXPECT_EQ(s.goal.axes, (std::vector<int>{0, 1, 2, 3, 4, 5}));
@@ -211,6 +212,22 @@ TEST(Scene, CollisionSection) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("c.yaml:8:"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("no link named 'wrist'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Scene, DescriptionIsOptionalTextAndChecked) {
+  const std::string rest = "robot:\n  urdf: " + panda() +
+                           "\n  start: [0, -0.3, 0, -2.2, 0, 2.0, 0.8]\n"
+                           "goal:\n  pose: {xyz: [0.5, 0, 0.4]}\n"
+                           "world:\n  bounds: {min: [-1, -1, 0], max: [1, 1, 1]}\n";
+  const Scene s =
+      load_scene_from_string("description: An unknown box, where the plan passes.\n" + rest, "d.yaml");
+  EXPECT_EQ(s.description, "An unknown box, where the plan passes.");
+  try {
+    load_scene_from_string("description: {text: no}\n" + rest, "d.yaml");
+    FAIL() << "a map was accepted as the description";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("d.yaml:1:14: description: expected a string", 0), 0u) << e.what();
   }
 }
 

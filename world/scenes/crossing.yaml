@@ -1,6 +1,7 @@
 # Global versus local: a ball the plan never saw crosses the arm's workspace while the arm
 # moves. Global tracks its plan and is hit; hybrid keeps its distance through the null space.
 name: crossing
+description: "An unknown ball crosses the workspace while the arm moves: global tracks its plan and is hit; local and hybrid keep their distance, the avoidance outrunning the ball's approach."
 robot:
   urdf: ../../models/urdf/panda.urdf
   start: [0.7, 0.3, 0, -1.9, 0, 2.2, 0.8]

@@ -1,6 +1,7 @@
 # Global versus local: known clutter. The goal is between two shelf boards; the plan finds a
 # way in, the straight line of `local` may not.
 name: shelf
+description: "Known clutter, the goal between two shelf boards: the plan finds a way in, the straight line of local may not."
 robot:
   urdf: ../../models/urdf/panda.urdf
   start: [0.7, 0.3, 0, -1.9, 0, 2.2, 0.8]

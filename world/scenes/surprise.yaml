@@ -2,6 +2,7 @@
 # tracks the plan blindly and collides; hybrid tracks the plan's task-space path and moves the
 # elbow out of the way in the null space. Expected outcomes: docs/examples.md.
 name: surprise
+description: "An unknown box sits where the plan's elbow passes: global tracks the plan blindly and collides; local and hybrid move the elbow out of the way in the null space."
 robot:
   urdf: ../../models/urdf/panda.urdf
   start: [0.7, 0.3, 0, -1.9, 0, 2.2, 0.8]

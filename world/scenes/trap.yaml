@@ -3,6 +3,7 @@
 # the end-effector off its line, so the robot stops without colliding. Hybrid follows a plan
 # that goes over the U.
 name: trap
+description: "A known U-shaped obstacle opens toward the start with the goal behind it: local's straight line runs into the U's bottom and stops without colliding; the plan goes over the U."
 robot:
   urdf: ../../models/urdf/panda.urdf
   start: [0.7, 0.3, 0, -1.9, 0, 2.2, 0.8]

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 
@@ -164,8 +165,52 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
   return h;
 }
 
+namespace {
+
+std::string class_attr(const std::string& css_class) {
+  return css_class.empty() ? std::string() : fmt::format(" class=\"{}\"", escape(css_class));
+}
+
+// The id of the hatch pattern of a colour ("#ff9800" → "hatch-ff9800").
+std::string hatch_id(const std::string& color) {
+  std::string id = "hatch-";
+  for (char c : color) {
+    if (std::isalnum(static_cast<unsigned char>(c))) id += c;
+  }
+  return id;
+}
+
+std::string hatch_pattern(const std::string& color) {
+  return fmt::format(
+      "<pattern id=\"{}\" patternUnits=\"userSpaceOnUse\" width=\"7\" height=\"7\" "
+      "patternTransform=\"rotate(45)\">"
+      "<line x1=\"0\" y1=\"0\" x2=\"0\" y2=\"7\" stroke=\"{}\" stroke-width=\"2.5\"/></pattern>\n",
+      hatch_id(color), color);
+}
+
+// A marker's symbol centred at (x, y), half-width s.
+std::string symbol_svg(Drawing::Symbol symbol, double x, double y, double s, const std::string& color) {
+  if (symbol == Drawing::Symbol::Diamond) {
+    return fmt::format(
+        "<polygon points=\"{:.2f},{:.2f} {:.2f},{:.2f} {:.2f},{:.2f} {:.2f},{:.2f}\" fill=\"{}\" "
+        "stroke=\"#000000\" "
+        "stroke-width=\"1.2\"/>",
+        x, y - s, x + s, y, x, y + s, x - s, y, color);
+  }
+  const std::string d = fmt::format("M{:.2f},{:.2f} L{:.2f},{:.2f} M{:.2f},{:.2f} L{:.2f},{:.2f}", x - s,
+                                    y - s, x + s, y + s, x - s, y + s, x + s, y - s);
+  return fmt::format(
+      "<path d=\"{0}\" fill=\"none\" stroke=\"#ffffff\" stroke-width=\"5\" stroke-linecap=\"round\"/>"
+      "<path d=\"{0}\" fill=\"none\" stroke=\"{1}\" stroke-width=\"2.5\" stroke-linecap=\"round\"/>",
+      d, color);
+}
+
+}  // namespace
+
 std::string render_drawing(const Drawing& d, int width, int height) {
+  // The legend goes below the view, which keeps its size however long the legend is.
   const double margin = 50, legend_h = 18.0 * static_cast<double>(d.legend.size()) + 8;
+  const int total_height = height + static_cast<int>(legend_h);
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
   auto grow = [&](const Eigen::Vector2d& p, double r) {
     x0 = std::min(x0, p.x() - r);
@@ -180,17 +225,37 @@ std::string render_drawing(const Drawing& d, int width, int height) {
   for (const auto& s : d.strokes) {
     for (const auto& p : s.points) grow(p, 0.5 * s.width_m);
   }
+  for (const auto& m : d.markers) grow(m.at, 0);
   if (!std::isfinite(x0)) x0 = -1, x1 = 1, y0 = -1, y1 = 1;
   const double pad = 0.05 * std::max(x1 - x0, y1 - y0) + 1e-3;
   x0 -= pad, x1 += pad, y0 -= pad, y1 += pad;
-  const double aw = width - 2 * margin, ah = height - 2 * margin - legend_h;
+  const double aw = width - 2 * margin, ah = height - 2 * margin;
   const double scale = std::min(aw / (x1 - x0), ah / (y1 - y0));
   const double ox = margin + 0.5 * (aw - scale * (x1 - x0));
   const double oy = margin + 0.5 * (ah - scale * (y1 - y0));
   auto X = [&](double x) { return ox + (x - x0) * scale; };
   auto Y = [&](double y) { return oy + (y1 - y) * scale; };
 
-  std::string svg = header(width, height);
+  std::string svg = header(width, total_height);
+  // Hatch patterns, one per colour used.
+  std::vector<std::string> hatches;
+  auto need_hatch = [&](const std::string& color) {
+    if (std::find(hatches.begin(), hatches.end(), color) == hatches.end()) hatches.push_back(color);
+  };
+  for (const auto& poly : d.polygons) {
+    if (poly.hatched) need_hatch(poly.stroke);
+  }
+  for (const auto& c : d.circles) {
+    if (c.hatched) need_hatch(c.stroke);
+  }
+  for (const auto& l : d.legend) {
+    if (l.symbol == Drawing::Symbol::Hatched) need_hatch(l.color);
+  }
+  if (!hatches.empty()) {
+    svg += "<defs>\n";
+    for (const auto& c : hatches) svg += hatch_pattern(c);
+    svg += "</defs>\n";
+  }
   svg += fmt::format("<text x=\"{}\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n", margin, escape(d.title));
   // Axes with metre ticks.
   const double step = tick_step(std::max(x1 - x0, y1 - y0), 6);
@@ -210,34 +275,97 @@ std::string render_drawing(const Drawing& d, int width, int height) {
                      Y(y0) + 30, escape(d.x_label));
   svg += fmt::format("<text transform=\"translate({:.1f},{:.1f}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
                      X(x0) - 34, Y(0.5 * (y0 + y1)), escape(d.y_label));
-  for (const auto& poly : d.polygons) {
-    std::string pts;
-    for (const auto& p : poly.points) pts += fmt::format("{:.2f},{:.2f} ", X(p.x()), Y(p.y()));
-    svg += fmt::format("<polygon points=\"{}\" fill=\"{}\" stroke=\"{}\" fill-opacity=\"{}\"/>\n", pts,
-                       poly.fill.empty() ? "none" : poly.fill, poly.stroke.empty() ? "none" : poly.stroke, poly.opacity);
-  }
-  for (const auto& c : d.circles) {
-    svg += fmt::format("<circle cx=\"{:.2f}\" cy=\"{:.2f}\" r=\"{:.2f}\" fill=\"{}\" stroke=\"{}\" fill-opacity=\"{}\"/>\n",
-                       X(c.centre.x()), Y(c.centre.y()), c.radius * scale, c.fill.empty() ? "none" : c.fill,
-                       c.stroke.empty() ? "none" : c.stroke, c.opacity);
-  }
-  for (const auto& s : d.strokes) {
-    std::string pts;
-    for (const auto& p : s.points) pts += fmt::format("{:.2f},{:.2f} ", X(p.x()), Y(p.y()));
-    const double w = s.width_m > 0 ? s.width_m * scale : s.width_px;
-    svg += fmt::format(
-        "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{:.2f}\" stroke-linecap=\"round\" "
-        "stroke-linejoin=\"round\" stroke-opacity=\"{}\"{}/>\n",
-        pts, s.color, w, s.opacity, s.dashed ? " stroke-dasharray=\"6 4\"" : "");
+  auto outline = [](const std::string& stroke, bool dashed, double px) {
+    if (stroke.empty()) return std::string(" stroke=\"none\"");
+    return fmt::format(" stroke=\"{}\" stroke-width=\"{:.2f}\"{}", stroke, px,
+                       dashed ? " stroke-dasharray=\"6 4\"" : "");
+  };
+  std::vector<int> layers;
+  for (const auto& e : d.polygons) layers.push_back(e.layer);
+  for (const auto& e : d.circles) layers.push_back(e.layer);
+  for (const auto& e : d.strokes) layers.push_back(e.layer);
+  for (const auto& e : d.markers) layers.push_back(e.layer);
+  std::sort(layers.begin(), layers.end());
+  layers.erase(std::unique(layers.begin(), layers.end()), layers.end());
+  for (const int layer : layers) {
+    for (const auto& poly : d.polygons) {
+      if (poly.layer != layer) continue;
+      std::string pts;
+      for (const auto& p : poly.points) pts += fmt::format("{:.2f},{:.2f} ", X(p.x()), Y(p.y()));
+      svg += fmt::format("<polygon{} points=\"{}\" fill=\"{}\" fill-opacity=\"{}\"{}/>\n",
+                         class_attr(poly.css_class), pts, poly.fill.empty() ? "none" : poly.fill,
+                         poly.opacity, outline(poly.stroke, poly.dashed, poly.stroke_px));
+      if (poly.hatched) {
+        svg += fmt::format("<polygon{} points=\"{}\" fill=\"url(#{})\" stroke=\"none\"/>\n",
+                           class_attr(poly.css_class), pts, hatch_id(poly.stroke));
+      }
+    }
+    for (const auto& c : d.circles) {
+      if (c.layer != layer) continue;
+      const double cx = X(c.centre.x()), cy = Y(c.centre.y()), r = c.radius * scale;
+      svg += fmt::format(
+          "<circle{} cx=\"{:.2f}\" cy=\"{:.2f}\" r=\"{:.2f}\" fill=\"{}\" fill-opacity=\"{}\"{}/>\n",
+          class_attr(c.css_class), cx, cy, r, c.fill.empty() ? "none" : c.fill, c.opacity,
+          outline(c.stroke, c.dashed, c.stroke_px));
+      if (c.hatched) {
+        svg += fmt::format(
+            "<circle{} cx=\"{:.2f}\" cy=\"{:.2f}\" r=\"{:.2f}\" fill=\"url(#{})\" stroke=\"none\"/>\n",
+            class_attr(c.css_class), cx, cy, r, hatch_id(c.stroke));
+      }
+    }
+    for (const auto& s : d.strokes) {
+      if (s.layer != layer) continue;
+      std::string pts;
+      for (const auto& p : s.points) pts += fmt::format("{:.2f},{:.2f} ", X(p.x()), Y(p.y()));
+      const double w = s.width_m > 0 ? s.width_m * scale : s.width_px;
+      svg += fmt::format(
+          "<polyline{} points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{:.2f}\" "
+          "stroke-linecap=\"round\" "
+          "stroke-linejoin=\"round\" stroke-opacity=\"{}\"{}/>\n",
+          class_attr(s.css_class), pts, s.color, w, s.opacity, s.dashed ? " stroke-dasharray=\"6 4\"" : "");
+    }
+    for (const auto& m : d.markers) {
+      if (m.layer != layer) continue;
+      svg += fmt::format("<g{}><title>{}</title>{}</g>\n", class_attr(m.css_class), escape(m.title),
+                         symbol_svg(m.symbol, X(m.at.x()), Y(m.at.y()), m.size_px, m.color));
+    }
   }
   for (const auto& l : d.labels) {
     svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" fill=\"#333\">{}</text>\n", X(l.at.x()) + 4, Y(l.at.y()) - 4,
                        escape(l.text));
   }
-  double ly = height - legend_h + 4;
-  for (const auto& [color, text] : d.legend) {
-    svg += fmt::format("<rect x=\"{}\" y=\"{:.1f}\" width=\"14\" height=\"10\" fill=\"{}\"/>", margin, ly, color);
-    svg += fmt::format("<text x=\"{}\" y=\"{:.1f}\">{}</text>\n", margin + 20, ly + 9, escape(text));
+  double ly = height + 4;
+  for (const auto& e : d.legend) {
+    using Symbol = Drawing::Symbol;
+    std::string key;
+    switch (e.symbol) {
+      case Symbol::Swatch:
+        key = fmt::format("<rect x=\"{}\" y=\"{:.1f}\" width=\"14\" height=\"10\" fill=\"{}\"/>", margin, ly,
+                          e.color);
+        break;
+      case Symbol::Hatched:
+        key = fmt::format(
+            "<rect x=\"{0}\" y=\"{1:.1f}\" width=\"14\" height=\"10\" fill=\"{2}\" fill-opacity=\"0.35\" "
+            "stroke=\"{2}\" "
+            "stroke-width=\"1.5\" stroke-dasharray=\"3 2\"/><rect x=\"{0}\" y=\"{1:.1f}\" width=\"14\" "
+            "height=\"10\" "
+            "fill=\"url(#{3})\"/>",
+            margin, ly, e.color, hatch_id(e.color));
+        break;
+      case Symbol::Line:
+      case Symbol::DashedLine:
+        key = fmt::format(
+            "<line x1=\"{}\" y1=\"{:.1f}\" x2=\"{}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-width=\"2.5\"{}/>",
+            margin, ly + 5, margin + 14, ly + 5, e.color,
+            e.symbol == Symbol::DashedLine ? " stroke-dasharray=\"4 2\"" : "");
+        break;
+      case Symbol::Cross:
+      case Symbol::Diamond:
+        key = symbol_svg(e.symbol, margin + 7, ly + 5, 5, e.color);
+        break;
+    }
+    svg += fmt::format("<g class=\"legend\">{}<text x=\"{}\" y=\"{:.1f}\">{}</text></g>\n", key, margin + 20,
+                       ly + 9, escape(e.text));
     ly += 18;
   }
   svg += "</svg>\n";

@@ -32,18 +32,30 @@ struct LinePlot {
 /// The plot as a standalone SVG document.
 std::string render_line_plot(const LinePlot& plot, int width = 760, int height = 360);
 
-/// A 2-D drawing in metres; the view fits its content with equal axis scales.
+/// A 2-D drawing in metres; the view fits its content with equal axis scales. Elements are
+/// drawn by increasing `layer` (within a layer: polygons, circles, strokes, markers), labels
+/// last; a non-empty `css_class` becomes the element's class attribute.
 struct Drawing {
   struct Polygon {
     std::vector<Eigen::Vector2d> points;
     std::string fill, stroke;
-    double opacity = 1.0;
+    double opacity = 1.0;  // of the fill
+    int layer = 0;
+    std::string css_class{};
+    bool hatched = false;    // diagonal hatching in the stroke colour over the fill
+    bool dashed = false;     // dashed outline
+    double stroke_px = 1.0;  // outline width
   };
   struct Circle {
     Eigen::Vector2d centre;
     double radius;
     std::string fill, stroke;
     double opacity = 1.0;
+    int layer = 0;
+    std::string css_class{};
+    bool hatched = false;
+    bool dashed = false;
+    double stroke_px = 1.0;
   };
   struct Stroke {  // a polyline of given width in metres (round caps and joins) or in pixels
     std::vector<Eigen::Vector2d> points;
@@ -52,17 +64,35 @@ struct Drawing {
     double width_px = 1.5;  // used when width_m is 0
     bool dashed = false;
     double opacity = 1.0;
+    int layer = 0;
+    std::string css_class{};
+  };
+  enum class Symbol { Swatch, Hatched, Line, DashedLine, Cross, Diamond };
+  /// A point event (a contact, a stop): a symbol of fixed size in pixels, with a tooltip.
+  struct Marker {
+    Eigen::Vector2d at;
+    Symbol symbol = Symbol::Cross;  // Cross or Diamond
+    std::string color;
+    std::string title;  // the tooltip (<title>)
+    int layer = 0;
+    std::string css_class{};
+    double size_px = 7.0;  // half the symbol's width
   };
   struct Label {
     Eigen::Vector2d at;
     std::string text;
   };
+  struct LegendEntry {
+    std::string color, text;
+    Symbol symbol = Symbol::Swatch;
+  };
   std::string title, x_label, y_label;
   std::vector<Polygon> polygons;
   std::vector<Circle> circles;
   std::vector<Stroke> strokes;
+  std::vector<Marker> markers;
   std::vector<Label> labels;
-  std::vector<std::pair<std::string, std::string>> legend;  // (color, text)
+  std::vector<LegendEntry> legend;
 };
 
 std::string render_drawing(const Drawing& drawing, int width = 560, int height = 480);

@@ -64,5 +64,35 @@ TEST(SvgPlot, DrawingIsWellFormed) {
   EXPECT_NE(svg.find("<circle"), std::string::npos);
 }
 
+TEST(SvgPlot, DrawingLayersHatchingAndMarkers) {
+  Drawing d;
+  // Declared top layer first: the layer, not the order of the lists, decides what is on top.
+  d.polygons.push_back({{{0, 0}, {1, 0}, {1, 1}}, "", "#e65100", 1.0, 2, "on-top", false, true, 2.0});
+  d.strokes.push_back({{{0, 0}, {1, 1}}, "#0000ff", 0.1, 1.5, false, 0.5, 1, "middle"});
+  d.circles.push_back({{0.5, 0.5}, 0.2, "#ff9800", "#e65100", 0.4, 0, "below", true});
+  d.markers.push_back(
+      {{0.2, 0.3}, Drawing::Symbol::Cross, "#b71c1c", "first contact <here>", 3, "marker-contact"});
+  d.legend.push_back({"#e65100", "unknown obstacle", Drawing::Symbol::Hatched});
+  d.legend.push_back({"#b71c1c", "first contact", Drawing::Symbol::Cross});
+  const std::string svg = render_drawing(d);
+  TiXmlDocument doc;
+  doc.Parse(svg.c_str());
+  ASSERT_FALSE(doc.Error()) << doc.ErrorDesc() << "\n" << svg;
+  const auto below = svg.find("class=\"below\""), middle = svg.find("class=\"middle\""),
+             top = svg.find("class=\"on-top\""), marker = svg.find("class=\"marker-contact\"");
+  ASSERT_NE(below, std::string::npos);
+  ASSERT_NE(middle, std::string::npos);
+  ASSERT_NE(top, std::string::npos);
+  ASSERT_NE(marker, std::string::npos);
+  EXPECT_LT(below, middle);
+  EXPECT_LT(middle, top);
+  EXPECT_LT(top, marker);
+  EXPECT_NE(svg.find("<pattern id=\"hatch-e65100\""), std::string::npos);
+  EXPECT_NE(svg.find("fill=\"url(#hatch-e65100)\""), std::string::npos);
+  EXPECT_NE(svg.find("stroke-dasharray"), std::string::npos);  // the dashed outline
+  EXPECT_NE(svg.find("<title>first contact &lt;here&gt;</title>"), std::string::npos);
+  EXPECT_NE(svg.find(">first contact</text>"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace nullspace::apps

@@ -439,6 +439,78 @@ nlohmann::json MultiTaskController::task_metrics(const Eigen::VectorXd& q) {
   return all;
 }
 
+namespace {
+
+std::string scheme_name(reactive::Scheme scheme) {
+  for (const SchemeName& s : kSchemes) {
+    if (s.scheme == scheme) return s.name;
+  }
+  return reactive::to_string(scheme);
+}
+
+const char* kind_name(ExtraTaskKind kind) {
+  return kind == ExtraTaskKind::Com ? "com" : kind == ExtraTaskKind::Pose ? "pose" : "posture";
+}
+
+nlohmann::json vector_json(const Eigen::VectorXd& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+nlohmann::json rotation_json(const Eigen::Matrix3d& R) {
+  return {R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2)};
+}
+
+}  // namespace
+
+nlohmann::json to_json(const MultiTaskSettings& multi) {
+  nlohmann::json tasks = nlohmann::json::array();
+  for (const ExtraTaskSpec& t : multi.tasks) {
+    tasks.push_back({{"kind", kind_name(t.kind)},
+                     {"priority", t.priority},
+                     {"gain", t.gain},
+                     {"com_axes", t.com_axes},
+                     {"has_target", t.has_target},
+                     {"com_target", vector_json(t.com_target)},
+                     {"tip", t.tip},
+                     {"tool_xyz", vector_json(t.X_TO.p)},
+                     {"tool_rotation", rotation_json(t.X_TO.R)},
+                     {"goal_xyz", vector_json(t.X_WG.p)},
+                     {"goal_rotation", rotation_json(t.X_WG.R)},
+                     {"axes", t.axes},
+                     {"q_target", vector_json(t.q_target)},
+                     {"tolerance", t.tolerance},
+                     {"orientation_tolerance", t.orientation_tolerance}});
+  }
+  return {{"tasks", tasks},
+          {"tracking_priority", multi.tracking_priority},
+          {"scheme", scheme_name(multi.scheme)}};
+}
+
+nlohmann::json priority_json(const RunSettings& s, const MultiTaskSettings& multi) {
+  nlohmann::json p = {
+      {"avoidance", nullptr}, {"scheme", nullptr}, {"tracking", nullptr}, {"tasks", nlohmann::json::array()}};
+  const bool avoids = s.strategy != "global" && s.avoidance != "none";
+  if (s.controller == "dynamic") {
+    // Fixed by the method: virtual forces act in the task's null space, the impedance on the whole arm.
+    if (avoids) p["avoidance"] = s.avoidance == "virtual-force" ? "null space" : "unprojected";
+    p["scheme"] = "dynamically consistent";
+    return p;
+  }
+  if (s.strategy == "global") return p;  // joint tracking alone
+  if (avoids) p["avoidance"] = s.priority;
+  if (multi.active()) {
+    p["scheme"] = scheme_name(multi.scheme);
+    p["tracking"] = multi.tracking_priority;
+    for (const ExtraTaskSpec& t : multi.tasks) p["tasks"].push_back(t.priority);
+  } else {
+    const reactive::AvoidancePriority priority = s.priority == "higher" ? reactive::AvoidancePriority::Higher
+                                                 : s.priority == "blended"
+                                                     ? reactive::AvoidancePriority::Blended
+                                                     : reactive::AvoidancePriority::Lower;
+    p["scheme"] = scheme_name(reactive::default_scheme(method_of(s.avoidance), priority));
+  }
+  return p;
+}
+
 void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen::VectorXd& q_final,
                        MultiTaskController* multi) {
   const RobotModel& model = scene.model;

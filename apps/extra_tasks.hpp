@@ -122,6 +122,14 @@ class MultiTaskController {
   int stop_pair_ = -1;
 };
 
+/// The task settings as JSON (part of a run's settings digest).
+nlohmann::json to_json(const MultiTaskSettings& multi);
+
+/// metrics.json's `priority` (docs/commands.md): how avoidance ranks against tracking
+/// (`avoidance`), the resolution scheme (`scheme`), and with extra tasks the tracking task's and
+/// each extra task's priority (`tracking`, `tasks`). Null where a run has no such thing.
+nlohmann::json priority_json(const RunSettings& settings, const MultiTaskSettings& multi);
+
 /// Additional metrics.json keys of every run (docs/commands.md): `final_manipulability` (over
 /// the goal's axes at the operational point), `free_axes_change` (start to end, over the axes
 /// the goal leaves free), `start_com_m`, `final_com_m`, and with extra tasks `tasks`.

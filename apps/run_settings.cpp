@@ -181,4 +181,77 @@ RunSettings settings_from_scene(const Scene& scene) {
   return s;
 }
 
+nlohmann::json to_json(const RunSettings& s) {
+  const DynamicSettings& d = s.dynamic;
+  return {{"strategy", s.strategy},
+          {"controller", s.controller},
+          {"avoidance", s.avoidance},
+          {"priority", s.priority},
+          {"seed", s.seed},
+          {"dt", s.dt},
+          {"time_limit", s.time_limit},
+          {"settle_time_limit", s.settle_time_limit},
+          {"max_speed", s.max_speed},
+          {"max_angular_speed", s.max_angular_speed},
+          {"kp_position", s.kp_position},
+          {"kp_orientation", s.kp_orientation},
+          {"kp_joint", s.kp_joint},
+          {"influence_distance", s.influence_distance},
+          {"unity_gain_distance", s.unity_gain_distance},
+          {"safety_distance", s.safety_distance},
+          {"nominal_avoidance_speed", s.nominal_avoidance_speed},
+          {"max_deceleration", s.max_deceleration},
+          {"velocity_scale", s.velocity_scale},
+          {"manipulability_weight", s.manipulability_weight},
+          {"joint_limit_weight", s.joint_limit_weight},
+          {"posture_gain", s.posture_gain},
+          {"plan_objective", s.plan_objective},
+          {"plan_margin", s.plan_margin},
+          {"plan_velocity_scale", s.plan_velocity_scale},
+          {"planner", s.planner},
+          {"plan_time", s.plan_time},
+          {"dynamic",
+           {{"kp_position", d.kp_position},
+            {"kv_position", d.kv_position},
+            {"kp_orientation", d.kp_orientation},
+            {"kv_orientation", d.kv_orientation},
+            {"ki_position", d.ki_position},
+            {"ki_orientation", d.ki_orientation},
+            {"null_damping", d.null_damping},
+            {"null_stiffness", d.null_stiffness},
+            {"posture_stiffness", d.posture_stiffness},
+            {"virtual_force", d.virtual_force},
+            {"max_force", d.max_force},
+            {"impedance_stiffness", d.impedance_stiffness},
+            {"impedance_damping", d.impedance_damping},
+            {"impedance_max_acceleration", d.impedance_max_acceleration},
+            {"torque_scale", d.torque_scale},
+            {"brake_bandwidth", d.brake_bandwidth},
+            {"model_error", d.model_error}}}};
+}
+
+nlohmann::json to_json(const SensingSettings& s) {
+  const Eigen::Matrix3d& R = s.X_WS.R;
+  return {
+      {"mode", std::string(to_string(s.mode))},
+      {"sensor_xyz", {s.X_WS.p.x(), s.X_WS.p.y(), s.X_WS.p.z()}},
+      {"sensor_rotation", {R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2)}},
+      {"fov_deg", {s.fov_h_deg, s.fov_v_deg}},
+      {"resolution_px", {s.width_px, s.height_px}},
+      {"range_m", s.range},
+      {"rate_hz", s.rate_hz},
+      {"voxel_m", s.voxel},
+      {"bounds_min", {s.bounds_min.x(), s.bounds_min.y(), s.bounds_min.z()}},
+      {"bounds_max", {s.bounds_max.x(), s.bounds_max.y(), s.bounds_max.z()}}};
+}
+
+std::string settings_digest(const nlohmann::json& settings) {
+  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a 64: offset basis and prime
+  for (const unsigned char c : settings.dump()) {
+    h ^= c;
+    h *= 0x100000001b3ull;
+  }
+  return fmt::format("{:016x}", h);
+}
+
 }  // namespace nullspace::apps

@@ -2,11 +2,15 @@
 // `nullspace run`, which override it.
 #pragma once
 
+#include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "nullspace/world/scene.hpp"
+#include "nullspace/world/sensing.hpp"
 
 namespace nullspace::apps {
 
@@ -82,5 +86,14 @@ struct PlanSection {
   std::optional<std::uint32_t> seed;
 };
 PlanSection plan_section_from_scene(const Scene& scene);
+
+/// Every field of the settings by name (dynamic: under "dynamic"); with the sensing settings
+/// below, what a run's settings_digest is taken over.
+nlohmann::json to_json(const RunSettings& settings);
+nlohmann::json to_json(const SensingSettings& sensing);
+
+/// FNV-1a 64 of the JSON's compact text (keys sorted, numbers in shortest round-trip form), as
+/// 16 lowercase hex digits: equal settings give equal digests on every platform.
+std::string settings_digest(const nlohmann::json& settings);
 
 }  // namespace nullspace::apps

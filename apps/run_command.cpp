@@ -107,6 +107,8 @@ class LoopController {
   /// The command (velocities or torques, by mode()). Never allocates.
   virtual const Eigen::VectorXd& update(const TickInput& in, TickReport& report) = 0;
   virtual bool protective_stop_latched() const = 0;
+  /// While latched: the pair that latched the stop, an index into that tick's TickInput::pairs.
+  virtual int protective_stop_pair() const = 0;
 };
 
 /// Kinematic global: q̇ = q̇_ref + K_q (q_ref − q), scaled into the velocity limits.
@@ -117,6 +119,7 @@ class JointTracker final : public LoopController {
   CommandMode mode() const override { return CommandMode::Velocity; }
   bool senses() const override { return false; }
   bool protective_stop_latched() const override { return false; }
+  int protective_stop_pair() const override { return -1; }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     cmd_ = *in.qd_ref + kp_ * (*in.q_ref - in.state->q);
     const Eigen::VectorXd& vmax = model_.velocity_limits();
@@ -145,6 +148,7 @@ class KinematicLoop final : public LoopController {
   CommandMode mode() const override { return CommandMode::Velocity; }
   bool senses() const override { return true; }
   bool protective_stop_latched() const override { return controller_.protective_stop_latched(); }
+  int protective_stop_pair() const override { return controller_.protective_stop_pair(); }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     if (in.q_ref) controller_.set_posture_reference(*in.q_ref, *in.qd_ref);
     const reactive::ControlOutput& o = controller_.update(*in.state, in.pose, in.pairs);
@@ -170,6 +174,7 @@ class MultiTaskLoop final : public LoopController {
   CommandMode mode() const override { return CommandMode::Velocity; }
   bool senses() const override { return true; }
   bool protective_stop_latched() const override { return c_.protective_stop_latched(); }
+  int protective_stop_pair() const override { return c_.protective_stop_pair(); }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     MultiTaskController::Report r;
     const Eigen::VectorXd& qd = c_.update(*in.state, in.pose, {in.t_ref, in.rate}, in.pairs, in.q_ref, r);
@@ -200,6 +205,7 @@ class DynamicLoop final : public LoopController {
   CommandMode mode() const override { return CommandMode::Torque; }
   bool senses() const override { return sense_; }
   bool protective_stop_latched() const override { return controller_.protective_stop_latched(); }
+  int protective_stop_pair() const override { return controller_.protective_stop_pair(); }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     using reactive::DynamicStatus;
     const reactive::DynamicOutput& o = controller_.update(*in.state, in.pose, in.A_WD, in.pairs);
@@ -446,6 +452,14 @@ int run(const RunArgs& args) {
   Simulation sim(model, scene.world.obstacles, so);
   sim.reset(scene.robot.start, Eigen::VectorXd::Zero(n));
 
+  // What tells this run apart from another (metrics.json): the effective settings.
+  rec.identity.seed = s.seed;
+  if (plan_reference && args.path.empty()) rec.identity.planner = s.planner;
+  rec.identity.sensing = std::string(to_string(so.sensing.mode));
+  rec.identity.priority = priority_json(s, multi);
+  rec.identity.settings_digest =
+      settings_digest({{"run", to_json(s)}, {"sensing", to_json(so.sensing)}, {"tasks", to_json(multi)}});
+
   // Everything a tick touches is sized here: nothing allocates inside the loop but the record.
   std::vector<ProximityPair> pairs;
   pairs.reserve(256);
@@ -457,7 +471,8 @@ int run(const RunArgs& args) {
   TickInput in;
   int settled = 0;
   rec.task_names = {"tracking", "avoidance"};
-  rec.end_reason = "time limit";
+  rec.ended_by = "time limit";
+  Eigen::Vector3d p_op_tick = X_start.p;  // the operational point at the state a tick sees
   rec.torque_mode = torque_mode;
   const std::size_t expected = static_cast<std::size_t>(time_limit / s.dt) + 2;
   rec.samples.reserve(expected);
@@ -470,6 +485,7 @@ int run(const RunArgs& args) {
   const bool hybrid = s.strategy == "hybrid";
   while (sim.time() < time_limit - 0.5 * s.dt) {
     const RobotState& state = sim.state();
+    const double t_tick = state.t;
     const double t = t_ref;
     Transform X_WD;
     Vector6d V_WD;
@@ -514,6 +530,22 @@ int run(const RunArgs& args) {
           torque_ratio = std::max(torque_ratio, std::abs(cmd[i]) / effort[i]);
       }
     }
+    if (!rec.stop && controller->protective_stop_latched()) {
+      // The tick that latched it: the pair it named, as sensed (the pairs are this tick's).
+      StopEvent e;
+      e.t = t_tick;
+      e.p_op = p_op_tick;
+      const int k = controller->protective_stop_pair();
+      if (k >= 0 && k < static_cast<int>(pairs.size())) {
+        const ProximityPair& pr = pairs[k];
+        e.body = pr.body;
+        e.obstacle = pr.obstacle;
+        e.other_body = pr.other_body;
+        e.distance = pr.distance;
+        e.point = pr.p_robot;
+      }
+      rec.stop = e;
+    }
     sim.set_command(cmd);
     sim.step();
     sigma = std::clamp(report.time_scale, 0.0, 1.0);
@@ -530,9 +562,17 @@ int run(const RunArgs& args) {
     sample.p_op = X.p;
     sample.p_ref = X_WD.p;
     pose_errors(X_WD, X, scene.goal.axes, sample.position_error, sample.orientation_error);
+    double ep = 0.0, eo = 0.0;
+    pose_errors(scene.goal.X_WG, X, scene.goal.axes, ep, eo);
+    sample.goal_position_error = ep;
+    sample.goal_orientation_error = eo;
+    p_op_tick = X.p;
     const GroundTruth& g = sim.ground_truth();
     sample.min_clearance = g.min_distance;
+    sample.closest_body = g.min_body;
+    sample.closest_obstacle = g.min_obstacle;
     for (const Contact& c : g.contacts) (c.obstacle >= 0 ? sample.contacts : sample.self_contacts) += 1;
+    rec.note_contacts(now.t, g);
     sample.tick_us = tick_us;
     sample.torque_ratio = torque_ratio;
     sample.limited = report.limited;
@@ -544,16 +584,14 @@ int run(const RunArgs& args) {
     if (controller->protective_stop_latched()) {
       rec.protective_stop = true;
       if (now.qd.cwiseAbs().maxCoeff() < 1e-3) {
-        rec.end_reason = "protective stop";
+        rec.ended_by = "protective stop";
         break;
       }
     }
-    double ep = 0.0, eo = 0.0;
-    pose_errors(scene.goal.X_WG, X, scene.goal.axes, ep, eo);
     const bool at_goal = ep <= scene.goal.position_tolerance && eo <= scene.goal.orientation_tolerance;
     settled = (t_ref >= ref.duration() && at_goal && now.qd.cwiseAbs().maxCoeff() < 0.05) ? settled + 1 : 0;
     if (settled >= static_cast<int>(0.2 / s.dt)) {
-      rec.end_reason = "goal reached";
+      rec.ended_by = "goal reached";
       break;
     }
   }
@@ -567,13 +605,13 @@ int run(const RunArgs& args) {
   rec.wall_time_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
 
   std::filesystem::create_directories(out);
-  nlohmann::json metrics = run_metrics(rec, model);
+  nlohmann::json metrics = run_metrics(rec, scene);
   add_extra_metrics(metrics, scene, sim.state().q, multi_controller.get());
   {
     std::ofstream f(out + "/metrics.json");
     f << metrics.dump(2) << "\n";
   }
-  write_time_series_csv(out + "/timeseries.csv", rec, model);
+  write_time_series_csv(out + "/timeseries.csv", rec, scene);
   write_run_plots(out, rec, scene);
   if (!plan.points.empty())
     write_path_json(out + "/path.json", plan, s.planner, rec.plan_time_s.value_or(0.0), s.seed);

@@ -9,6 +9,7 @@
 
 #include "apps/svg_plot.hpp"
 #include "nullspace/models/kinematics.hpp"
+#include "nullspace/world/simulation.hpp"
 
 namespace nullspace::apps {
 namespace {
@@ -52,69 +53,217 @@ std::vector<Eigen::Vector2d> cylinder_outline(const Transform& X, double r, doub
   return convex_hull(pts);
 }
 
-void draw_obstacle(Drawing& d, const Obstacle& o, const Transform& X, bool top, const std::string& color, double opacity) {
+// How an obstacle is drawn: fill (layer under the robot) or outline (over it).
+struct ObstacleStyle {
+  std::string fill, stroke;
+  double opacity = 0.7;
+  int layer = 0;
+  std::string css_class;
+  bool hatched = false, dashed = false;
+  double stroke_px = 1.0;
+};
+
+void add_outline(Drawing& d, std::vector<Eigen::Vector2d> points, const ObstacleStyle& s) {
+  d.polygons.push_back({std::move(points), s.fill, s.stroke, s.opacity, s.layer, s.css_class, s.hatched,
+                        s.dashed, s.stroke_px});
+}
+
+// A capsule's silhouette: the hull of its end spheres' outlines.
+std::vector<Eigen::Vector2d> capsule_outline(const Transform& X, double r, double length, bool top) {
+  std::vector<Eigen::Vector2d> pts;
+  for (const double z : {-0.5 * length, 0.5 * length}) {
+    const Eigen::Vector2d c = project(X * Eigen::Vector3d(0, 0, z), top);
+    for (int k = 0; k < 32; ++k) {
+      const double a = 2.0 * M_PI * k / 32.0;
+      pts.push_back(c + r * Eigen::Vector2d(std::cos(a), std::sin(a)));
+    }
+  }
+  return convex_hull(pts);
+}
+
+void draw_obstacle(Drawing& d, const Obstacle& o, const Transform& X, bool top, const ObstacleStyle& style) {
   switch (o.shape) {
     case ObstacleShape::Box:
-      d.polygons.push_back({box_outline(X, 0.5 * o.size, top), color, "#333333", opacity});
+      add_outline(d, box_outline(X, 0.5 * o.size, top), style);
       break;
     case ObstacleShape::Sphere:
-      d.circles.push_back({project(X.p, top), o.radius, color, "#333333", opacity});
+      d.circles.push_back({project(X.p, top), o.radius, style.fill, style.stroke, style.opacity, style.layer,
+                           style.css_class, style.hatched, style.dashed, style.stroke_px});
       break;
     case ObstacleShape::Cylinder:
-      d.polygons.push_back({cylinder_outline(X, o.radius, o.length, top), color, "#333333", opacity});
+      add_outline(d, cylinder_outline(X, o.radius, o.length, top), style);
       break;
-    case ObstacleShape::Capsule: {
-      const Eigen::Vector3d a = X * Eigen::Vector3d(0, 0, -0.5 * o.length);
-      const Eigen::Vector3d b = X * Eigen::Vector3d(0, 0, 0.5 * o.length);
-      d.strokes.push_back({{project(a, top), project(b, top)}, color, 2.0 * o.radius, 1.5, false, opacity});
+    case ObstacleShape::Capsule:
+      add_outline(d, capsule_outline(X, o.radius, o.length, top), style);
       break;
-    }
-    case ObstacleShape::Octomap: {
-      if (!o.octree) break;
+    case ObstacleShape::Octomap:
+    case ObstacleShape::Points: {
+      // Voxel sources: filled, each voxel (or point) on its own; outlined, the hull of them all.
+      const bool outline_only = style.fill.empty();
+      std::vector<Eigen::Vector2d> hull;
+      auto voxel = [&](const Eigen::Vector3d& c, double h) {
+        if (outline_only) {
+          const auto box =
+              box_outline(X * Transform(Eigen::Matrix3d::Identity(), c), Eigen::Vector3d::Constant(h), top);
+          hull.insert(hull.end(), box.begin(), box.end());
+        } else {
+          d.polygons.push_back(
+              {box_outline(X * Transform(Eigen::Matrix3d::Identity(), c), Eigen::Vector3d::Constant(h), top),
+               style.fill, "", style.opacity, style.layer, style.css_class});
+        }
+      };
       int drawn = 0;
-      for (auto it = o.octree->begin_leafs(); it != o.octree->end_leafs() && drawn < 20000; ++it) {
-        if (!o.octree->isNodeOccupied(*it)) continue;
-        const octomap::point3d c = it.getCoordinate();
-        const double h = 0.5 * it.getSize();
-        d.polygons.push_back({box_outline(X * Transform(Eigen::Matrix3d::Identity(), {c.x(), c.y(), c.z()}),
-                                          Eigen::Vector3d::Constant(h), top),
-                              color, "", opacity});
-        ++drawn;
+      if (o.shape == ObstacleShape::Octomap && o.octree) {
+        for (auto it = o.octree->begin_leafs(); it != o.octree->end_leafs() && drawn < 20000; ++it) {
+          if (!o.octree->isNodeOccupied(*it)) continue;
+          const octomap::point3d c = it.getCoordinate();
+          voxel({c.x(), c.y(), c.z()}, 0.5 * it.getSize());
+          ++drawn;
+        }
       }
+      if (o.shape == ObstacleShape::Points && o.points) {
+        for (std::size_t i = 0; i < o.points->size() && i < 20000; ++i) voxel((*o.points)[i], 0.004);
+      }
+      if (outline_only && hull.size() >= 3) add_outline(d, convex_hull(hull), style);
       break;
     }
-    case ObstacleShape::Points:
-      if (!o.points) break;
-      for (std::size_t i = 0; i < o.points->size() && i < 20000; ++i) {
-        d.circles.push_back({project(X * (*o.points)[i], top), 0.004, color, "", opacity});
-      }
-      break;
   }
 }
 
+// The scene views' layers, bottom to top.
+enum Layer : int {
+  kObstacleFill = 0,  // every obstacle, filled (unknown ones hatched)
+  kRobot = 1,         // the robot at several instants, translucent
+  kObstacleEdge = 2,  // every obstacle's outline again, over the robot
+  kExecutedPath = 3,
+  kPlannedPath = 4,  // over the executed path, thinner and dashed
+  kMarkers = 5,      // goal, first contact, protective stop
+};
+
+constexpr const char* kKnownFill = "#9e9e9e";
+constexpr const char* kKnownEdge = "#333333";
+constexpr const char* kUnknownFill = "#ff9800";
+constexpr const char* kUnknownEdge = "#e65100";
+constexpr const char* kRobotColor = "#1f77b4";
+constexpr const char* kExecutedColor = "#d62728";
+constexpr const char* kPlannedColor = "#2ca02c";
+constexpr const char* kContactColor = "#b71c1c";
+constexpr const char* kStopColor = "#9467bd";
+constexpr int kRobotInstants = 6;
+constexpr int kObstacleInstants = 5;  // a moving obstacle drawn at this many instants
+
 void draw_robot(Drawing& d, const RobotModel& model, const RobotData& data, const std::string& color, double opacity,
                 bool top) {
+  const std::string cls = "robot";
   for (const CollisionShape& s : model.collision_shapes()) {
     const Transform X = data.X_WB[s.body] * s.X_BS;
     switch (s.type) {
       case CollisionShape::Type::Sphere:
-        d.circles.push_back({project(X.p, top), s.radius, color, "", opacity});
+        d.circles.push_back({project(X.p, top), s.radius, color, "", opacity, kRobot, cls});
         break;
       case CollisionShape::Type::Capsule: {
         const Eigen::Vector3d a = X * Eigen::Vector3d(0, 0, -0.5 * s.length);
         const Eigen::Vector3d b = X * Eigen::Vector3d(0, 0, 0.5 * s.length);
-        d.strokes.push_back({{project(a, top), project(b, top)}, color, 2.0 * s.radius, 1.5, false, opacity});
+        d.strokes.push_back(
+            {{project(a, top), project(b, top)}, color, 2.0 * s.radius, 1.5, false, opacity, kRobot, cls});
         break;
       }
       case CollisionShape::Type::Box:
-        d.polygons.push_back({box_outline(X, s.half_extents, top), color, "", opacity});
+        d.polygons.push_back({box_outline(X, s.half_extents, top), color, "", opacity, kRobot, cls});
         break;
     }
   }
   // The skeleton: body origins, parent to child.
   for (int b = 1; b < model.num_bodies(); ++b) {
     d.strokes.push_back({{project(data.X_WB[model.bodies()[b].parent].p, top), project(data.X_WB[b].p, top)},
-                         "#222222", 0.0, 1.0, false, opacity});
+                         "#222222",
+                         0.0,
+                         1.0,
+                         false,
+                         opacity,
+                         kRobot,
+                         cls});
+  }
+}
+
+// Names of what the indices of the simulation and the sensor refer to.
+std::string link_name(const Scene& scene, int body) {
+  const auto& bodies = scene.model.bodies();
+  return body >= 0 && body < static_cast<int>(bodies.size()) ? bodies[body].name : std::string();
+}
+std::string obstacle_name(const Scene& scene, int obstacle) {
+  const auto& obstacles = scene.world.obstacles;
+  return obstacle >= 0 && obstacle < static_cast<int>(obstacles.size()) ? obstacles[obstacle].name
+                                                                        : std::string();
+}
+nlohmann::json name_or_null(const std::string& name) {
+  return name.empty() ? nlohmann::json(nullptr) : nlohmann::json(name);
+}
+nlohmann::json point_json(const Eigen::Vector3d& p) {
+  return {p.x(), p.y(), p.z()};
+}
+
+nlohmann::json contact_json(const std::optional<ContactEvent>& c, const Scene& scene) {
+  if (!c) return nullptr;
+  nlohmann::json j = {{"time_s", c->t},
+                      {"link", name_or_null(link_name(scene, c->body))},
+                      {"depth_m", c->depth},
+                      {"point_m", point_json(c->point)}};
+  if (c->obstacle >= 0) {
+    j["obstacle"] = name_or_null(obstacle_name(scene, c->obstacle));
+  } else {
+    j["other_link"] = name_or_null(link_name(scene, c->other_body));
+  }
+  return j;
+}
+
+nlohmann::json stop_json(const std::optional<StopEvent>& e, const Scene& scene) {
+  if (!e) return nullptr;
+  nlohmann::json j = {{"time_s", e->t},
+                      {"link", name_or_null(link_name(scene, e->body))},
+                      {"obstacle", name_or_null(obstacle_name(scene, e->obstacle))},
+                      {"distance_m", e->distance},
+                      {"point_m", point_json(e->point)}};
+  if (e->other_body >= 0) j["other_link"] = name_or_null(link_name(scene, e->other_body));
+  return j;
+}
+
+// The time limit's detail: the final errors and whether the run had stalled (kStallWindow).
+nlohmann::json time_limit_json(const RunRecord& r) {
+  if (r.samples.empty()) return nullptr;
+  const RunSample& last = r.samples.back();
+  const double from = last.t - kStallWindow;
+  const auto it = std::find_if(r.samples.begin(), r.samples.end(),
+                               [&](const RunSample& s) { return s.t >= from - 1e-9; });
+  const double dp = it->goal_position_error - last.goal_position_error;
+  const double dr = it->goal_orientation_error - last.goal_orientation_error;
+  return {{"final_position_error_m", r.final_position_error},
+          {"final_orientation_error_rad", r.final_orientation_error},
+          {"window_s", last.t - it->t},
+          {"position_progress_m", dp},
+          {"orientation_progress_rad", dr},
+          {"stalled", dp < kStallPosition && dr < kStallOrientation}};
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+}  // namespace
+
+void RunRecord::note_contacts(double t, const GroundTruth& truth) {
+  ContactEvent e;
+  for (const Contact& c : truth.contacts) {
+    e = {t, c.body, c.obstacle, c.other_body, c.depth, c.point};
+    if (c.obstacle < 0) {
+      if (!first_self_contact) first_self_contact = e;
+      continue;
+    }
+    if (!deepest_contact || c.depth > deepest_contact->depth) deepest_contact = e;
+    if (!first_contact || (first_contact->t == t && c.depth > first_contact->depth)) first_contact = e;
   }
 }
 
@@ -125,48 +274,96 @@ Drawing scene_view(const RunRecord& record, const Scene& scene, bool top) {
   d.x_label = "x [m]";
   d.y_label = top ? "y [m]" : "z [m]";
   const double t_end = record.samples.empty() ? 0.0 : record.samples.back().t;
+  bool any_unknown = false, any_moving = false;
   for (const Obstacle& o : scene.world.obstacles) {
-    const std::string color = o.known ? "#9e9e9e" : "#ff9800";
-    if (o.moving()) {
-      draw_obstacle(d, o, o.pose_at(0.0), top, color, 0.25);
-      draw_obstacle(d, o, o.pose_at(t_end), top, color, 0.7);
-      std::vector<Eigen::Vector2d> path;
-      for (const MotionWaypoint& w : o.motion) path.push_back(project(w.xyz, top));
-      d.strokes.push_back({path, color, 0.0, 1.2, true, 1.0});
+    any_unknown |= !o.known;
+    // Filled under the robot; outlined again over it, so that nothing hides an obstacle.
+    ObstacleStyle fill, edge;
+    if (o.known) {
+      fill = {kKnownFill, kKnownEdge, 0.7, kObstacleFill, "obstacle-known"};
+      edge = {"", kKnownEdge, 1.0, kObstacleEdge, "obstacle-known-edge", false, false, 1.0};
     } else {
-      draw_obstacle(d, o, o.X_WO, top, color, 0.7);
+      fill = {kUnknownFill, kUnknownEdge, 0.35, kObstacleFill, "obstacle-unknown", true, false, 1.0};
+      edge = {"", kUnknownEdge, 1.0, kObstacleEdge, "obstacle-unknown-edge", false, true, 2.0};
     }
+    if (!o.moving()) {
+      draw_obstacle(d, o, o.X_WO, top, fill);
+      draw_obstacle(d, o, o.X_WO, top, edge);
+      continue;
+    }
+    // A moving obstacle at several instants of the run, later ones more opaque, along its path.
+    any_moving = true;
+    for (int k = 0; k < kObstacleInstants; ++k) {
+      const double t = t_end * k / (kObstacleInstants - 1);
+      ObstacleStyle f = fill, e = edge;
+      f.opacity = (0.15 + 0.5 * k / (kObstacleInstants - 1)) * (o.known ? 1.0 : 0.6);
+      f.css_class += " obstacle-moving";
+      e.css_class += " obstacle-moving";
+      draw_obstacle(d, o, o.pose_at(t), top, f);
+      draw_obstacle(d, o, o.pose_at(t), top, e);
+      d.labels.push_back({project(o.pose_at(t).p, top), fmt::format("{:.1f} s", t)});
+    }
+    std::vector<Eigen::Vector2d> path;
+    for (const MotionWaypoint& w : o.motion) path.push_back(project(w.xyz, top));
+    d.strokes.push_back(
+        {path, o.known ? kKnownEdge : kUnknownEdge, 0.0, 1.2, true, 1.0, kObstacleEdge, "obstacle-path"});
   }
   // The robot at several instants (stroboscopic), later ones darker.
   RobotData data(scene.model);
-  constexpr int kInstants = 6;
-  for (int k = 0; k < kInstants && !record.samples.empty(); ++k) {
-    const std::size_t i = (record.samples.size() - 1) * k / (kInstants - 1);
+  for (int k = 0; k < kRobotInstants && !record.samples.empty(); ++k) {
+    const std::size_t i = (record.samples.size() - 1) * k / (kRobotInstants - 1);
     forward_kinematics(scene.model, data, record.samples[i].q);
-    draw_robot(d, scene.model, data, "#1f77b4", 0.12 + 0.5 * k / (kInstants - 1), top);
-  }
-  if (!record.planned_op_path.empty()) {
-    std::vector<Eigen::Vector2d> path;
-    for (const auto& p : record.planned_op_path) path.push_back(project(p, top));
-    d.strokes.push_back({path, "#2ca02c", 0.0, 2.0, true, 1.0});
+    draw_robot(d, scene.model, data, kRobotColor, 0.12 + 0.5 * k / (kRobotInstants - 1), top);
   }
   std::vector<Eigen::Vector2d> trace;
   for (const RunSample& s : record.samples) trace.push_back(project(s.p_op, top));
-  d.strokes.push_back({trace, "#d62728", 0.0, 2.0, false, 1.0});
+  d.strokes.push_back({trace, kExecutedColor, 0.0, 3.0, false, 0.9, kExecutedPath, "executed-path"});
+  if (!record.planned_op_path.empty()) {
+    std::vector<Eigen::Vector2d> path;
+    for (const auto& p : record.planned_op_path) path.push_back(project(p, top));
+    d.strokes.push_back({path, kPlannedColor, 0.0, 1.6, true, 1.0, kPlannedPath, "planned-path"});
+  }
   const Eigen::Vector2d goal = project(scene.goal.X_WG.p, top);
-  d.circles.push_back({goal, 0.012, "#2ca02c", "#000000", 1.0});
+  d.circles.push_back({goal, 0.012, kPlannedColor, "#000000", 1.0, kMarkers, "goal"});
   d.labels.push_back({goal, "goal"});
-  d.legend = {{"#9e9e9e", "known obstacle"},
-              {"#ff9800", "unknown obstacle (dashed: motion)"},
-              {"#1f77b4", "robot at 6 instants (darker = later)"},
-              {"#d62728", "executed operational-point path"}};
-  if (!record.planned_op_path.empty()) d.legend.push_back({"#2ca02c", "planned path (dashed)"});
+  using Symbol = Drawing::Symbol;
+  d.legend.push_back({kKnownFill, "known obstacle"});
+  if (any_unknown)
+    d.legend.push_back({kUnknownEdge, "unknown obstacle (hatched, dashed outline)", Symbol::Hatched});
+  if (any_moving) {
+    d.legend.push_back(
+        {kKnownEdge, fmt::format("moving obstacle: its path, and at {} instants (times)", kObstacleInstants),
+         Symbol::DashedLine});
+  }
+  d.legend.push_back({kRobotColor, fmt::format("robot at {} instants (darker = later)", kRobotInstants)});
+  d.legend.push_back({kExecutedColor, "executed operational-point path", Symbol::Line});
+  if (!record.planned_op_path.empty())
+    d.legend.push_back({kPlannedColor, "planned path (dashed, on top)", Symbol::DashedLine});
+  if (const auto& c = record.first_contact) {
+    const std::string what = fmt::format("first contact at {:.3f} s: link '{}', obstacle '{}'", c->t,
+                                         link_name(scene, c->body), obstacle_name(scene, c->obstacle));
+    d.markers.push_back(
+        {project(c->point, top), Symbol::Cross, kContactColor, what, kMarkers, "marker-contact"});
+    d.legend.push_back({kContactColor, what, Symbol::Cross});
+  }
+  if (const auto& e = record.stop) {
+    const std::string other = e->obstacle >= 0
+                                  ? fmt::format("obstacle '{}'", obstacle_name(scene, e->obstacle))
+                              : e->other_body >= 0 ? fmt::format("link '{}'", link_name(scene, e->other_body))
+                                                   : "an obstacle";
+    const std::string what = fmt::format("protective stop at {:.3f} s: link '{}' {:.1f} mm from {}", e->t,
+                                         link_name(scene, e->body), 1e3 * e->distance, other);
+    const std::string op = fmt::format("operational point at the protective stop ({:.3f} s)", e->t);
+    d.markers.push_back({project(e->point, top), Symbol::Diamond, kStopColor, what, kMarkers, "marker-stop"});
+    d.markers.push_back({project(e->p_op, top), Symbol::Cross, kStopColor, op, kMarkers, "marker-stop", 4.0});
+    d.legend.push_back({kStopColor, what, Symbol::Diamond});
+    d.legend.push_back({kStopColor, op, Symbol::Cross});
+  }
   return d;
 }
 
-}  // namespace
-
-nlohmann::json run_metrics(const RunRecord& r, const RobotModel& model) {
+nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
+  const RobotModel& model = scene.model;
   int contact_steps = 0, self_contact_steps = 0, violations = 0, limited = 0, saturated = 0, invalid = 0;
   double torque_ratio = 0.0;
   double min_clearance = std::numeric_limits<double>::infinity();
@@ -222,26 +419,52 @@ nlohmann::json run_metrics(const RunRecord& r, const RobotModel& model) {
   m["control_step_us"] = {{"mean", mean_tick}, {"p99", percentile(ticks, 0.99)},
                           {"max", ticks.empty() ? 0.0 : *std::max_element(ticks.begin(), ticks.end())}};
   m["wall_time_s"] = r.wall_time_s;
-  m["end_reason"] = r.end_reason;
+  // The cause, most telling first: a collision, else a protective stop, else the goal, else the clock.
+  const bool success = m["success"].get<bool>();
+  const std::string end_reason = collided            ? "collision"
+                                 : r.protective_stop ? "protective stop"
+                                 : success           ? "goal reached"
+                                                     : "time limit";
+  m["end_reason"] = end_reason;
+  m["end_detail"] = {
+      {"ended_by", r.ended_by},
+      {"first_contact", contact_json(r.first_contact, scene)},
+      {"deepest_contact", contact_json(r.deepest_contact, scene)},
+      {"first_self_contact", contact_json(r.first_self_contact, scene)},
+      {"protective_stop", stop_json(r.stop, scene)},
+      {"time_limit", end_reason == "time limit" ? time_limit_json(r) : nlohmann::json(nullptr)}};
   m["steps"] = r.samples.size();
+  m["seed"] = r.identity.seed;
+  m["planner"] = r.identity.planner ? nlohmann::json(*r.identity.planner) : nlohmann::json(nullptr);
+  m["sensing"] = r.identity.sensing;
+  m["priority"] = r.identity.priority;
+  m["settings_digest"] = r.identity.settings_digest;
   return m;
 }
 
-void write_time_series_csv(const std::string& path, const RunRecord& r, const RobotModel& model) {
+void write_time_series_csv(const std::string& path, const RunRecord& r, const Scene& scene) {
+  const RobotModel& model = scene.model;
   std::ofstream out(path);
   out << "t";
   for (const Joint& j : model.joints()) out << ",q_" << j.name;
   for (const Joint& j : model.joints()) out << ",qd_" << j.name;
-  out << ",x,y,z,x_ref,y_ref,z_ref,position_error,orientation_error,min_clearance,contacts,self_contacts,tick_us";
+  out << ",x,y,z,x_ref,y_ref,z_ref,position_error,orientation_error,min_clearance,closest_link,closest_"
+         "obstacle,"
+         "closest_distance,contacts,self_contacts,tick_us";
   for (const auto& name : r.task_names) out << ",activation_" << name;
   out << "\n";
   for (const RunSample& s : r.samples) {
     out << fmt::format("{:.6f}", s.t);
     for (int i = 0; i < model.dof(); ++i) out << fmt::format(",{:.9g}", s.q[i]);
     for (int i = 0; i < model.dof(); ++i) out << fmt::format(",{:.9g}", s.qd[i]);
-    out << fmt::format(",{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{},{:.3f}", s.p_op.x(),
+    out << fmt::format(",{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}", s.p_op.x(),
                        s.p_op.y(), s.p_op.z(), s.p_ref.x(), s.p_ref.y(), s.p_ref.z(), s.position_error,
-                       s.orientation_error, s.min_clearance, s.contacts, s.self_contacts, s.tick_us);
+                       s.orientation_error, s.min_clearance);
+    const bool closest = s.closest_body >= 0 && s.closest_obstacle >= 0;  // none without obstacles
+    out << "," << csv_field(link_name(scene, s.closest_body)) << ","
+        << csv_field(obstacle_name(scene, s.closest_obstacle)) << ","
+        << (closest ? fmt::format("{:.9g}", s.min_clearance) : std::string());
+    out << fmt::format(",{},{},{:.3f}", s.contacts, s.self_contacts, s.tick_us);
     for (std::size_t k = 0; k < r.task_names.size(); ++k) {
       out << fmt::format(",{:.6g}", k < s.activations.size() ? s.activations[k] : 0.0);
     }
@@ -294,21 +517,77 @@ void write_run_plots(const std::string& dir, const RunRecord& r, const Scene& sc
     p.lines.push_back({1.0, "upper limit", "#000000"});
     write_file(dir + "/joints.svg", render_line_plot(p, 820, 380));
   }
-  write_file(dir + "/top_view.svg", render_drawing(scene_view(r, scene, true)));
-  write_file(dir + "/side_view.svg", render_drawing(scene_view(r, scene, false)));
+  // Wide enough for the legend's named events.
+  write_file(dir + "/top_view.svg", render_drawing(scene_view(r, scene, true), 640, 480));
+  write_file(dir + "/side_view.svg", render_drawing(scene_view(r, scene, false), 640, 480));
+}
+
+namespace {
+
+std::string quoted_or(const nlohmann::json& name, const char* fallback) {
+  return name.is_string() ? fmt::format("'{}'", name.get<std::string>()) : std::string(fallback);
+}
+
+}  // namespace
+
+std::string depth_text(double depth_m) {
+  return depth_m >= 1e-4 ? fmt::format("{:.1f} mm", 1e3 * depth_m) : fmt::format("{:.2g} m", depth_m);
+}
+
+std::string end_cause(const nlohmann::json& m) {
+  const std::string reason = m.value("end_reason", std::string());
+  if (!m.contains("end_detail") || !m["end_detail"].is_object()) return reason;
+  const nlohmann::json& d = m["end_detail"];
+  auto num = [](const nlohmann::json& j, const char* key) {
+    return j.contains(key) && j[key].is_number() ? j[key].get<double>() : 0.0;
+  };
+  if (reason == "collision" && d["first_contact"].is_object()) {
+    const nlohmann::json& c = d["first_contact"];
+    const nlohmann::json& deep = d["deepest_contact"];
+    std::string text = fmt::format("collision at {:.3f} s, link {} into obstacle {}", num(c, "time_s"),
+                                   quoted_or(c["link"], "?"), quoted_or(c["obstacle"], "?"));
+    if (deep.is_object()) {
+      text +=
+          fmt::format(", deepest {} at {:.3f} s (link {}, obstacle {})", depth_text(num(deep, "depth_m")),
+                      num(deep, "time_s"), quoted_or(deep["link"], "?"), quoted_or(deep["obstacle"], "?"));
+    }
+    if (d["ended_by"].is_string())
+      text += fmt::format("; the run ended by {}", d["ended_by"].get<std::string>());
+    return text;
+  }
+  if (reason == "protective stop" && d["protective_stop"].is_object()) {
+    const nlohmann::json& e = d["protective_stop"];
+    const std::string other = e["obstacle"].is_string()  ? "obstacle " + quoted_or(e["obstacle"], "?")
+                              : e.contains("other_link") ? "link " + quoted_or(e["other_link"], "?")
+                                                         : std::string("an unattributed obstacle");
+    return fmt::format("protective stop at {:.3f} s, link {} {:.1f} mm from {}", num(e, "time_s"),
+                       quoted_or(e["link"], "?"), 1e3 * num(e, "distance_m"), other);
+  }
+  if (reason == "time limit" && d["time_limit"].is_object()) {
+    const nlohmann::json& t = d["time_limit"];
+    return fmt::format(
+        "time limit, final error {:.4g} m / {:.4g} rad, {} (the error to the goal fell {:.1f} mm over "
+        "the last {:.2g} s)",
+        num(t, "final_position_error_m"), num(t, "final_orientation_error_rad"),
+        t.value("stalled", false) ? "stalled" : "still progressing", 1e3 * num(t, "position_progress_m"),
+        num(t, "window_s"));
+  }
+  return reason;
 }
 
 std::string run_summary(const nlohmann::json& m) {
   auto num = [&](const char* key) { return m[key].is_null() ? std::string("n/a") : fmt::format("{:.4g}", m[key].get<double>()); };
   return fmt::format(
-      "{} on {} ({} controller, avoidance {}): {} after {} s ({}). Minimum clearance {} m, {} contact step(s); "
-      "final error {} m / {} rad; tracking error RMS {} m; plan time {} s; control tick mean {:.1f} us, p99 {:.1f} us; "
+      "{} on {} ({} controller, avoidance {}): {} after {} s: {}. Minimum clearance {} m, {} contact "
+      "step(s); "
+      "final error {} m / {} rad; tracking error RMS {} m; plan time {} s; control tick mean {:.1f} us, p99 "
+      "{:.1f} us; "
       "wall time {:.2f} s.",
       m["strategy"].get<std::string>(), m["scene"].get<std::string>(), m["controller"].get<std::string>(),
       m["avoidance"].get<std::string>(), m["success"].get<bool>() ? "SUCCESS" : "FAILURE", num("duration_s"),
-      m["end_reason"].get<std::string>(), num("min_clearance_m"), m["contact_steps"].get<int>(),
-      num("final_position_error_m"), num("final_orientation_error_rad"), num("tracking_error_rms_m"),
-      num("plan_time_s"), m["control_step_us"]["mean"].get<double>(), m["control_step_us"]["p99"].get<double>(),
+      end_cause(m), num("min_clearance_m"), m["contact_steps"].get<int>(), num("final_position_error_m"),
+      num("final_orientation_error_rad"), num("tracking_error_rms_m"), num("plan_time_s"),
+      m["control_step_us"]["mean"].get<double>(), m["control_step_us"]["p99"].get<double>(),
       m["wall_time_s"].get<double>());
 }
 

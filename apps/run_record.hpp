@@ -4,13 +4,20 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "apps/svg_plot.hpp"
 #include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/types.hpp"
 #include "nullspace/world/scene.hpp"
+
+namespace nullspace {
+struct GroundTruth;
+}
 
 namespace nullspace::apps {
 
@@ -22,6 +29,10 @@ struct RunSample {
   double position_error = 0.0;     // ‖reference − actual‖ over the controlled position axes, m
   double orientation_error = 0.0;  // over the controlled rotation axes, rad
   double min_clearance = 0.0;      // true distance to the nearest obstacle (simulation), m
+  int closest_body = -1;           // the robot body and obstacle of that distance (−1: none)
+  int closest_obstacle = -1;
+  double goal_position_error = 0.0;     // operational point against the goal (not the reference), m
+  double goal_orientation_error = 0.0;  // rad
   int contacts = 0;                // robot–obstacle contacts this step
   int self_contacts = 0;           // robot–robot contacts this step
   double tick_us = 0.0;            // controller time for this tick
@@ -30,6 +41,36 @@ struct RunSample {
   bool saturated = false;          // dynamic: the bias alone exceeded a torque limit (clipped there)
   bool invalid_input = false;      // the controller refused its input (braking)
   std::vector<double> activations; // per named task (RunRecord::task_names)
+};
+
+/// A robot contact of the run (from the simulation's ground truth).
+struct ContactEvent {
+  double t = 0.0;                                   // s, simulated
+  int body = -1;                                    // robot body
+  int obstacle = -1;                                // obstacle index, −1 for a self-contact
+  int other_body = -1;                              // self-contact: the other body
+  double depth = 0.0;                               // penetration, m (> 0)
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // on the robot, world
+};
+
+/// The pair that latched a protective stop, as the controller sensed it at that tick.
+struct StopEvent {
+  double t = 0.0;         // s, simulated: the tick that latched it
+  int body = -1;          // robot body of the pair
+  int obstacle = -1;      // obstacle index, −1 for a self-proximity pair or when unknown
+  int other_body = -1;    // self-proximity: the other body
+  double distance = 0.0;  // sensed distance of the pair, m
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // the robot's critical point, world
+  Eigen::Vector3d p_op = Eigen::Vector3d::Zero();   // the operational point then, world
+};
+
+/// What tells two runs apart beyond the scene and the strategy (metrics.json).
+struct RunIdentity {
+  std::uint32_t seed = 0;
+  std::optional<std::string> planner;  // null without a planner (local, or --path)
+  std::string sensing;                 // exact | octomap
+  nlohmann::json priority;             // avoidance priority, scheme, task priorities
+  std::string settings_digest;         // FNV-1a 64 of the effective settings, hex
 };
 
 struct RunRecord {
@@ -49,17 +90,53 @@ struct RunRecord {
   double wall_time_s = 0.0;
   double safety_distance = 0.0;     // drawn on the clearance plot
   double influence_distance = 0.0;  // drawn on the clearance plot
-  std::string end_reason;           // "goal reached", "protective stop", "time limit"
+  /// What ended the loop: "goal reached", "protective stop" (at rest), "time limit". The
+  /// metrics' end_reason names the cause instead (a collision first, see run_metrics).
+  std::string ended_by;
+  RunIdentity identity;
+  std::optional<ContactEvent> first_contact;    // robot–obstacle; the deepest of its step
+  std::optional<ContactEvent> deepest_contact;  // robot–obstacle, over the run
+  std::optional<ContactEvent> first_self_contact;
+  std::optional<StopEvent> stop;  // the protective stop's latch
+
+  /// Notes the contacts of the step that ended at t (first, deepest, first self-contact).
+  void note_contacts(double t, const GroundTruth& truth);
 };
 
-/// The metrics of docs/commands.md (every key), from the record and the robot's limits.
-nlohmann::json run_metrics(const RunRecord& record, const RobotModel& model);
+/// The rule a time-limited run is called stalled by: over the last kStallWindow seconds the
+/// operational point's error to the goal fell by less than kStallPosition and its orientation
+/// error by less than kStallOrientation.
+inline constexpr double kStallWindow = 1.0;        // s
+inline constexpr double kStallPosition = 1e-3;     // m
+inline constexpr double kStallOrientation = 1e-2;  // rad
 
-/// time, q_i, qd_i, operational point and reference, errors, clearance, contacts, activations.
-void write_time_series_csv(const std::string& path, const RunRecord& record, const RobotModel& model);
+/// The metrics of docs/commands.md (every key), from the record, the robot's limits and the scene's
+/// names (links, obstacles). `end_reason` is the cause: "collision" (any robot–obstacle contact,
+/// even if the goal was reached later), else "protective stop", else "goal reached", else
+/// "time limit"; `end_detail` names it (docs/commands.md).
+nlohmann::json run_metrics(const RunRecord& record, const Scene& scene);
+
+/// time, q_i, qd_i, operational point and reference, errors, clearance and the closest pair
+/// (link, obstacle, distance), contacts, activations.
+void write_time_series_csv(const std::string& path, const RunRecord& record, const Scene& scene);
 
 /// clearance.svg, tracking_error.svg, joints.svg, top_view.svg, side_view.svg in dir.
 void write_run_plots(const std::string& dir, const RunRecord& record, const Scene& scene);
+
+/// The top (x–y) or side (x–z) view of a run: obstacles (unknown ones hatched and outlined on
+/// top of the robot, moving ones at several instants along their dashed path), the robot at
+/// six instants, the executed and (on top) the planned operational-point path, the goal, and
+/// markers at the first contact and at the protective stop. Every element has a class
+/// (Drawing's `css_class`) that names what it is.
+Drawing scene_view(const RunRecord& record, const Scene& scene, bool top);
+
+/// A penetration depth for people: "3.1 mm" from 0.1 mm on, else in metres ("3.7e-11 m": Bullet
+/// keeps resting contacts that shallow), never rounded to zero.
+std::string depth_text(double depth_m);
+
+/// The cause of the end in words, from end_reason and end_detail ("protective stop at 0.512 s,
+/// link 'panda_link5' 4.9 mm from obstacle 'ball'"); the bare end_reason for a success.
+std::string end_cause(const nlohmann::json& metrics);
 
 /// A one-paragraph summary for people.
 std::string run_summary(const nlohmann::json& metrics);

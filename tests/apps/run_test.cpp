@@ -2,6 +2,8 @@
 // expected outcomes of the global-versus-local scenes (docs/examples.md).
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -9,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "nullspace/models/robot_model.hpp"
 #include "run_command.hpp"
 #include "test_util.hpp"
 
@@ -121,6 +124,225 @@ TEST(RunCommand, SameSeedSameMetrics) {
   for (const char* key : {"min_clearance_m", "final_position_error_m", "duration_s", "path_length_ee_m"}) {
     EXPECT_EQ(a[key], b[key]) << key;
   }
+  // Every key but the wall-clock measures is the same, byte for byte.
+  for (auto* m : {&a, &b}) {
+    for (const char* wall_clock : {"wall_time_s", "control_step_us", "plan_time_s"}) m->erase(wall_clock);
+  }
+  EXPECT_EQ(a.dump(), b.dump());
+}
+
+// ---------------------------------------------------------------------------------------------
+// A failure says why: end_reason and end_detail, the closest pair per step, what tells two runs
+// apart, and the plots' markers.
+
+std::string run_dir(const std::string& scene_name, const std::string& args) {
+  return testing::TempDir() + "/run-" + scene_name + "-" + std::to_string(std::hash<std::string>{}(args));
+}
+
+/// timeseries.csv as rows of named text fields (no quoted fields expected in these scenes).
+std::vector<std::map<std::string, std::string>> csv_rows(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream h(line);
+  for (std::string name; std::getline(h, name, ',');) names.push_back(name);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::map<std::string, std::string> row;
+    std::stringstream v(line);
+    std::string value;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (!std::getline(v, value, ',')) value.clear();
+      row[names[i]] = value;
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+std::set<std::string> panda_links() {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/panda.urdf"));
+  std::set<std::string> names;
+  for (const Body& b : model.bodies()) names.insert(b.name);
+  return names;
+}
+
+/// The row whose time is closest to t.
+const std::map<std::string, std::string>& row_at(const std::vector<std::map<std::string, std::string>>& rows,
+                                                 double t) {
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (std::abs(std::stod(rows[i].at("t")) - t) < std::abs(std::stod(rows[best].at("t")) - t)) best = i;
+  }
+  return rows.at(best);
+}
+
+TEST(RunCommandWhy, CollisionNamesTheFirstAndTheDeepestContact) {
+  const std::string args = "--strategy global";
+  const auto r = test::run_nullspace("run " + scene("surprise") + " " + args + " -o '" +
+                                     run_dir("surprise", args) + "'");
+  ASSERT_EQ(r.status, 3) << r.err;
+  std::ifstream in(run_dir("surprise", args) + "/metrics.json");
+  const auto m = nlohmann::json::parse(in);
+  ASSERT_TRUE(m["collided"].get<bool>());
+  // The cause is the collision, whatever ended the loop afterwards (global keeps going).
+  EXPECT_EQ(m["end_reason"], "collision");
+  const auto& d = m["end_detail"];
+  const std::set<std::string> ended = {"goal reached", "protective stop", "time limit"};
+  EXPECT_TRUE(ended.count(d["ended_by"].get<std::string>())) << d.dump();
+  const auto links = panda_links();
+  const auto& first = d["first_contact"];
+  const auto& deep = d["deepest_contact"];
+  ASSERT_TRUE(first.is_object()) << d.dump();
+  ASSERT_TRUE(deep.is_object()) << d.dump();
+  for (const auto* c : {&first, &deep}) {
+    EXPECT_TRUE(links.count((*c)["link"].get<std::string>())) << c->dump();
+    EXPECT_EQ((*c)["obstacle"], "surprise_box") << "the table is known: the plan keeps away from it";
+    EXPECT_GT((*c)["depth_m"].get<double>(), 0.0);
+    EXPECT_GT((*c)["time_s"].get<double>(), 0.0);
+    EXPECT_LE((*c)["time_s"].get<double>(), m["duration_s"].get<double>());
+  }
+  EXPECT_LE(first["time_s"].get<double>(), deep["time_s"].get<double>());
+  EXPECT_GE(deep["depth_m"].get<double>(), first["depth_m"].get<double>());
+  // The deepest penetration is the negative minimum clearance: one measure, two views.
+  EXPECT_NEAR(deep["depth_m"].get<double>(), -m["min_clearance_m"].get<double>(), 1e-12);
+  EXPECT_TRUE(d["protective_stop"].is_null());  // global never latches one
+  EXPECT_TRUE(d["time_limit"].is_null());
+  // The time series agrees: at the first contact the closest pair is that link and obstacle, inside.
+  const auto rows = csv_rows(run_dir("surprise", args) + "/timeseries.csv");
+  ASSERT_FALSE(rows.empty());
+  const auto& at = row_at(rows, first["time_s"].get<double>());
+  EXPECT_EQ(at.at("closest_obstacle"), "surprise_box");
+  EXPECT_LT(std::stod(at.at("closest_distance")), 0.0);
+  EXPECT_GT(std::stoi(at.at("contacts")), 0);
+  // Before it, no step had a contact.
+  for (const auto& row : rows) {
+    if (std::stod(row.at("t")) < first["time_s"].get<double>() - 1e-9) {
+      ASSERT_EQ(row.at("contacts"), "0") << row.at("t");
+    }
+  }
+  // The summary line names it, and the plots mark it.
+  EXPECT_NE(r.out.find(": collision at "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("into obstacle 'surprise_box'"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("link '" + first["link"].get<std::string>() + "'"), std::string::npos) << r.out;
+  const std::string top = test::read_file(run_dir("surprise", args) + "/top_view.svg");
+  EXPECT_NE(top.find("class=\"marker-contact\""), std::string::npos);
+  EXPECT_NE(top.find("first contact at"), std::string::npos);
+  EXPECT_EQ(top.find("class=\"marker-stop\""), std::string::npos);
+}
+
+void expect_stop_named(const std::string& scene_name, const std::string& args) {
+  SCOPED_TRACE(scene_name + " " + args);
+  const std::string dir = run_dir(scene_name, args);
+  std::filesystem::remove_all(dir);
+  const auto r = test::run_nullspace("run " + scene(scene_name) + " " + args + " -o '" + dir + "'");
+  ASSERT_EQ(r.status, 3) << r.err;
+  std::ifstream in(dir + "/metrics.json");
+  const auto m = nlohmann::json::parse(in);
+  ASSERT_TRUE(m["protective_stop"].get<bool>()) << m.dump();
+  ASSERT_FALSE(m["collided"].get<bool>());
+  EXPECT_EQ(m["end_reason"], "protective stop");
+  const auto& e = m["end_detail"]["protective_stop"];
+  ASSERT_TRUE(e.is_object()) << m["end_detail"].dump();
+  EXPECT_TRUE(panda_links().count(e["link"].get<std::string>())) << e.dump();
+  ASSERT_TRUE(e["obstacle"].is_string()) << e.dump();
+  const std::set<std::string> u = {"u_bottom", "u_near_side", "u_far_side"};
+  EXPECT_TRUE(u.count(e["obstacle"].get<std::string>())) << e.dump();
+  // A sensed pair: within the influence distance, and (no contact) outside the obstacle.
+  const double distance = e["distance_m"].get<double>();
+  EXPECT_GT(distance, 0.0);
+  EXPECT_LT(distance, 0.15);
+  const double t = e["time_s"].get<double>();
+  EXPECT_GE(t, 0.0);
+  EXPECT_LT(t, m["duration_s"].get<double>());
+  EXPECT_TRUE(m["end_detail"]["first_contact"].is_null());
+  // The time series' closest pair at that instant is no farther than the pair that stopped it.
+  const auto rows = csv_rows(dir + "/timeseries.csv");
+  EXPECT_LE(std::stod(row_at(rows, t).at("closest_distance")), distance + 1e-6);
+  char when[64];
+  std::snprintf(when, sizeof when, ": protective stop at %.3f s, link '", t);
+  EXPECT_NE(r.out.find(when + e["link"].get<std::string>() + "' "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("mm from obstacle '" + e["obstacle"].get<std::string>() + "'"), std::string::npos)
+      << r.out;
+  const std::string top = test::read_file(dir + "/top_view.svg");
+  EXPECT_NE(top.find("class=\"marker-stop\""), std::string::npos);
+  EXPECT_NE(top.find("protective stop at"), std::string::npos);
+}
+
+TEST(RunCommandWhy, ProtectiveStopNamesThePairThatLatchedIt) {
+  expect_stop_named("trap", "--strategy local --avoidance exact");  // kinematic controller
+  expect_stop_named("trap", "--strategy local --controller dynamic --avoidance virtual-force");  // dynamic
+}
+
+TEST(RunCommandWhy, SuccessSaysGoalReachedAndNamesWhatTellsRunsApart) {
+  const auto m = run("shelf", "--strategy hybrid --avoidance exact --seed 3", 0);
+  EXPECT_EQ(m["end_reason"], "goal reached");
+  const auto& d = m["end_detail"];
+  EXPECT_EQ(d["ended_by"], "goal reached");
+  for (const char* key : {"first_contact", "deepest_contact", "protective_stop", "time_limit"}) {
+    EXPECT_TRUE(d[key].is_null()) << key;
+  }
+  EXPECT_EQ(m["seed"], 3);
+  EXPECT_EQ(m["planner"], "rrtconnect");
+  EXPECT_EQ(m["sensing"], "exact");
+  EXPECT_EQ(m["priority"]["avoidance"], "lower");
+  EXPECT_EQ(m["priority"]["scheme"], "augmented");
+  const std::string digest = m["settings_digest"].get<std::string>();
+  EXPECT_EQ(digest.size(), 16u);
+  EXPECT_EQ(digest.find_first_not_of("0123456789abcdef"), std::string::npos) << digest;
+
+  // local: no planner. A different effective setting, a different digest, even where the
+  // outcome is the same (a longer time limit than the run needs); the same settings, the same.
+  const auto local = run("surprise", "--strategy local", 0);
+  EXPECT_TRUE(local["planner"].is_null());
+  const auto longer = run("surprise", "--strategy local --time-limit 60", 0);
+  EXPECT_EQ(local["duration_s"], longer["duration_s"]);
+  EXPECT_NE(local["settings_digest"], longer["settings_digest"]);
+  const auto seeded = run("surprise", "--strategy local --seed 9", 0);
+  EXPECT_NE(local["settings_digest"], seeded["settings_digest"]);
+  const auto again = run("surprise", "--strategy local --avoidance exact", 0);  // exact is the default
+  EXPECT_EQ(local["settings_digest"], again["settings_digest"]);
+  // The avoidance priority, whatever the outcome.
+  const std::string args = "--strategy local --priority higher";
+  test::run_nullspace("run " + scene("surprise") + " " + args + " -o '" + run_dir("surprise", args) + "'");
+  std::ifstream in(run_dir("surprise", args) + "/metrics.json");
+  const auto higher = nlohmann::json::parse(in);
+  EXPECT_EQ(higher["priority"]["avoidance"], "higher");
+  EXPECT_NE(local["settings_digest"], higher["settings_digest"]);
+}
+
+TEST(RunCommandWhy, TimeLimitGivesTheFinalErrorAndWhetherProgressStalled) {
+  // Two arms' targets out of reach at once: neither is reached, and the compromise holds still.
+  const auto m = run("lecture_multi_arm", "", 3);
+  ASSERT_EQ(m["end_reason"], "time limit") << m["end_detail"].dump();
+  const auto& t = m["end_detail"]["time_limit"];
+  ASSERT_TRUE(t.is_object());
+  EXPECT_EQ(t["final_position_error_m"], m["final_position_error_m"]);
+  EXPECT_GT(t["final_position_error_m"].get<double>(), 0.02);
+  EXPECT_NEAR(t["window_s"].get<double>(), 1.0, 1e-9);
+  EXPECT_TRUE(t["stalled"].get<bool>()) << t.dump();
+  EXPECT_LT(t["position_progress_m"].get<double>(), 1e-3);  // the documented rule
+  EXPECT_EQ(m["priority"]["tasks"].size(), 2u) << m["priority"].dump();
+  EXPECT_TRUE(m["priority"]["tracking"].is_number());
+}
+
+TEST(RunCommandWhy, TimeSeriesCarriesTheClosestPairPerStep) {
+  run("crossing", "--strategy hybrid --avoidance exact", 0);
+  const auto rows = csv_rows(run_dir("crossing", "--strategy hybrid --avoidance exact") + "/timeseries.csv");
+  ASSERT_FALSE(rows.empty());
+  const auto links = panda_links();
+  std::set<std::string> obstacles;
+  for (const auto& row : rows) {
+    ASSERT_TRUE(row.count("closest_link") && row.count("closest_obstacle") && row.count("closest_distance"));
+    EXPECT_TRUE(links.count(row.at("closest_link"))) << row.at("closest_link");
+    obstacles.insert(row.at("closest_obstacle"));
+    EXPECT_DOUBLE_EQ(std::stod(row.at("closest_distance")), std::stod(row.at("min_clearance")));
+  }
+  // Scene obstacles only; the ball, crossing the arm, is the closest one for a while.
+  for (const auto& o : obstacles) EXPECT_TRUE(o == "table" || o == "ball") << o;
+  EXPECT_TRUE(obstacles.count("ball"));
 }
 
 TEST(RunCommand, BadInputIsOneLineAndExit2) {
@@ -165,7 +387,11 @@ std::map<std::string, double> last_row(const std::string& csv) {
   std::map<std::string, double> row;
   std::stringstream h(header), v(last);
   std::string name, value;
-  while (std::getline(h, name, ',') && std::getline(v, value, ',')) row[name] = std::stod(value);
+  while (std::getline(h, name, ',') && std::getline(v, value, ',')) {
+    char* end = nullptr;
+    const double x = std::strtod(value.c_str(), &end);
+    if (!value.empty() && *end == '\0') row[name] = x;  // the numeric columns (not the names)
+  }
   return row;
 }
 

@@ -5,6 +5,11 @@
 #include <tinyxml.h>
 
 #include <random>
+#include <set>
+
+#include "apps/run_record.hpp"
+#include "nullspace/models/kinematics.hpp"
+#include "test_util.hpp"
 
 namespace nullspace::apps {
 namespace {
@@ -92,6 +97,99 @@ TEST(SvgPlot, DrawingLayersHatchingAndMarkers) {
   EXPECT_NE(svg.find("stroke-dasharray"), std::string::npos);  // the dashed outline
   EXPECT_NE(svg.find("<title>first contact &lt;here&gt;</title>"), std::string::npos);
   EXPECT_NE(svg.find(">first contact</text>"), std::string::npos);
+}
+
+// The scene views of a run: built from a made-up record on the shipped scenes.
+class SceneViewTest : public ::testing::Test {
+ protected:
+  static RunRecord record(const Scene& scene, int steps) {
+    RunRecord r;
+    r.scene = scene.name;
+    r.strategy = "hybrid";
+    RobotData data(scene.model);
+    for (int k = 0; k < steps; ++k) {
+      RunSample s;
+      s.t = 0.01 * k;
+      const double a = static_cast<double>(k) / (steps - 1);
+      s.q = (1.0 - a) * scene.robot.start + a * scene.goal.joints;
+      s.qd = Eigen::VectorXd::Zero(scene.model.dof());
+      forward_kinematics(scene.model, data, s.q);
+      s.p_op = scene.operational_point(data).p;
+      r.samples.push_back(s);
+      r.planned_op_path.push_back(s.p_op + Eigen::Vector3d(0, 0, 0.05));
+    }
+    return r;
+  }
+};
+
+TEST_F(SceneViewTest, UnknownObstaclesOnTopHatchedAndMarkersInTheLegend) {
+  const Scene scene = load_scene(test::source_path("world/scenes/surprise.yaml"));
+  RunRecord r = record(scene, 50);
+  {
+    const std::string svg = render_drawing(scene_view(r, scene, true));
+    EXPECT_EQ(svg.find("marker-contact"), std::string::npos) << "no contact, no marker";
+    EXPECT_EQ(svg.find("marker-stop"), std::string::npos);
+  }
+  ContactEvent contact;
+  contact.t = 0.2;
+  contact.body = 4;
+  contact.obstacle = scene.world.find("surprise_box");
+  contact.depth = 0.003;
+  contact.point = scene.world.obstacles[contact.obstacle].X_WO.p;
+  r.first_contact = r.deepest_contact = contact;
+  StopEvent stop;
+  stop.t = 0.3;
+  stop.body = 5;
+  stop.obstacle = scene.world.find("table");
+  stop.distance = 0.0049;
+  stop.point = r.samples[30].p_op;
+  stop.p_op = r.samples[30].p_op;
+  r.stop = stop;
+  for (const bool top : {true, false}) {
+    const std::string svg = render_drawing(scene_view(r, scene, top));
+    TiXmlDocument doc;
+    doc.Parse(svg.c_str());
+    ASSERT_FALSE(doc.Error()) << doc.ErrorDesc();
+    // The unknown box: hatched, and outlined (dashed) after every robot element.
+    EXPECT_NE(svg.find("class=\"obstacle-unknown\""), std::string::npos);
+    EXPECT_NE(svg.find("url(#hatch-"), std::string::npos);
+    const auto last_robot = svg.rfind("class=\"robot\"");
+    const auto unknown_edge = svg.find("class=\"obstacle-unknown-edge\"");
+    ASSERT_NE(last_robot, std::string::npos);
+    ASSERT_NE(unknown_edge, std::string::npos);
+    EXPECT_LT(last_robot, unknown_edge) << "the unknown obstacle must not hide under the robot";
+    // The planned path over the executed one.
+    const auto executed = svg.find("class=\"executed-path\""), planned = svg.find("class=\"planned-path\"");
+    ASSERT_NE(executed, std::string::npos);
+    ASSERT_NE(planned, std::string::npos);
+    EXPECT_LT(executed, planned);
+    // Both events marked, and named in the legend.
+    EXPECT_NE(svg.find("class=\"marker-contact\""), std::string::npos);
+    EXPECT_NE(svg.find("class=\"marker-stop\""), std::string::npos);
+    EXPECT_NE(svg.find("first contact at 0.200 s: link '" + scene.model.bodies()[4].name +
+                       "', obstacle 'surprise_box'"),
+              std::string::npos);
+    EXPECT_NE(svg.find("protective stop at 0.300 s: link '" + scene.model.bodies()[5].name +
+                       "' 4.9 mm from obstacle 'table'"),
+              std::string::npos);
+    EXPECT_NE(svg.find(">unknown obstacle (hatched, dashed outline)</text>"), std::string::npos);
+  }
+}
+
+TEST_F(SceneViewTest, MovingObstacleAtSeveralInstantsAlongItsPath) {
+  const Scene scene = load_scene(test::source_path("world/scenes/crossing.yaml"));
+  const RunRecord r = record(scene, 400);  // 4 s: the ball passes three waypoints
+  const std::string svg = render_drawing(scene_view(r, scene, true));
+  // The ball (a sphere: one circle per instant, fill and outline) at distinct places.
+  std::set<std::string> centres;
+  for (auto at = svg.find("obstacle-unknown-edge obstacle-moving"); at != std::string::npos;
+       at = svg.find("obstacle-unknown-edge obstacle-moving", at + 1)) {
+    const auto cx = svg.find("cx=\"", at), cy = svg.find("cy=\"", at);
+    centres.insert(svg.substr(cx, svg.find('"', cx + 4) - cx) + svg.substr(cy, svg.find('"', cy + 4) - cy));
+  }
+  EXPECT_GE(centres.size(), 4u) << "more than the first and last instants";
+  EXPECT_NE(svg.find("class=\"obstacle-path\""), std::string::npos);
+  EXPECT_NE(svg.find("stroke-dasharray"), std::string::npos);
 }
 
 }  // namespace

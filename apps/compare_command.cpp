@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include <set>
 
 #include "apps/commands.hpp"
+#include "apps/run_record.hpp"
 #include "apps/run_settings.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/world/scene.hpp"
@@ -60,6 +62,90 @@ pid_t start(const Job& job, const std::string& binary, std::uint32_t seed) {
     _exit(127);
   }
   return pid;
+}
+
+// The first section of report.md: what the strategies are, and what verdicts and columns mean.
+constexpr const char* kReadingGuide = R"(
+## How to read this report
+
+- **global** plans a path around the known obstacles (OMPL) and tracks its joints without online
+  avoidance: it does not see unknown or moving obstacles.
+- **local** has no plan: the operational point follows a straight line to the goal and the
+  controller avoids, online, every obstacle it senses.
+- **hybrid** plans like global, then tracks the plan's operational-point path with online
+  avoidance, which takes care of what the plan did not know.
+
+Verdicts: **success** (goal reached within tolerance, no contact, no protective stop),
+**collided (D deep)** (the robot touched an obstacle; D is the deepest penetration over the run),
+**stopped** (the controller's protective stop: it could not keep the safety distance, so it
+braked to rest), **not reached** (no contact and no stop, but the time limit came first),
+**error** (the run did not complete; see run.err in its folder).
+
+| column | meaning |
+|---|---|
+| strategy | global, local or hybrid (above); links to the run's folder |
+| controller | kinematic (joint velocities) or dynamic (joint torques) |
+| avoidance | the online avoidance method (none for global) |
+| success | the verdict success |
+| collided | any robot–obstacle contact in the simulation, with the deepest penetration |
+| protective stop | the controller latched a protective stop |
+| min clearance [m] | the smallest true robot–obstacle distance over the run (negative: penetration) |
+| final error [m] | the operational point's distance to the goal, over the controlled axes, at the end |
+| duration [s] | simulated time until the run ended |
+| plan time [s] | planning time (– without a plan) |
+| tick mean, tick p99 [µs] | the controller's compute time per 1 ms control step |
+| why it ended | the cause, named: the first contact (time, link, obstacle) and the deepest one, the pair that latched the protective stop, or the final error at the time limit and whether progress had stalled |
+)";
+
+// The deepest penetration of a collided run (end_detail; older metrics: −min_clearance_m).
+double deepest_depth(const nlohmann::json& m) {
+  if (m.contains("end_detail") && m["end_detail"].is_object()) {
+    const auto& d = m["end_detail"];
+    if (d.contains("deepest_contact") && d["deepest_contact"].is_object())
+      return d["deepest_contact"].value("depth_m", 0.0);
+  }
+  return m.contains("min_clearance_m") && m["min_clearance_m"].is_number()
+             ? -m["min_clearance_m"].get<double>()
+             : 0.0;
+}
+
+std::string verdict(const nlohmann::json& m) {
+  if (m.contains("error")) return "error";
+  if (m.value("collided", false)) return fmt::format("collided ({} deep)", depth_text(deepest_depth(m)));
+  if (m.value("protective_stop", false)) return "stopped";
+  if (m.value("success", false)) return "success";
+  return "not reached";
+}
+
+// Four decimals, but a distance too small for them keeps its sign and digits (never -0.0000).
+std::string clearance_cell(const nlohmann::json& m) {
+  if (!m.contains("min_clearance_m") || !m["min_clearance_m"].is_number()) return "–";
+  const double v = m["min_clearance_m"].get<double>();
+  return v != 0.0 && std::abs(v) < 5e-5 ? fmt::format("{:.1e}", v) : fmt::format("{:.4f}", v);
+}
+
+// Text for a table cell: no column separators or line breaks.
+std::string table_text(std::string s) {
+  for (char& c : s) {
+    if (c == '|' || c == '\n') c = ' ';
+  }
+  return s;
+}
+
+// A scene's section header: its description (the scene's `description:`) and its obstacles.
+std::string scene_description(const std::string& path) {
+  const Scene scene = load_scene(path);
+  std::string text;
+  if (!scene.description.empty()) text += table_text(scene.description) + "\n\n";
+  std::string obstacles;
+  for (const Obstacle& o : scene.world.obstacles) {
+    std::string kind = o.known ? "known" : "unknown";
+    if (o.moving()) kind += ", moving";
+    obstacles += fmt::format("{}`{}` ({})", obstacles.empty() ? "" : ", ", o.name, kind);
+  }
+  text += fmt::format("Robot `{}`; obstacles: {}.\n\n", scene.model.name(),
+                      obstacles.empty() ? "none" : obstacles);
+  return text;
 }
 
 std::string cell(const nlohmann::json& m, const char* key, const char* format) {
@@ -151,10 +237,9 @@ int run_compare(const CompareArgs& a) {
   }
 
   nlohmann::json all = nlohmann::json::array();
-  std::string report = "# nullspace compare\n\nEvery strategy, controller and avoidance method on every scene, same seed (" +
-                       std::to_string(a.seed) + "). Metrics as in docs/metrics.md; each row links to its run folder.\n";
-  std::string current;
-  for (const Job& j : jobs) {
+  std::vector<nlohmann::json> metrics_of(jobs.size());
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    const Job& j = jobs[k];
     nlohmann::json m;
     std::ifstream in(j.dir + "/metrics.json");
     if (in) {
@@ -174,24 +259,74 @@ int run_compare(const CompareArgs& a) {
     m["exit_status"] = j.status;
     m["dir"] = j.dir;
     all.push_back(m);
+    metrics_of[k] = m;
+  }
+
+  std::string report = fmt::format(
+      "# nullspace compare\n\nEvery strategy, controller and avoidance method on every scene, same seed "
+      "({}). "
+      "Each row of a scene's table links to its run folder (metrics.json, timeseries.csv, plots).\n",
+      a.seed);
+  report += kReadingGuide;
+  // The verdicts first: scene × strategy.
+  report += "\n## Verdicts\n\n| scene |";
+  for (const auto& strategy : a.strategies) report += fmt::format(" {} |", strategy);
+  report += "\n|---|";
+  for (std::size_t i = 0; i < a.strategies.size(); ++i) report += "---|";
+  report += "\n";
+  const bool several_controllers = a.controllers.size() > 1;
+  std::vector<std::string> scene_order;
+  for (const Job& j : jobs) {
+    if (std::find(scene_order.begin(), scene_order.end(), j.scene_name) == scene_order.end())
+      scene_order.push_back(j.scene_name);
+  }
+  for (const auto& scene_name : scene_order) {
+    report += fmt::format("| {} |", scene_name);
+    for (const auto& strategy : a.strategies) {
+      std::vector<std::string> entries;
+      for (std::size_t k = 0; k < jobs.size(); ++k) {
+        const Job& j = jobs[k];
+        if (j.scene_name != scene_name || j.strategy != strategy) continue;
+        std::string who = strategy == "global" ? std::string() : j.avoidance;
+        if (several_controllers) who = who.empty() ? j.controller : j.controller + "/" + who;
+        entries.push_back(who.empty() ? verdict(metrics_of[k]) : who + ": " + verdict(metrics_of[k]));
+      }
+      std::string text;
+      for (const auto& e : entries) text += (text.empty() ? "" : "<br>") + e;
+      report += fmt::format(" {} |", text.empty() ? "–" : text);
+    }
+    report += "\n";
+  }
+
+  std::string current;
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    const Job& j = jobs[k];
+    const nlohmann::json& m = metrics_of[k];
     if (j.scene_name != current) {
       current = j.scene_name;
       report += fmt::format("\n## {}\n\n", current);
-      report += "| strategy | controller | avoidance | success | collided | protective stop | min clearance [m] | final error [m] | duration [s] | plan time [s] | tick mean [µs] | tick p99 [µs] |\n";
-      report += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      report += scene_description(j.scene_path);
+      report +=
+          "| strategy | controller | avoidance | success | collided | protective stop | min clearance [m] | "
+          "final error [m] | duration [s] | plan time [s] | tick mean [µs] | tick p99 [µs] | why it ended "
+          "|\n";
+      report += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     }
     const std::string rel = std::filesystem::relative(j.dir, a.out).string();
     if (m.contains("error")) {
-      report += fmt::format("| [{}]({}) | {} | {} | error: {} | | | | | | | | |\n", j.strategy, rel, j.controller,
-                            j.avoidance, m["error"].get<std::string>());
+      report += fmt::format("| [{}]({}) | {} | {} | error: {} | | | | | | | | | |\n", j.strategy, rel,
+                            j.controller, j.avoidance, m["error"].get<std::string>());
       continue;
     }
-    report += fmt::format("| [{}]({}) | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.1f} |\n", j.strategy,
-                          rel, j.controller, j.avoidance, cell(m, "success", ""), cell(m, "collided", ""),
-                          cell(m, "protective_stop", ""),
-                          cell(m, "min_clearance_m", "{:.4f}"), cell(m, "final_position_error_m", "{:.4f}"),
-                          cell(m, "duration_s", "{:.2f}"), cell(m, "plan_time_s", "{:.3f}"),
-                          m["control_step_us"]["mean"].get<double>(), m["control_step_us"]["p99"].get<double>());
+    const bool collided = m.value("collided", false);
+    report += fmt::format(
+        "| [{}]({}) | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.1f} | {} |\n", j.strategy, rel,
+        j.controller, j.avoidance, cell(m, "success", ""),
+        collided ? fmt::format("yes ({} deep)", depth_text(deepest_depth(m))) : cell(m, "collided", ""),
+        cell(m, "protective_stop", ""), clearance_cell(m), cell(m, "final_position_error_m", "{:.4f}"),
+        cell(m, "duration_s", "{:.2f}"), cell(m, "plan_time_s", "{:.3f}"),
+        m["control_step_us"]["mean"].get<double>(), m["control_step_us"]["p99"].get<double>(),
+        table_text(end_cause(m)));
   }
   // Plots side by side, per scene.
   current.clear();
@@ -210,8 +345,9 @@ int run_compare(const CompareArgs& a) {
     std::ofstream r(a.out + "/report.md");
     r << report;
   }
-  // The table on standard output.
-  std::cout << report.substr(0, report.find("\n### ")) << "\n";
+  // The verdicts and the tables on standard output.
+  const std::size_t verdicts = report.find("\n## Verdicts");
+  std::cout << report.substr(verdicts + 1, report.find("\n### ") - verdicts - 1) << "\n";
   std::cout << fmt::format("compare: {} runs; report in {}/report.md, metrics in {}/compare.json\n", jobs.size(), a.out,
                            a.out);
   return kExitOk;

@@ -535,6 +535,12 @@ TEST(CompareCommand, DynamicCombinationsRunTheirOwnMethods) {
 TEST(CompareCommand, TableAndJsonForEveryCombination) {
   const std::string dir = testing::TempDir() + "/compare";
   std::filesystem::remove_all(dir);
+  // The scene's own description (its `description:` line, one double-quoted string).
+  const std::string yaml = test::read_file(test::source_path("world/scenes/surprise.yaml"));
+  const auto key = yaml.find("\ndescription: \"");
+  ASSERT_NE(key, std::string::npos);
+  const auto from = key + std::string("\ndescription: \"").size();
+  const std::string description = yaml.substr(from, yaml.find("\"\n", from) - from);
   const auto r = test::run_nullspace("compare " + scene("surprise") +
                                      " --strategies global,hybrid --avoidance exact,redefined --jobs 2 -o '" + dir + "'");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -542,11 +548,35 @@ TEST(CompareCommand, TableAndJsonForEveryCombination) {
   const auto all = nlohmann::json::parse(in);
   ASSERT_EQ(all.size(), 3u);  // global (none), hybrid exact, hybrid redefined
   EXPECT_NE(r.err.find("compare: [3/3]"), std::string::npos) << r.err;
-  std::ifstream report(dir + "/report.md");
-  std::stringstream text;
-  text << report.rdbuf();
-  EXPECT_NE(text.str().find("| [hybrid]"), std::string::npos);
+  const std::string text = test::read_file(dir + "/report.md");
+  EXPECT_NE(text.find("| [hybrid]"), std::string::npos);
   EXPECT_NE(r.out.find("## surprise"), std::string::npos);
+  // It explains itself first, then the verdicts, then each scene with its description.
+  const auto guide = text.find("## How to read this report");
+  const auto verdicts = text.find("## Verdicts");
+  const auto scene_section = text.find("## surprise");
+  ASSERT_NE(guide, std::string::npos) << text;
+  ASSERT_NE(verdicts, std::string::npos) << text;
+  ASSERT_NE(scene_section, std::string::npos);
+  EXPECT_LT(guide, verdicts);
+  EXPECT_LT(verdicts, scene_section);
+  for (const char* word :
+       {"**global**", "**local**", "**hybrid**", "| min clearance [m] |", "| why it ended |"}) {
+    EXPECT_NE(text.substr(guide, verdicts - guide).find(word), std::string::npos) << word;
+  }
+  EXPECT_NE(text.find(description, scene_section), std::string::npos);
+  EXPECT_EQ(text.find("docs/metrics.md"), std::string::npos);
+  // The verdict row: global collides (with its depth), hybrid succeeds with both methods.
+  const auto row = text.find("| surprise |", verdicts);
+  ASSERT_NE(row, std::string::npos);
+  const std::string line = text.substr(row, text.find('\n', row) - row);
+  EXPECT_NE(line.find("| collided ("), std::string::npos) << line;
+  EXPECT_NE(line.find(" deep) |"), std::string::npos) << line;
+  EXPECT_NE(line.find("exact: success<br>redefined: success"), std::string::npos) << line;
+  // The collided row's cells give the depth; no clearance prints as -0.0000.
+  EXPECT_NE(text.find("| yes ("), std::string::npos);
+  EXPECT_EQ(text.find("-0.0000"), std::string::npos);
+  EXPECT_NE(text.find("| collision at "), std::string::npos);  // why it ended
 }
 
 }  // namespace

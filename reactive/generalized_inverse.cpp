@@ -58,28 +58,28 @@ void GeneralizedInverse::compute(const Eigen::Ref<const Eigen::MatrixXd>& J, con
     svd_.compute(J);
   }
   rank_ = svd_.rank(options.rank_tolerance);
-  const double smin = sigma_min();
-  switch (options.kind) {
-    case InverseKind::MoorePenrose:
-      lambda_ = 0.0;
-      break;
-    case InverseKind::DampedConstant:
-      lambda_ = options.damping;
-      break;
-    case InverseKind::DampedAdaptive:
-      if (smin >= options.epsilon || options.epsilon <= 0.0) {
-        lambda_ = 0.0;
-      } else {
-        const double r = smin / options.epsilon;
-        lambda_ = options.max_damping * std::sqrt(std::max(0.0, 1.0 - r * r));
-      }
-      break;
-  }
+  lambda_ = damping_for(sigma_min(), options);
   // Null-space basis: the V columns beyond the rank (W-orthonormal with a weight: Z = L⁻ᵀ Ẑ).
   const int nz = n - rank_;
   auto Z = Z_.topLeftCorner(n, nz);
   Z = svd_.matrix_v().rightCols(nz);
   if (weighted_) L.transpose().solveInPlace(Z);
+}
+
+double GeneralizedInverse::damping_for(double smin, const InverseOptions& options) {
+  switch (options.kind) {
+    case InverseKind::MoorePenrose:
+      return 0.0;
+    case InverseKind::DampedConstant:
+      return options.damping;
+    case InverseKind::DampedAdaptive:
+      if (smin >= options.epsilon || options.epsilon <= 0.0) return 0.0;
+      {
+        const double r = smin / options.epsilon;
+        return options.max_damping * std::sqrt(std::max(0.0, 1.0 - r * r));
+      }
+  }
+  return 0.0;
 }
 
 double GeneralizedInverse::sigma_min() const {

@@ -55,6 +55,9 @@ class GeneralizedInverse {
   void clear_weight() { weighted_ = false; }
   bool weighted() const { return weighted_; }
 
+  /// The λ of `options` for a matrix whose smallest singular value is sigma_min.
+  static double damping_for(double sigma_min, const InverseOptions& options);
+
   /// Decomposes J (rows ≤ max_rows, cols ≤ max_cols; with a weight, cols must equal its size).
   void compute(const Eigen::Ref<const Eigen::MatrixXd>& J, const InverseOptions& options = {});
 

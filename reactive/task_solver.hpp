@@ -2,26 +2,33 @@
 // q̇ = q̇_task + q̇_null, where q̇_null is the part that comes from the null-space velocity q̇_n
 // (the caller scales the two parts separately to respect joint limits).
 //
-// With J_L, ẋ_L the stacked rows of priority level L, D_L = diag(activation of each row) and
-// N from exact (rank-aware Moore–Penrose) inverses only:
+// For a set S of tasks at full activation, with J_L, ẋ_L the stacked rows of priority level L
+// in S and N from exact (rank-aware Moore–Penrose) inverses only:
 //  - Successive (the lecture's recursion; its two-task form is Chiaverini's singularity-robust
 //    scheme, IEEE Trans. Robot. Autom. 13(3), 1997):
-//      q̇ = J₁^#ẋ₁ + (I − α₁J₁⁺J₁)(J₂^#ẋ₂ + (I − α₂J₂⁺J₂)(… + q̇_n)), α_L = max activation in L;
-//  - Blended: the same with α_L scaled by the tasks' α: the α-blended projector (I − αJ⁺J) of
-//    the lecture for a smooth change of priority (Petrič & Žlajpah, RAS 61(9), 2013);
+//      q̇_S = J₁^#ẋ₁ + (I − α₁J₁⁺J₁)(J₂^#ẋ₂ + (I − α₂J₂⁺J₂)(… + q̇_n)), α_L = 1;
+//  - Blended: the same with α_L the largest α of the level's tasks: the α-blended projector
+//    (I − αJ⁺J) of the lecture for a smooth change of priority (Petrič & Žlajpah, RAS 61(9), 2013);
 //  - Augmented (Nakamura, Hanafusa & Yoshikawa, IJRR 6(2), 1987; Siciliano & Slotine, ICAR
-//    1991): q̇ starts at q̇_n and each level corrects it in
-//    the null space of all levels above, q̇ ← q̇ + (J_L N_{A,L−1})^# a_L(ẋ_L − J_L q̇); with full
-//    activations this equals the lecture's recursion plus N_{A,k} q̇_n. The projector N_{A,L} is
-//    kept as an orthonormal basis Z (N = Z Zᵀ) so (J_L N_A)^# = Z (J_L Z)^#: small SVDs only;
-//  - Extended Jacobian: stacked rows, q̇ = J_E⁺ẋ_E + (I − J_E⁺J_E)q̇_n;
-//  - DLS extended Jacobian: q̇ = J_E*ẋ_E + (I − J̃_E⁺J_E)q̇_n, J_E* damped, J̃_E⁺ exact;
+//    1991): q̇ starts at q̇_n and each level corrects it in the null space of all levels above,
+//    q̇ ← q̇ + (J_L N_{A,L−1})^# (ẋ_L − J_L q̇); this equals the lecture's recursion plus
+//    N_{A,k} q̇_n. The projector N_{A,L} is kept as an orthonormal basis Z (N = Z Zᵀ) so
+//    (J_L N_A)^# = Z (J_L Z)^#: small SVDs only;
+//  - Extended Jacobian: stacked rows, q̇_S = J_E⁺ẋ_E + (I − J_E⁺J_E)q̇_n;
+//  - DLS extended Jacobian: q̇_S = J_E*ẋ_E + (I − J̃_E⁺J_E)q̇_n, J_E* damped, J̃_E⁺ exact;
 //  - Extended-priority DLS: J_E# = J_Eᵀ(J_EJ_Eᵀ + λ²P)⁻¹, P = diag(p_i I), computed as the DLS of
 //    P^{−1/2}J_E applied to P^{−1/2}ẋ_E (the lecture's extended priority damped least squares).
 // The "#" inverse of the successive/blended/augmented terms is SolverOptions::inverse (exact or
 // damped); the extended schemes use Moore–Penrose (Extended) or SolverOptions::damping.
-// Activations: the stacked schemes weight rows by their activation; successive, blended and
-// augmented blend each level between its full task and no task (docs/theory.md, "Activation").
+//
+// Activations (docs/theory.md, "Activation"): with the distinct activations 1 > a_(1) > … >
+// a_(f) > 0 of the stack and S(u) = {i : a_i ≥ u}, every scheme returns
+//      q̇ = ∫₀¹ q̇_{S(u)} du = (1 − a_(1)) q̇_{S(1)} + Σ_j (a_(j) − a_(j+1)) q̇_{S(a_(j))},
+// the blend of the solutions with and without each task of Petrič & Žlajpah (2013), for many
+// tasks at once: one binary solve per distinct fractional activation, plus one. It is a
+// Lipschitz function of the activations, ‖q̇(a) − q̇(a')‖ ≤ 2 max_S ‖q̇_S‖ · ‖a − a'‖₁, it is the
+// scheme itself when every activation is 0 or 1, and a task at a = 1 keeps its priority.
+// The levels above the first one with a fractional task are solved once for all the runs.
 #pragma once
 
 #include <Eigen/Core>
@@ -48,6 +55,7 @@ struct SolveReport {
   int null_space_dim = 0;           // dimension left for q̇_n after all levels (augmented, extended)
   double min_singular_value = 0.0;  // smallest singular value among the inverted matrices
   double max_damping = 0.0;         // largest λ used
+  int runs = 0;                     // binary solves averaged: 1 + distinct fractional activations
 };
 
 class TaskSolver {
@@ -56,32 +64,60 @@ class TaskSolver {
   TaskSolver(int dof, int max_rows);
 
   /// Solves the tasks of `stack` with `scheme`; q̇_n (dim dof) is the null-space velocity.
-  /// Writes qd_task and qd_null (dim dof each). Never allocates or throws.
+  /// Writes qd_task and qd_null (dim dof each). Never allocates or throws. The null-space
+  /// figures of the report (levels_served, null_space_dim) are those of the run with every
+  /// active task (the smallest threshold).
   SolveReport solve(Scheme scheme, const TaskStack& stack, const Eigen::Ref<const Eigen::VectorXd>& qd_n,
                     Eigen::Ref<Eigen::VectorXd> qd_task, Eigen::Ref<Eigen::VectorXd> qd_null,
                     const SolverOptions& options = {});
 
-  /// After an augmented solve: orthonormal basis of the null space left (dof × null_space_dim).
+  /// After an augmented solve: orthonormal basis of the null space left by every active task
+  /// (dof × null_space_dim).
   Eigen::Block<const Eigen::MatrixXd> null_basis() const { return Z_.topLeftCorner(n_, r_); }
 
  private:
-  SolveReport successive(const TaskStack& stack, const Eigen::Ref<const Eigen::VectorXd>& qd_n,
-                         Eigen::Ref<Eigen::VectorXd> t, Eigen::Ref<Eigen::VectorXd> u, const SolverOptions& o,
-                         bool blended);
-  SolveReport augmented(const TaskStack& stack, const Eigen::Ref<const Eigen::VectorXd>& qd_n,
-                        Eigen::Ref<Eigen::VectorXd> t, Eigen::Ref<Eigen::VectorXd> u, const SolverOptions& o);
-  SolveReport extended(const TaskStack& stack, const Eigen::Ref<const Eigen::VectorXd>& qd_n,
-                       Eigen::Ref<Eigen::VectorXd> t, Eigen::Ref<Eigen::VectorXd> u,
-                       const InverseOptions& inv, bool priority);
-  // Rows [row, row + rows) with their activations into a_.
-  void level_activations(const TaskStack& stack, int first, int last);
+  enum class Kind { Successive, Augmented, Extended };
+  // Tasks [first, last) with activation ≥ threshold (and > 0) into G_ and g_ (rows scaled by
+  // 1/√p with priority_scale); returns the row count.
+  int gather(const TaskStack& stack, int first, int last, double threshold, bool priority_scale);
+  // One level of each recursion, tasks [first, last), the tasks at activation ≥ threshold in.
+  void successive_level(const TaskStack& stack, int first, int last, double threshold, bool blended,
+                        const SolverOptions& o, SolveReport& report);
+  void augmented_level(const TaskStack& stack, int first, int last, double threshold, const SolverOptions& o,
+                       SolveReport& report);
+  // The first level with a fractional task (the whole stack for the extended schemes), whose
+  // rows enter run after run in order of decreasing activation: prepare() puts them in the
+  // coordinates of the shared state, run() adds those at activation ≥ threshold to the
+  // triangular factor R (Givens rotations, Qᵀ[rows, rhs] = [R, C; 0, ·]) and solves.
+  void prepare_first_level(const TaskStack& stack, int first, int last, Kind kind, bool priority_scale);
+  void run_first_level(const TaskStack& stack, double threshold, Kind kind, bool blended,
+                       const InverseOptions& inverse, SolveReport& report);
+  void add_row(int cols, int rhs);
+  // Augmented: t += Z y_t, u += Z y_u and Z ← Z · null(first level) from the last run.
+  void apply_first_level(int cols, const Eigen::VectorXd& yt, const Eigen::VectorXd& yu);
 
   GeneralizedInverse inv_;
+  Eigen::MatrixXd G_;  // gathered rows (max_rows × dof)
   Eigen::MatrixXd M_;  // the matrix to invert
-  Eigen::MatrixXd Z_, Zn_;
-  Eigen::VectorXd a_, e_, y_, w_, w2_;
+  Eigen::MatrixXd Z_, Zn_, P_;
+  Eigen::VectorXd g_, e_, y_, qn_, t_, u_;
+  // The state after the levels shared by all runs.
+  Eigen::MatrixXd Z0_, P0_;
+  Eigen::VectorXd t0_, u0_;
+  Eigen::VectorXd thresholds_;  // distinct fractional activations, descending
+  // The first fractional level: its rows (columns of BfT_) and right-hand sides (columns of
+  // EfT_), the tasks in order of decreasing activation, R, C and the rows in so far.
+  Eigen::MatrixXd BfT_, EfT_, R_, C_, E_;
+  Eigen::VectorXd brow_, erow_, yt_, yu_, Yt_, Yu_;
+  Eigen::VectorXi order_;
+  int order_count_ = 0, added_ = 0, rows_in_ = 0, row0_ = 0, cols_ = 0, rhs_ = 0;
+  double alpha_in_ = 0.0;
+  int first_rank_ = 0;  // rank of the first level's rows in the last run
+  bool defer_ = false;  // augmented with no level below the first fractional one: accumulate
+                        // the runs' corrections y (dim cols_) and apply Z once
   int n_ = 0;
   int r_ = 0;
+  bool identity_ = true;  // Z (augmented) or P (successive) is still the identity
 };
 
 }  // namespace nullspace::reactive

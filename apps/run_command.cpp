@@ -439,6 +439,21 @@ int run(const RunArgs& args) {
     if (s.strategy == "hybrid") {
       ko.posture_task = true;
       ko.posture_gain = s.posture_gain;
+      // The plan keeps the known static obstacles at plan_clearance: their λ ramps from 0 there
+      // (to 1 halfway down to the safety distance), as every pair's does from d_o, instead of the
+      // pair entering at λ = 1 (and v(d) of the default d_m) once it is closer than that.
+      if (plan_clearance > 0.0) {
+        reactive::ActivationParams planned = ko.avoidance.activation;
+        planned.influence_distance = plan_clearance;
+        planned.unity_gain_distance = plan_clearance > s.safety_distance
+                                          ? 0.5 * (plan_clearance + s.safety_distance)
+                                          : 0.5 * plan_clearance;
+        ko.obstacle_activation.assign(scene.world.obstacles.size(), ko.avoidance.activation);
+        for (std::size_t i = 0; i < scene.world.obstacles.size(); ++i) {
+          const Obstacle& o = scene.world.obstacles[i];
+          if (o.known && !o.moving()) ko.obstacle_activation[i] = planned;
+        }
+      }
     }
     controller = std::make_unique<KinematicLoop>(model, ko);
   }
@@ -510,6 +525,10 @@ int run(const RunArgs& args) {
       // Hybrid: the plan already keeps the known static obstacles at plan_clearance; the online
       // avoidance takes them up only where the robot has come closer than that (it left the
       // plan's shape, e.g. avoiding an unknown one). Unknown and moving obstacles always count.
+      // The kinematic controller ramps the known static pairs' λ from 0 at plan_clearance
+      // (KinematicControllerOptions::obstacle_activation), so a pair admitted here enters at λ = 0;
+      // the dynamic and multi-task controllers still take it at their own λ(d) (about 1 here).
+      // Pairs left out here are also left out of the protective stop's check, as before.
       if (hybrid) {
         std::erase_if(pairs, [&](const ProximityPair& pr) {
           if (pr.obstacle < 0 || pr.obstacle >= num_obstacles) return false;

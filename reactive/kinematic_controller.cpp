@@ -130,7 +130,7 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   forward_kinematics(model_, data_, state.q);
   pose_.update(model_, data_, reference);
   const bool avoid = options_.avoidance.method != AvoidanceMethod::None;
-  obstacles_.update(model_, data_, pairs, options_.avoidance.activation);
+  obstacles_.update(model_, data_, pairs, options_.avoidance.activation, options_.obstacle_activation);
   out_.active_pairs = obstacles_.active();
   out_.dropped_pairs = obstacles_.dropped();
   out_.min_distance = obstacles_.min_distance();

@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "nullspace/models/robot_data.hpp"
 #include "nullspace/models/robot_model.hpp"
@@ -60,6 +61,11 @@ struct NullSpaceObjective {
 struct KinematicControllerOptions {
   PoseTaskOptions pose;
   AvoidanceOptions avoidance;
+  /// Per obstacle (by ProximityPair::obstacle): that obstacle's activation and speeds instead of
+  /// avoidance.activation; empty or no entry: avoidance.activation. E.g. the hybrid strategy's
+  /// known static obstacles, which the plan already clears: their λ ramps from 0 at the plan's
+  /// clearance instead of at d_o.
+  std::vector<ActivationParams> obstacle_activation;
   std::optional<Scheme> scheme;  // unset: the avoidance method's scheme (VelocityStrategy)
   SolverOptions solver{InverseOptions{InverseKind::DampedAdaptive},
                        InverseOptions{InverseKind::DampedAdaptive}};
@@ -107,7 +113,8 @@ class KinematicController {
     posture_ref_ = q, posture_qd_ref_.setZero(), have_posture_ref_ = true;
   }
   /// A moving posture reference (a joint path): q and its velocity q̇ as feed-forward.
-  void set_posture_reference(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd) {
+  void set_posture_reference(const Eigen::Ref<const Eigen::VectorXd>& q,
+                             const Eigen::Ref<const Eigen::VectorXd>& qd) {
     posture_ref_ = q, posture_qd_ref_ = qd, have_posture_ref_ = true;
   }
 

@@ -120,7 +120,8 @@ ObstacleTasks::ObstacleTasks(const RobotModel& model, int max_pairs)
       J6_(Matrix6Xd::Zero(6, model.dof())) {}
 
 int ObstacleTasks::update(const RobotModel& model, const RobotData& data,
-                          std::span<const ProximityPair> pairs, const ActivationParams& params) {
+                          std::span<const ProximityPair> pairs, const ActivationParams& params,
+                          std::span<const ActivationParams> per_obstacle) {
   const int cap = max_pairs();
   // Keep the cap closest pairs: insertion into order_, sorted by distance (no allocation).
   count_ = 0;
@@ -145,12 +146,15 @@ int ObstacleTasks::update(const RobotModel& model, const RobotData& data,
     pt.distance = pr.distance;
     pt.normal = pr.normal;
     pt.p_W = pr.p_robot;
-    pt.activation = activation(pr.distance, params);
+    const ActivationParams& ap = pr.obstacle >= 0 && pr.obstacle < static_cast<int>(per_obstacle.size())
+                                     ? per_obstacle[pr.obstacle]
+                                     : params;
+    pt.activation = activation(pr.distance, ap);
     // A moving obstacle: the point must also outrun the obstacle's approach along the normal
     // (ḋ = n_oᵀ(J_o q̇ − v_obstacle)), so that the distance grows at v(d).
     pt.obstacle_rate = pr.normal.dot(pr.v_obstacle);
     if (!std::isfinite(pt.obstacle_rate)) pt.obstacle_rate = 0.0;
-    pt.speed = avoidance_speed(pr.distance, params) + std::max(0.0, pt.obstacle_rate);
+    pt.speed = avoidance_speed(pr.distance, ap) + std::max(0.0, pt.obstacle_rate);
     if (pt.activation > 0.0) ++active_;
     min_distance_ = std::min(min_distance_, pr.distance);
     if (pr.body > 0 && pr.body < model.num_bodies()) {

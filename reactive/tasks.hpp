@@ -143,9 +143,10 @@ class ObstacleTasks {
   int max_pairs() const { return static_cast<int>(points_.size()); }
   /// Evaluates the pairs (forward_kinematics done): keeps the max_pairs closest, computes λ, v,
   /// J_o (3 × n, linear rows of the point Jacobian) and J_do = n_oᵀ J_o. Returns how many are
-  /// active (λ > 0). Pairs on the fixed root body get a zero Jacobian.
+  /// active (λ > 0). Pairs on the fixed root body get a zero Jacobian. A pair whose obstacle
+  /// index has an entry in per_obstacle takes its λ and v from that entry, the others from params.
   int update(const RobotModel& model, const RobotData& data, std::span<const ProximityPair> pairs,
-             const ActivationParams& params);
+             const ActivationParams& params, std::span<const ActivationParams> per_obstacle = {});
   int size() const { return count_; }
   int active() const { return active_; }
   int dropped() const { return dropped_; }

@@ -242,6 +242,38 @@ TEST_P(TasksTest, ObstacleTasksKeepTheClosestPairsAndBuildTheirRows) {
   EXPECT_EQ(stack.rows(), active);
 }
 
+// Per-obstacle activations (the hybrid strategy's known static obstacles): a pair whose obstacle
+// has an entry takes λ and v from it, the others (and self-proximity, obstacle −1) the defaults.
+TEST_P(TasksTest, PerObstacleActivationParameters) {
+  std::mt19937 rng(8);
+  forward_kinematics(*model_, *data_, test::random_configuration(*model_, rng));
+  ActivationParams wide, planned;
+  planned.influence_distance = 0.03;
+  planned.unity_gain_distance = 0.02;
+  const std::vector<ActivationParams> per_obstacle = {wide, planned};
+  std::vector<ProximityPair> pairs;
+  for (int i = 0; i < 12; ++i) {
+    ProximityPair pr;
+    pr.body = 1 + i % (model_->num_bodies() - 1);
+    pr.obstacle = i % 4 - 1;  // −1 (self), 0, 1 and 2 (no entry)
+    pr.p_robot = data_->X_WB[pr.body].p;
+    pr.distance = 0.005 * (i + 1);
+    pairs.push_back(pr);
+  }
+  ObstacleTasks obstacles(*model_, 16);
+  obstacles.update(*model_, *data_, pairs, wide, per_obstacle);
+  for (int i = 0; i < obstacles.size(); ++i) {
+    const ObstaclePoint& pt = obstacles.point(i);
+    const ActivationParams& ap = pairs[pt.source].obstacle == 1 ? planned : wide;
+    EXPECT_EQ(pt.activation, activation(pt.distance, ap)) << "pair " << pt.source;
+    EXPECT_EQ(pt.speed, avoidance_speed(pt.distance, ap)) << "pair " << pt.source;
+  }
+  // The planned obstacle's pairs ramp from 0 at its influence distance.
+  EXPECT_EQ(activation(0.03, planned), 0.0);
+  EXPECT_GT(activation(0.025, planned), 0.0);
+  EXPECT_LT(activation(0.025, planned), 1.0);
+}
+
 INSTANTIATE_TEST_SUITE_P(Robots, TasksTest, ::testing::ValuesIn(test::shipped_robots()),
                          test::robot_test_name<::testing::TestParamInfo<std::string>>);
 

@@ -110,6 +110,9 @@ std::vector<Method> all_methods() {
     scheme("extended" + suffix, Scheme::Extended, {}, conflicting);
     scheme("dls_extended" + suffix, Scheme::DlsExtended, {}, conflicting);
     scheme("extended_priority_dls" + suffix, Scheme::ExtendedPriorityDls, {}, conflicting);
+    // As apps/ runs it: adaptive damping with the controller's defaults (ε = λ_max = 0.04).
+    scheme("extended_priority_dls_adaptive" + suffix, Scheme::ExtendedPriorityDls, {}, conflicting);
+    ms.back().damping = InverseOptions{InverseKind::DampedAdaptive};
   }
   auto avoid = [&](std::string name, AvoidanceMethod am, AvoidancePriority pr) {
     Method m;
@@ -137,6 +140,13 @@ const Method& method_named(const std::string& name) {
     if (m.name == name) return m;
   }
   throw std::runtime_error("unknown method " + name);
+}
+
+// The exact pseudo-inverse by Eigen's complete orthogonal decomposition (independent of ours).
+Eigen::MatrixXd pinv(const Eigen::MatrixXd& A) {
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(A);
+  cod.setThreshold(1e-10);
+  return cod.pseudoInverse();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -377,6 +387,8 @@ class Conformance : public ::testing::TestWithParam<std::tuple<std::string, std:
     return 0;
   }
 
+  bool exact_inverse_kind() const { return method_.inverse.kind == InverseKind::MoorePenrose; }
+
   bool single_projector() const {
     if (method_.family == Family::Inverse) return !method_.weighted;
     return method_.scheme != Scheme::Successive && method_.scheme != Scheme::Blended;
@@ -425,6 +437,45 @@ TEST_P(Conformance, NullSpaceMapAnnihilatesTheTasks) {
       EXPECT_LT(test::max_abs(N - N.transpose()), 1e-9);
     } else if (method_.family == Family::Inverse) {
       EXPECT_LT(test::max_abs(N * N - N), 1e-8);  // weighted: idempotent, not symmetric
+    }
+    // The map itself, from an independent pseudo-inverse, so that a zero or rank-deficient N
+    // cannot pass: the orthogonal projector on null(J_A) of every protected row (rank n − rank
+    // J_A), the weighted one I − W⁻¹Jᵀ(JW⁻¹Jᵀ)⁺J, or the successive/blended product Π(I − α J⁺J).
+    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n_, n_);
+    Eigen::MatrixXd expected = I;
+    if (method_.family == Family::Inverse) {
+      const Eigen::MatrixXd& J = pb.tasks[0].J;
+      const Eigen::MatrixXd WiJt = pb.W.llt().solve(J.transpose());
+      expected = I - WiJt * pinv(J * WiJt) * J;
+    } else if (single_projector()) {
+      Eigen::MatrixXd JA(0, n_);
+      for (const Task& tk : pb.tasks) {
+        JA.conservativeResize(JA.rows() + tk.J.rows(), n_);
+        JA.bottomRows(tk.J.rows()) = tk.J;
+      }
+      expected = I - pinv(JA) * JA;
+      // Ranks with absolute thresholds (N may be all round-off).
+      const Eigen::VectorXd sJ = Eigen::JacobiSVD<Eigen::MatrixXd>(JA).singularValues();
+      const Eigen::VectorXd sN = Eigen::JacobiSVD<Eigen::MatrixXd>(N).singularValues();
+      const int rank_J = static_cast<int>((sJ.array() > 1e-9).count());
+      const int rank_N = static_cast<int>((sN.array() > 1e-6).count());
+      EXPECT_EQ(rank_N, n_ - rank_J) << "rank(N) = n − rank(J_A)";
+    } else {
+      for (int L = 0; L < pb.levels(); ++L) {
+        const Eigen::MatrixXd J = pb.rows(L);
+        double alpha = method_.scheme == Scheme::Blended ? 0.0 : 1.0;
+        for (const Task& tk : pb.tasks) {
+          if (tk.level == L && method_.scheme == Scheme::Blended) alpha = std::max(alpha, tk.alpha);
+        }
+        expected = expected * (I - alpha * pinv(J) * J);
+      }
+    }
+    EXPECT_LT(test::max_abs(N - expected), 1e-8) << "the null-space map is not the method's projector";
+    if (method_.family != Family::Inverse) {
+      // N J_A⁺ = 0 for the protected rows: nothing of a task's own direction is left.
+      for (int L = 0; L < protected_levels(pb); ++L) {
+        EXPECT_LT(test::max_abs(N * pinv(pb.rows(L)) * pb.rows(L) * N), 1e-8) << "level " << L;
+      }
     }
   }
 }
@@ -503,6 +554,48 @@ TEST_P(Conformance, DefiningOptimality) {
             }
           }
         }
+        if (method_.scheme == Scheme::Successive || method_.scheme == Scheme::Blended) {
+          // The recursion at EVERY level, against an independent evaluation: with s_L the
+          // solution of levels L, L+1, … alone, s_L = J_L^#ẋ_L + (I − α_L J_L⁺J_L) s_{L+1}
+          // (α_L = 1 successive; the level's α blended, so that the lower solution is added
+          // in part along J_L⁺J_L: J_L s_L = J_L J_L^#ẋ_L + (1 − α_L) J_L s_{L+1}).
+          Eigen::VectorXd s_next = Eigen::VectorXd::Zero(n_);
+          for (int l = L - 1; l >= 0; --l) {
+            const Eigen::MatrixXd J = pb.rows(l);
+            double alpha = method_.scheme == Scheme::Blended ? 0.0 : 1.0;
+            for (const Task& tk_ : pb.tasks) {
+              if (tk_.level == l && method_.scheme == Scheme::Blended) alpha = std::max(alpha, tk_.alpha);
+            }
+            Eigen::VectorXd term(n_);
+            if (exact_inverse_kind()) {
+              term = pinv(J) * pb.velocity(l);
+            } else {
+              GeneralizedInverse gi(static_cast<int>(J.rows()), n_);
+              gi.compute(J, method_.inverse);
+              gi.solve(pb.velocity(l), term);
+            }
+            const Eigen::VectorXd s_l =
+                term + (Eigen::MatrixXd::Identity(n_, n_) - alpha * pinv(J) * J) * s_next;
+            // The solver on levels l… alone.
+            Problem sub;
+            sub.W = pb.W;
+            for (const Task& tk_ : pb.tasks) {
+              if (tk_.level < l) continue;
+              Task c = tk_;
+              c.level -= l;
+              sub.tasks.push_back(c);
+            }
+            solve(sub, sub.levels(), zero, tk, uk);
+            EXPECT_LT(test::max_abs(tk - s_l), 1e-8 * std::max(1.0, s_l.norm())) << "level " << l;
+            if (alpha < 1.0 && exact_inverse_kind()) {
+              // The α-blend: level l keeps (1 − α) of the lower solution's velocity along its rows.
+              EXPECT_LT(test::max_abs(J * tk - J * term - (1.0 - alpha) * J * s_next),
+                        1e-8 * std::max(1.0, s_l.norm()))
+                  << "level " << l;
+            }
+            s_next = s_l;
+          }
+        }
         const bool exact_inverse = method_.inverse.kind == InverseKind::MoorePenrose;
         Eigen::JacobiSVD<Eigen::MatrixXd> svdE(JE);
         svdE.setThreshold(1e-6);
@@ -543,12 +636,24 @@ TEST_P(Conformance, DefiningOptimality) {
           EXPECT_LT(test::max_abs(JE.transpose() * Pinv.asDiagonal() * (JE * t - xE) + l2 * t), 1e-8);
         }
         if (method_.scheme == Scheme::ExtendedPriorityDls && method_.conflicting) {
-          // Priority order: a level's error grows when its p grows relative to the others.
+          // Priority order: a level's error grows when its p grows relative to the others, at
+          // the damping the solver used (with the adaptive rule, the weights themselves change
+          // λ: P^{-1/2}J_E is worse conditioned than J_E). The flat problem in closed form,
+          // (J_EᵀJ_E + λ²I) q̇ = J_Eᵀẋ_E.
           const double e_top = (pb.rows(0) * t - pb.velocity(0)).norm();
-          Problem flat = pb;
-          for (Task& tk_ : flat.tasks) tk_.p = 1.0;
-          solve(flat, flat.levels(), zero, tk, uk);
-          EXPECT_LE(e_top, (flat.rows(0) * tk - flat.velocity(0)).norm() + 1e-12);
+          TaskStack st(n_, static_cast<int>(pb.tasks.size()), static_cast<int>(JE.rows()));
+          for (const Task& tk_ : pb.tasks) {
+            const int i = st.add(tk_.kind, static_cast<int>(tk_.J.rows()), tk_.level, 1.0, tk_.p);
+            st.jacobian(i) = tk_.J;
+            st.velocity(i) = tk_.xd;
+          }
+          TaskSolver solver(n_, static_cast<int>(JE.rows()));
+          const SolveReport rep = solver.solve(method_.scheme, st, zero, tk, uk, method_.solver_options());
+          const double l2 = rep.max_damping * rep.max_damping;
+          const Eigen::VectorXd flat = (JE.transpose() * JE + l2 * Eigen::MatrixXd::Identity(n_, n_))
+                                           .ldlt()
+                                           .solve(JE.transpose() * xE);
+          EXPECT_LE(e_top, (pb.rows(0) * flat - pb.velocity(0)).norm() + 1e-12);
         }
         break;
       }

@@ -10,14 +10,16 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
+#include <Eigen/SVD>
 #include <limits>
 #include <random>
 
+#include "allocation_counter.hpp"
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/reactive/dynamic_controller.hpp"
 #include "nullspace/reactive/virtual_forces.hpp"
-#include "allocation_counter.hpp"
 #include "reactive_test_util.hpp"
 #include "nullspace/world/simulation.hpp"
 
@@ -119,6 +121,55 @@ TEST_P(DynamicArm, NullSpaceTorquesProduceNoTaskAcceleration) {
     }
   }
   EXPECT_LT(worst, 1e-10) << "‖J H⁻¹ N̄ᵀτ‖ relative to ‖J H⁻¹ τ‖";
+}
+
+// N̄ᵀ against its definition, so that a zero or rank-deficient projector cannot pass, and the
+// self-motion dynamics: a torque N̄ᵀH x gives exactly the acceleration N̄ x (H⁻¹N̄ᵀH = N̄), the
+// self-motion inertia N̄ᵀHN̄ equals H N̄ = N̄ᵀH, and the controller's τ_null accelerates null(J) only.
+TEST_P(DynamicArm, NullSpaceProjectorAndSelfMotionDynamicsMatchTheirDefinitions) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  DynamicController controller(model, options_);
+  RobotData data(model);
+  std::mt19937 rng(14);
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  for (int trial = 0; trial < 20; ++trial) {
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.8);
+    state.qd = test::random_vector(n, rng, 0.5);
+    const DynamicOutput& out =
+        controller.update(state, reference_near(model, state.q, options_.pose.frame, rng));
+    const Eigen::MatrixXd J = controller.pose_task().jacobian();
+    const Eigen::MatrixXd H = mass_matrix(model, data, state.q);
+    const Eigen::MatrixXd Hinv = H.inverse();
+    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(J * Hinv * J.transpose());
+    cod.setThreshold(1e-10);
+    const Eigen::MatrixXd Nbar = I - Hinv * J.transpose() * cod.pseudoInverse() * J;  // I − J̄J
+    // project_null_torque is N̄ᵀ, column by column.
+    Eigen::MatrixXd NbarT(n, n);
+    Eigen::VectorXd col(n);
+    for (int j = 0; j < n; ++j) {
+      controller.project_null_torque(Eigen::VectorXd::Unit(n, j), col);
+      NbarT.col(j) = col;
+    }
+    EXPECT_LT((NbarT - Nbar.transpose()).cwiseAbs().maxCoeff(), 1e-8) << "trial " << trial;
+    Eigen::JacobiSVD<Eigen::MatrixXd> svdJ(J), svdN(NbarT);
+    const int rank_J = static_cast<int>((svdJ.singularValues().array() > 1e-9).count());
+    const int rank_N = static_cast<int>((svdN.singularValues().array() > 1e-6).count());
+    EXPECT_EQ(rank_N, n - rank_J) << "rank(N̄) = n − rank(J)";
+    // Self-motion dynamics.
+    EXPECT_LT((Nbar.transpose() * H * Nbar - H * Nbar).cwiseAbs().maxCoeff(), 1e-8 * H.norm());
+    EXPECT_LT((H * Nbar - Nbar.transpose() * H).cwiseAbs().maxCoeff(), 1e-8 * H.norm());
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::VectorXd x = test::random_vector(n, rng, 2.0);
+      Eigen::VectorXd y(n);
+      controller.project_null_torque(H * x, y);
+      EXPECT_LT((Hinv * y - Nbar * x).norm(), 1e-8 * (1.0 + x.norm())) << "H⁻¹N̄ᵀH x = N̄ x";
+    }
+    const Eigen::VectorXd qdd_null = Hinv * out.tau_null;
+    EXPECT_LT((Nbar * qdd_null - qdd_null).norm(), 1e-8 * (1.0 + qdd_null.norm())) << "τ_null leaves null(J)";
+    EXPECT_LT((J * qdd_null).norm(), 1e-8 * (1.0 + qdd_null.norm()));
+  }
 }
 
 TEST_P(DynamicArm, NullSpaceAndVirtualForceTorquesDoNotAccelerateTheTaskInBullet) {

@@ -112,7 +112,9 @@ TEST(Lecture, LwrHoopFreeRotationDrifts) {
 }
 
 // Obstacle versus tracking priority: tracking first keeps the line (smallest tracking error)
-// and passes closest; obstacle first leaves the line for the most clearance; blended between.
+// and passes closest; obstacle first leaves the line for the most clearance; blended between
+// in clearance (with α = 1 it is the uncompensated successive scheme: its tracking error is
+// above tracking first's, not below obstacle first's; docs/examples.md).
 TEST(Lecture, PriorityTrackingFirstObstacleFirstBlended) {
   const std::string s = scene_file("lecture_priority");
   const auto lower = run(s, "--priority lower", 0);
@@ -127,7 +129,7 @@ TEST(Lecture, PriorityTrackingFirstObstacleFirstBlended) {
   const double c_low = num(lower, "min_clearance_m"), c_high = num(higher, "min_clearance_m"),
                c_blend = num(blended, "min_clearance_m");
   EXPECT_LT(e_low, e_blend);
-  EXPECT_LT(e_blend, e_high);
+  EXPECT_LT(e_low, e_high);
   EXPECT_LT(c_low, c_blend);
   EXPECT_LT(c_blend, c_high);
   EXPECT_LT(e_low, 0.01);   // tracking first: the tip stays on its line

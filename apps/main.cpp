@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <new>
 #include <vector>
 
 #include "apps/commands.hpp"
@@ -41,6 +42,11 @@ int main(int argc, char** argv) {
     }
   } catch (const nullspace::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr,
+                 "error: out of memory (expected input whose grids and plans fit in this machine's memory, "
+                 "e.g. a coarser world.resolution)\n");
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: internal: %s\n", e.what());

@@ -38,7 +38,48 @@ bool inside_bounds(const ConvexShape& s, const SceneWorld& w) {
   return true;
 }
 
+// What a space over the world allocates: how many voxel grids, and whether a distance field.
+struct GridNeeds {
+  int grids = 0;
+  bool field = false;
+};
+
+GridNeeds grid_needs(const SceneWorld& world, const CollisionSpace::Options& options) {
+  const bool octomap_mode = options.mode == CollisionMode::Octomap;
+  bool any_known = false, has_voxel_sources = false;
+  for (const Obstacle& o : world.obstacles) {
+    if (!o.known) continue;
+    any_known = true;
+    has_voxel_sources = has_voxel_sources || !o.primitive();
+  }
+  GridNeeds n;
+  n.grids = (octomap_mode || options.build_map ? 1 : 0) + (!octomap_mode && has_voxel_sources ? 1 : 0);
+  n.field = octomap_mode ? any_known : has_voxel_sources;
+  return n;
+}
+
+// The cells of a grid over the bounds, as VoxelGrid counts them (OctoMap-aligned voxels).
+double grid_cells(const SceneWorld& world, double resolution) {
+  double cells = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    cells *= VoxelGrid::coord_to_key(world.bounds_max[k], resolution) -
+             VoxelGrid::coord_to_key(world.bounds_min[k], resolution) + 1.0;
+  }
+  return cells;
+}
+
+std::string bytes_text(double bytes) {
+  return bytes >= 1024.0 * 1024 * 1024 ? fmt::format("{:.3g} GiB", bytes / (1024.0 * 1024 * 1024))
+                                       : fmt::format("{:.3g} MiB", bytes / (1024.0 * 1024));
+}
+
 }  // namespace
+
+double CollisionSpace::estimated_bytes(const SceneWorld& world, const Options& options) {
+  const GridNeeds n = grid_needs(world, options);
+  const double per_cell = n.grids * kVoxelGridBytesPerCell + (n.field ? kDistanceFieldBytesPerCell : 0.0);
+  return per_cell * grid_cells(world, world.resolution);
+}
 
 CollisionSpace::CollisionSpace(const SceneWorld& world, const Options& options,
                                const SourceMark& resolution_mark, const std::string& file)
@@ -51,22 +92,32 @@ CollisionSpace::CollisionSpace(const SceneWorld& world, const Options& options,
     ++known_;
     has_voxel_sources = has_voxel_sources || !o.primitive();
   }
-  auto make_grid = [&]() {
-    try {
-      return std::make_unique<VoxelGrid>(world.bounds_min, world.bounds_max, world.resolution);
-    } catch (const std::length_error&) {
-      const double cells = std::ceil((world.bounds_max.x() - world.bounds_min.x()) / world.resolution) *
-                           std::ceil((world.bounds_max.y() - world.bounds_min.y()) / world.resolution) *
-                           std::ceil((world.bounds_max.z() - world.bounds_min.z()) / world.resolution);
-      const std::string where =
-          resolution_mark.line > 0
-              ? fmt::format("{}:{}:{}: ", file, resolution_mark.line, resolution_mark.column)
-              : (file.empty() ? std::string() : file + ": ");
-      throw InputError(
-          fmt::format("{}world.resolution: {} m over the bounds makes {:.3g} voxels, more than {} (expected "
-                      "a coarser resolution or smaller bounds)",
-                      where, world.resolution, cells, VoxelGrid::kMaxCells));
+  // Refuse, before allocating, grids beyond the memory bound or the grid's index range.
+  const double bytes = estimated_bytes(world, options_);
+  const double cells = grid_cells(world, world.resolution);
+  if (bytes > kMaxGridBytes || (bytes > 0.0 && cells > VoxelGrid::kMaxCells)) {
+    // The finest resolution that fits: cells scale as 1/r³; step up until the exact count fits.
+    SceneWorld coarser = world;
+    coarser.resolution =
+        world.resolution * std::cbrt(std::max(bytes / kMaxGridBytes, cells / VoxelGrid::kMaxCells));
+    coarser.resolution = std::ceil(coarser.resolution * 1e4) / 1e4;
+    while (estimated_bytes(coarser, options_) > kMaxGridBytes ||
+           grid_cells(coarser, coarser.resolution) > VoxelGrid::kMaxCells) {
+      coarser.resolution += 1e-4;
     }
+    const std::string where = resolution_mark.line > 0 ? fmt::format("{}:{}:{}: ", file, resolution_mark.line,
+                                                                     resolution_mark.column)
+                                                       : (file.empty() ? std::string() : file + ": ");
+    throw InputError(fmt::format(
+        "{}world.resolution: {} m over the bounds makes {:.3g} voxels, an estimated {} for the {} collision "
+        "space's grids{}, more than the {} allowed (expected a resolution of at least {:.4g} m for these "
+        "bounds, or smaller bounds)",
+        where, world.resolution, cells, bytes_text(bytes), to_string(options_.mode),
+        grid_needs(world, options_).field ? " and distance field" : "", bytes_text(kMaxGridBytes),
+        coarser.resolution));
+  }
+  auto make_grid = [&]() {
+    return std::make_unique<VoxelGrid>(world.bounds_min, world.bounds_max, world.resolution);
   };
   std::unique_ptr<VoxelGrid> sources;  // voxel sources only (exact mode)
   if (need_map) map_ = make_grid();

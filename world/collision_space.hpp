@@ -44,8 +44,25 @@ class CollisionSpace {
     bool build_map = false;  // also rasterize the primitives in exact mode (for map())
   };
 
+  /// The most memory the voxel grids and the distance field of one collision space may take:
+  /// a larger estimate (estimated_bytes) is refused before anything is allocated.
+  static constexpr double kMaxGridBytes = 2.0 * 1024 * 1024 * 1024;  // 2 GiB
+  /// Bytes per grid cell. A VoxelGrid's owner array takes 2. A distance field takes its own
+  /// arrays (float distance, int32 nearest cell, uint16 owner: 10) and, while it is built,
+  /// DynamicEDT3D's cells (a 24-byte dataCell and a 1-byte occupancy map) and its queues.
+  /// Measured: the peak resident memory of `nullspace check --collision octomap` (one grid and
+  /// its field) grows by 37.3 bytes a cell from 0.8 to 15 million cells, 37.8 in
+  /// tests/world/grid_memory_test.cpp; 40 for the field leaves room for the queues of maps
+  /// denser in obstacles.
+  static constexpr double kVoxelGridBytesPerCell = 2.0;
+  static constexpr double kDistanceFieldBytesPerCell = 40.0;
+  /// Estimated peak bytes of the grids (and field) that a space over `world` with `options`
+  /// allocates: the cells over the bounds times the bytes per cell of each grid it needs.
+  static double estimated_bytes(const SceneWorld& world, const Options& options);
+
   /// The known obstacles of `world`. Throws InputError (naming world.resolution) if the voxel
-  /// grid over the bounds would be too large.
+  /// grids over the bounds would take more than kMaxGridBytes (estimated_bytes) or more cells
+  /// than a grid can index.
   CollisionSpace(const SceneWorld& world, const Options& options, const SourceMark& resolution_mark = {},
                  const std::string& file = {});
   /// The space of a scene, with its collision settings unless overridden by options.mode, and

@@ -28,7 +28,14 @@ DistanceField::DistanceField(const VoxelGrid& grid, double max_distance)
   if (occupied_ == 0) return;
   const int max_cells = static_cast<int>(std::ceil(max_distance_ / resolution_)) + 1;
   auto edt = std::make_unique<DynamicEDT3D>(max_cells * max_cells);
-  edt->initializeEmpty(size_.x(), size_.y(), size_.z(), true);
+  try {
+    edt->initializeEmpty(size_.x(), size_.y(), size_.z(), true);
+  } catch (...) {
+    // Out of memory part way: DynamicEDT3D's destructor would free every row of its grid, the
+    // ones never allocated too, and crash. Leave the rows it did allocate and report the error.
+    static_cast<void>(edt.release());
+    throw;
+  }
   for (long i = 0; i < n; ++i) {
     if (!grid.occupied(i)) continue;
     const Eigen::Vector3i c = grid.cell(i);

@@ -70,3 +70,12 @@ if(TARGET apps_property_long_test)
   add_dependencies(apps_property_long_test nullspace)
   target_compile_definitions(apps_property_long_test PRIVATE NULLSPACE_PROPERTY_LONG)
 endif()
+
+# The exit-status contract of every command (docs/commands.md).
+nullspace_add_test(apps_contract_test
+  SOURCES contract_test.cpp
+  LIBS nullspace::models
+  LABELS e2e)
+if(TARGET apps_contract_test)
+  add_dependencies(apps_contract_test nullspace)
+endif()

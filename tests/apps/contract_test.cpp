@@ -1,0 +1,99 @@
+// The command line's exit-status contract (docs/commands.md): 0 ok; 2 bad input, with exactly
+// one line on standard error starting with `error:` and nothing written (no output files, no
+// summary first); 3 no plan or a failed run. Every command, through the binary.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "run_command.hpp"
+#include "temp_dir.hpp"
+#include "test_util.hpp"
+
+namespace nullspace {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string quoted(const std::string& s) {
+  return "'" + s + "'";
+}
+
+/// A Panda scene (absolute URDF path) with the given goal and world lines.
+std::string panda_scene(const std::string& goal, const std::string& extra = "",
+                        const std::string& world = "  bounds: {min: [-1, -1, -0.05], max: [1, 1, 1.5]}\n") {
+  return "robot:\n  urdf: " + test::source_path("models/urdf/panda.urdf") +
+         "\n  start: [0, -0.3, 0, -2.2, 0, 2.0, 0.8]\n"
+         "goal:\n" +
+         goal + "world:\n" + world +
+         "  obstacles:\n"
+         "    - {name: board, shape: box, size: [0.4, 0.8, 0.02], pose: {xyz: [-0.8, 0.8, 0.2]}}\n" +
+         extra;
+}
+const char* kJointGoal = "  joints: [0.5, -0.5, 0, -2.0, 0, 1.6, 0.785]\n";
+
+/// Status 2, one line starting with "error: " that contains every fragment, nothing on standard
+/// output. Returns the line.
+std::string expect_bad_input(const test::CommandResult& r, const std::vector<std::string>& fragments,
+                             const std::string& what) {
+  EXPECT_EQ(r.status, 2) << what << "\n" << r.out << r.err;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << what << ": " << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << what << ": one line expected:\n" << r.err;
+  EXPECT_EQ(r.out, "") << what;
+  for (const auto& f : fragments)
+    EXPECT_NE(r.err.find(f), std::string::npos) << what << ": '" << f << "' not in " << r.err;
+  return r.err;
+}
+
+// (1) A grid beyond the memory bound is refused before anything is allocated, naming the
+// resolution's position, the cell count, the estimated bytes and a resolution that would fit
+// (before the bound, 0.0025 m crashed the distance transform after 22 s).
+TEST(Contract, OversizedVoxelGridIsRefusedQuickly) {
+  test::TempDir dir;
+  const std::string world =
+      "  bounds: {min: [-1, -1, -0.05], max: [1, 1, 1.5]}\n"
+      "  resolution: 0.0025\n";
+  const std::string scene =
+      quoted(dir.write("s.yaml", panda_scene(kJointGoal, "collision: octomap\n", world)));
+  const double cells = (2.0 / 0.0025 + 1) * (2.0 / 0.0025 + 1) * (1.55 / 0.0025 + 1);  // about, per axis
+  for (const std::string& args : {"check " + scene + " --collision octomap",
+                                  "plan " + scene + " --collision octomap -o " + quoted(dir.file("p.json")),
+                                  "map " + scene + " -o " + quoted(dir.file("m.bt"))}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = test::run_nullspace(args);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::string line = expect_bad_input(
+        r, {"s.yaml:8:15: world.resolution: 0.0025 m", " voxels, an estimated ", "at least"}, args);
+    EXPECT_LT(seconds, 10.0) << args;
+    const std::size_t v = line.find(" voxels");
+    ASSERT_NE(v, std::string::npos);
+    const double reported = std::stod(line.substr(line.rfind(' ', v - 1) + 1));
+    EXPECT_NEAR(reported / cells, 1.0, 0.01) << line;
+    const std::size_t at = line.find("at least ");
+    ASSERT_NE(at, std::string::npos);
+    const double suggested = std::stod(line.substr(at + 9));
+    EXPECT_GT(suggested, 0.0025) << line;
+    EXPECT_LT(suggested, 0.01) << line;
+  }
+  EXPECT_FALSE(fs::exists(dir.file("out")));
+  EXPECT_FALSE(fs::exists(dir.file("m.bt")));
+  EXPECT_FALSE(fs::exists(dir.file("p.json")));
+}
+
+// (1) Running out of memory is bad input, not a crash: a grid within the bound under a smaller
+// address-space limit (before, DynamicEDT3D's destructor crashed after its failed allocation).
+TEST(Contract, OutOfMemoryIsOneErrorLine) {
+  test::TempDir dir;
+  const std::string world =
+      "  bounds: {min: [-1, -1, -0.05], max: [1, 1, 1.5]}\n"
+      "  resolution: 0.0075\n";  // 15 million cells: about 560 MB with the distance field
+  const std::string scene = quoted(dir.write("s.yaml", panda_scene(kJointGoal, "", world)));
+  const auto r = test::run_shell("ulimit -v 200000 && '" + std::string(NULLSPACE_BINARY) + "' check " +
+                                 scene + " --collision octomap");
+  expect_bad_input(r, {"error: out of memory"}, "check under ulimit -v");
+}
+
+}  // namespace
+}  // namespace nullspace

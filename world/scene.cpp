@@ -220,9 +220,21 @@ class SceneLoader {
                             kAxisNames[k], world.bounds_min[k], world.bounds_max[k]));
       }
     }
-    if (const YAML::Node n = YamlReader::optional(node, "resolution")) {
-      scene.marks.resolution = YamlReader::mark(n);
-      world.resolution = r_.positive(n, "world.resolution");
+    const YAML::Node resolution = YamlReader::optional(node, "resolution");
+    if (resolution) {
+      scene.marks.resolution = YamlReader::mark(resolution);
+      world.resolution = r_.positive(resolution, "world.resolution");
+    }
+    // A voxel larger than the world along some axis: the grid would not resolve that axis.
+    Eigen::Index thin = 0;
+    const double extent = (world.bounds_max - world.bounds_min).minCoeff(&thin);
+    if (world.resolution > extent) {
+      const std::string what = fmt::format(
+          "{} m is larger than the world bounds along {} ({:.4g} m; expected a voxel edge no larger "
+          "than the bounds' smallest extent)",
+          world.resolution, kAxisNames[thin], extent);
+      if (resolution) r_.fail(resolution, "world.resolution", what);
+      r_.fail(bounds, "world.bounds", "the default world.resolution of " + what);
     }
     // OctoMap keys are 16 bits centred on the origin: coordinates must stay within ±32767 voxels.
     const double reach = 32767.0 * world.resolution;

@@ -91,6 +91,8 @@ const Case kCases[] = {
   {"missing_bounds_max", "{min: [-1, -1, -0.05], max: [1, 1, 1.5]}", "{min: [-1, -1, -0.05]}", "{min: [-1", "world.bounds: missing required key 'max'"},
   {"missing_bounds", "  bounds: {min: [-1, -1, -0.05], max: [1, 1, 1.5]}\n", "", "obstacles:", "world: missing required key 'bounds'"},
   {"negative_resolution", "  obstacles:\n", "  resolution: -0.02\n  obstacles:\n", "-0.02", "world.resolution: must be positive"},
+  {"resolution_beyond_bounds", "  obstacles:\n", "  resolution: 1.75\n  obstacles:\n", "1.75", "world.resolution: 1.75 m is larger than the world bounds along z (1.55 m"},
+  {"default_resolution_beyond_bounds", "{min: [-1, -1, -0.05], max: [1, 1, 1.5]}", "{min: [-1, -1, 0.5], max: [1, 1, 0.51]}", "{min: [-1", "world.bounds: the default world.resolution of 0.02 m is larger than the world bounds along z"},
   {"non_increasing_motion", "    - {name: board", "    - name: ball\n      shape: sphere\n      radius: 0.05\n      motion:\n        - {t: 2.5, xyz: [-0.8, -0.8, 1]}\n        - {t: 2.0, xyz: [-0.8, 0, 1]}\n    - {name: board", "2.0, xyz", "obstacle 'ball': motion[1]: time 2 does not increase"},
   {"empty_motion", "    - {name: board", "    - {name: ball, shape: sphere, radius: 0.05, motion: []}\n    - {name: board", "[]}", "obstacle 'ball': motion: expected a non-empty sequence"},
   {"unknown_collision_mode", "robot:\n", "collision: fast\nrobot:\n", "fast", "collision: unknown mode 'fast' (expected exact or octomap)"},

@@ -95,5 +95,16 @@ TEST(Contract, OutOfMemoryIsOneErrorLine) {
   expect_bad_input(r, {"error: out of memory"}, "check under ulimit -v");
 }
 
+// (2) A resolution larger than the world along an axis is refused at its position.
+TEST(Contract, ResolutionBeyondTheBoundsIsRefused) {
+  test::TempDir dir;
+  const std::string world =
+      "  bounds: {min: [-1, -1, -0.05], max: [1, 1, 1.5]}\n"
+      "  resolution: 1.75\n";
+  const std::string scene = quoted(dir.write("s.yaml", panda_scene(kJointGoal, "", world)));
+  expect_bad_input(test::run_nullspace("check " + scene),
+                   {"s.yaml:8:15: world.resolution: 1.75 m", "along z"}, "check");
+}
+
 }  // namespace
 }  // namespace nullspace

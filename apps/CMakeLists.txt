@@ -11,7 +11,7 @@ add_library(nullspace_app_support STATIC
   svg_plot.cpp
 )
 target_include_directories(nullspace_app_support PUBLIC ${PROJECT_SOURCE_DIR})  # "apps/..."
-target_link_libraries(nullspace_app_support PUBLIC nullspace::nullspace fmt::fmt nlohmann_json::nlohmann_json
+target_link_libraries(nullspace_app_support PUBLIC nullspace::nullspace fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE nullspace_warnings)
 
 add_executable(nullspace

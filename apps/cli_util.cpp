@@ -84,4 +84,38 @@ std::string link_names(const RobotModel& model) {
   return out;
 }
 
+CLI::Validator positive_number(const std::string& unit) {
+  return CLI::Validator(
+      [unit](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double x = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0' || !std::isfinite(x) || !(x > 0.0)) {
+          return fmt::format("expected a positive finite number ({}), got '{}'", unit, text);
+        }
+        return {};
+      },
+      "POSITIVE");
+}
+
+CLI::Validator whole_number(long long min, long long max) {
+  return CLI::Validator(
+      [min, max](std::string& text) -> std::string {
+        const std::string expected =
+            fmt::format("expected a whole number from {} to {}, got '{}'", min, max, text);
+        const std::size_t digits = text.size() - (!text.empty() && text[0] == '-' ? 1 : 0);
+        if (digits == 0 || digits > 18 ||
+            text.find_first_not_of("0123456789", text.size() - digits) != std::string::npos) {
+          return expected;
+        }
+        const long long v = std::strtoll(text.c_str(), nullptr, 10);
+        if (v < min || v > max) return expected;
+        return {};
+      },
+      fmt::format("INT in [{}, {}]", min, max));
+}
+
+CLI::Validator seed_number() {
+  return whole_number(0, 4294967295LL);
+}
+
 }  // namespace nullspace::apps

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
 #include "apps/run_record.hpp"
 #include "apps/run_settings.hpp"
@@ -368,8 +369,8 @@ Command add_compare_command(CLI::App& app) {
   cmd->add_option("--controller", a->controllers, "controllers: kinematic, dynamic (default: kinematic)")
       ->delimiter(',');
   cmd->add_option("-o,--output", a->out, "output folder (default out/compare)");
-  cmd->add_option("--jobs", a->jobs, "runs at a time (default 2)");
-  cmd->add_option("--seed", a->seed, "seed of every run (default 1)");
+  cmd->add_option("--jobs", a->jobs, "runs at a time (default 2)")->check(whole_number(1, 256));
+  cmd->add_option("--seed", a->seed, "seed of every run (default 1)")->check(seed_number());
   return [a] { return run_compare(*a); };
 }
 

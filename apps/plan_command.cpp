@@ -9,6 +9,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
 #include "apps/goal_states.hpp"
 #include "apps/run_settings.hpp"
@@ -152,10 +153,11 @@ Command add_plan_command(CLI::App& app) {
           ->check(CLI::IsMember(planner_names()));
   CLI::Option* time =
       cmd->add_option("--time", opt->time, "planning budget of the solve, s (default 2, or plan.time)")
-          ->check(CLI::PositiveNumber);
-  CLI::Option* seed = cmd->add_option(
-      "--seed", opt->seed,
-      "random seed (default 1, or plan.seed); OMPL's process-wide seed is taken once, see docs/planning.md");
+          ->check(positive_number("seconds"));
+  CLI::Option* seed = cmd->add_option("--seed", opt->seed,
+                                      "random seed (default 1, or plan.seed); OMPL's process-wide seed is "
+                                      "taken once, see docs/planning.md")
+                          ->check(seed_number());
   cmd->add_option(
          "--collision", opt->collision,
          "exact: known primitives by exact distance (default); octomap: every known obstacle through the "

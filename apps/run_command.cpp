@@ -10,6 +10,7 @@
 #include <iostream>
 #include <span>
 
+#include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
 #include "apps/extra_tasks.hpp"
 #include "apps/goal_states.hpp"
@@ -659,12 +660,15 @@ Command add_run_command(CLI::App& app) {
   cmd->add_option("--priority", a->priority, "avoidance priority against tracking: lower | higher | blended");
   cmd->add_option("--planner", a->planner, "OMPL planner for global and hybrid (default rrtconnect)")
       ->check(CLI::IsMember(planner_names()));
-  cmd->add_option("--plan-time", a->plan_time, "planning budget, s (default 2)");
+  cmd->add_option("--plan-time", a->plan_time, "planning budget, s (default 2)")
+      ->check(positive_number("seconds"));
   cmd->add_option("--time-limit", a->time_limit,
-                  "simulated time limit, s (default: reference duration + 10 s)");
+                  "simulated time limit, s (default: reference duration + 10 s)")
+      ->check(positive_number("seconds"));
   cmd->add_option("--model-error", a->model_error,
-                  "dynamic: the controller's model has masses and inertias times this factor (default 1)");
-  cmd->add_option("--seed", a->seed, "seed of the planner (default 1)");
+                  "dynamic: the controller's model has masses and inertias times this factor (default 1)")
+      ->check(positive_number("a factor of the inertias"));
+  cmd->add_option("--seed", a->seed, "seed of the planner (default 1)")->check(seed_number());
   cmd->add_option("-o,--output", a->out, "output folder (default out/run-SCENE-STRATEGY)");
   return [a] { return run(*a); };
 }

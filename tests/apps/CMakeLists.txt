@@ -10,6 +10,11 @@ nullspace_add_test(apps_svg_plot_test
   SOURCES svg_plot_test.cpp
   LIBS nullspace_app_support PkgConfig::TINYXML)
 
+# The command line's shared helpers: numeric-flag validators.
+nullspace_add_test(apps_cli_util_test
+  SOURCES cli_util_test.cpp
+  LIBS nullspace_app_support)
+
 nullspace_add_test(apps_check_test
   SOURCES check_errors_test.cpp
   LIBS nullspace::models

@@ -106,5 +106,37 @@ TEST(Contract, ResolutionBeyondTheBoundsIsRefused) {
                    {"s.yaml:8:15: world.resolution: 1.75 m", "along z"}, "check");
 }
 
+// (3) Every numeric flag of every command: positive and finite where it must be, a whole number
+// where it must be; one short line, exit 2, nothing written.
+TEST(Contract, NumericFlagsAreValidated) {
+  test::TempDir dir;
+  const std::string scene = quoted(dir.write("s.yaml", panda_scene(kJointGoal)));
+  const std::string out = quoted(dir.file("out"));
+  struct Flag {
+    std::string command, flag;
+    std::vector<std::string> bad;
+  };
+  const std::vector<Flag> flags = {
+      {"plan " + scene + " -o " + dir.file("p.json"), "--time", {"-1", "0", "nan", "inf", "abc"}},
+      {"plan " + scene + " -o " + dir.file("p.json"), "--seed", {"-1", "1.5", "4294967296", "x"}},
+      {"run " + scene + " -o " + out, "--time-limit", {"-1", "0", "nan", "inf"}},
+      {"run " + scene + " -o " + out, "--plan-time", {"-1", "0", "nan"}},
+      {"run " + scene + " --controller dynamic -o " + out, "--model-error", {"-1", "0", "inf", "nan"}},
+      {"run " + scene + " -o " + out, "--seed", {"-3", "2.5"}},
+      {"compare " + scene + " -o " + out, "--jobs", {"0", "-2", "1.5", "many"}},
+      {"compare " + scene + " -o " + out, "--seed", {"-1", "x"}},
+  };
+  for (const Flag& f : flags) {
+    for (const std::string& v : f.bad) {
+      const std::string what = f.command + " " + f.flag + " " + v;
+      const auto r = test::run_nullspace(f.command + " " + f.flag + " " + v);
+      const std::string line = expect_bad_input(r, {"error: " + f.flag + ": ", "'" + v + "'"}, what);
+      EXPECT_LT(line.size(), 200u) << what << ": " << line;  // no 300-digit bound
+      EXPECT_FALSE(fs::exists(dir.file("out"))) << what;
+      EXPECT_FALSE(fs::exists(dir.file("p.json"))) << what;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace nullspace

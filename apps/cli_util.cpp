@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 #include "nullspace/models/error.hpp"
 
@@ -116,6 +118,68 @@ CLI::Validator whole_number(long long min, long long max) {
 
 CLI::Validator seed_number() {
   return whole_number(0, 4294967295LL);
+}
+
+namespace {
+
+// The probe file FILE.partial, written and removed; false if it cannot be created.
+bool probe_write(const std::string& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) return false;
+  {
+    std::ofstream out(file, std::ios::app);
+    if (!out) return false;
+    out.flush();
+    if (!out) return false;
+  }
+  std::filesystem::remove(file, ec);
+  return true;
+}
+
+}  // namespace
+
+void check_output_file(const std::string& file, const std::string& flag) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path parent = fs::path(file).parent_path();
+  const std::string problem = fs::is_directory(file, ec) ? "it is a folder"
+                              : !parent.empty() && !fs::is_directory(parent, ec)
+                                  ? fmt::format("'{}' is not a folder", parent.string())
+                              : !probe_write(file + ".partial") ? "a file cannot be created there"
+                                                                : "";
+  if (!problem.empty()) {
+    throw InputError(
+        fmt::format("{} {}: cannot write the file: {} (expected a writable file path)", flag, file, problem));
+  }
+}
+
+OutputFolder::OutputFolder(const std::string& dir, const std::string& flag) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  // The missing folders, deepest first: they are ours to remove again.
+  for (fs::path p = fs::path(dir).lexically_normal(); !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    created_.push_back(p.string());
+    if (p == p.parent_path()) break;
+  }
+  auto refuse = [&](const std::string& why) {
+    for (const auto& c : created_) fs::remove(c, ec);  // only the empty ones go
+    created_.clear();
+    throw InputError(
+        fmt::format("{} {}: cannot write to the folder: {} (expected a writable folder)", flag, dir, why));
+  };
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir, ec)) {
+    refuse(ec ? ec.message() : std::string("it is not a folder"));
+  }
+  if (!probe_write((fs::path(dir) / ".nullspace-write-probe").string()))
+    refuse("a file cannot be created there");
+}
+
+OutputFolder::~OutputFolder() {
+  std::error_code ec;
+  for (const auto& c : created_) {
+    if (!std::filesystem::remove(c, ec)) break;  // not empty: the command wrote into it
+  }
 }
 
 }  // namespace nullspace::apps

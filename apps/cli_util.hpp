@@ -33,4 +33,23 @@ CLI::Validator whole_number(long long min, long long max);
 /// A seed: a whole number from 0 to 2^32 - 1.
 CLI::Validator seed_number();
 
+/// Checks before any work that `file` can be written: its folder exists and a probe file
+/// FILE.partial can be created there (it is removed again). InputError naming `flag` otherwise.
+void check_output_file(const std::string& file, const std::string& flag);
+
+/// An output folder checked before any work: created (with its missing parents) and probed with
+/// a file written and removed. InputError naming `flag` when it cannot be written. The folders
+/// it created are removed again on destruction if they are still empty (bad input found later
+/// leaves nothing behind).
+class OutputFolder {
+ public:
+  OutputFolder(const std::string& dir, const std::string& flag);
+  ~OutputFolder();
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+
+ private:
+  std::vector<std::string> created_;  // deepest first
+};
+
 }  // namespace nullspace::apps

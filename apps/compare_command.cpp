@@ -214,6 +214,7 @@ int run_compare(const CompareArgs& a) {
       }
     }
   }
+  const OutputFolder output_folder(a.out, "-o");  // checked before any run starts
   const std::string binary = self_binary();
   std::map<pid_t, std::size_t> running;
   std::size_t next = 0, done = 0;

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <memory>
 
+#include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/world/collision_checker.hpp"
@@ -29,6 +30,7 @@ int run_map(const MapOptions& opt) {
     throw InputError(fmt::format("-o {}: unknown map file extension (expected .bt or .ot)", opt.output));
   }
   const Scene scene = load_scene(opt.scene);
+  check_output_file(opt.output, "-o");
   CollisionSpace::Options space_options;
   space_options.mode = opt.collision.empty()        ? scene.collision.mode
                        : opt.collision == "octomap" ? CollisionMode::Octomap

@@ -88,6 +88,7 @@ int run_plan(const PlanCommandOptions& given) {
   if (!opt.time_given && section.time) opt.time = *section.time;
   if (!opt.seed_given && section.seed) opt.seed = *section.seed;
   if (section.objective) opt.objective = *section.objective;
+  if (!opt.output.empty()) check_output_file(opt.output, "-o");
   CollisionSpace::Options space_options;
   space_options.mode = opt.collision.empty()        ? scene.collision.mode
                        : opt.collision == "octomap" ? CollisionMode::Octomap

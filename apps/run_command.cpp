@@ -299,6 +299,8 @@ int run(const RunArgs& args) {
   const RobotModel& model = scene.model;
   const int n = model.dof();
   const std::string out = args.out.empty() ? fmt::format("out/run-{}-{}", scene.name, s.strategy) : args.out;
+  // Before any work: the output folder.
+  const OutputFolder output_folder(out, "-o");
 
   const auto wall_start = Clock::now();
   RunRecord rec;

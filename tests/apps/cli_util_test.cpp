@@ -1,12 +1,18 @@
-// The command line's shared helpers (apps/cli_util.hpp): the numeric-flag validators.
+// The command line's shared helpers (apps/cli_util.hpp): the numeric-flag validators and the
+// output checks that run before any work.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 #include "apps/cli_util.hpp"
+#include "nullspace/models/error.hpp"
+#include "temp_dir.hpp"
 
 namespace nullspace::apps {
 namespace {
+
+namespace fs = std::filesystem;
 
 std::string check(const CLI::Validator& v, std::string text) {
   return v(text);
@@ -31,6 +37,40 @@ TEST(CliUtil, WholeNumbersAndSeeds) {
   for (const char* ok : {"0", "7", "4294967295"}) EXPECT_EQ(check(seed, ok), "") << ok;
   for (const char* bad : {"-1", "4294967296", "99999999999999999999", "3.0"})
     EXPECT_NE(check(seed, bad), "") << bad;
+}
+
+TEST(CliUtil, OutputFolderIsCreatedProbedAndRemovedWhenLeftEmpty) {
+  test::TempDir dir;
+  {
+    const OutputFolder out(dir.file("a/b/c"), "-o");
+    EXPECT_TRUE(fs::is_directory(dir.file("a/b/c")));
+    EXPECT_TRUE(fs::is_empty(dir.file("a/b/c")));  // the probe is gone
+  }
+  EXPECT_FALSE(fs::exists(dir.file("a"))) << "the folders it created go again when nothing was written";
+  {
+    const OutputFolder out(dir.file("a/b/c"), "-o");
+    dir.write("a/b/c/metrics.json", "{}\n");
+  }
+  EXPECT_TRUE(fs::exists(dir.file("a/b/c/metrics.json"))) << "written output stays";
+  {
+    fs::create_directories(dir.file("kept"));
+    const OutputFolder out(dir.file("kept"), "-o");
+  }
+  EXPECT_TRUE(fs::is_directory(dir.file("kept"))) << "a folder that existed before stays";
+  const std::string file = dir.write("regular", "x\n");
+  EXPECT_THROW(OutputFolder(file + "/sub", "-o"), InputError);
+  EXPECT_THROW(OutputFolder(file, "-o"), InputError);
+}
+
+TEST(CliUtil, OutputFileNeedsAFolderAndLeavesNoProbe) {
+  test::TempDir dir;
+  EXPECT_NO_THROW(check_output_file(dir.file("p.json"), "-o"));
+  EXPECT_TRUE(fs::is_empty(dir.path()));
+  EXPECT_THROW(check_output_file(dir.file("missing/p.json"), "-o"), InputError);
+  EXPECT_THROW(check_output_file(dir.path(), "-o"), InputError);
+  const std::string file = dir.write("regular", "x\n");
+  EXPECT_THROW(check_output_file(file + "/p.json", "-o"), InputError);
+  EXPECT_FALSE(fs::exists(dir.file("missing")));
 }
 
 }  // namespace

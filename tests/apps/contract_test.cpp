@@ -138,5 +138,27 @@ TEST(Contract, NumericFlagsAreValidated) {
   }
 }
 
+// (4) An output location that cannot be written is refused before any work: no summary, no
+// simulation, exit 2 (a path under a regular file: tests run as root, so permissions would not do).
+TEST(Contract, UnwritableOutputIsRefusedBeforeAnyWork) {
+  test::TempDir dir;
+  const std::string scene = quoted(dir.write("s.yaml", panda_scene(kJointGoal)));
+  const std::string file = dir.write("regular", "not a folder\n");
+  const std::string under = file + "/sub";
+  const auto run = test::run_nullspace("run " + scene + " --strategy global -o " + quoted(under));
+  expect_bad_input(run, {"-o " + under, "cannot write"}, "run");
+  const auto plan = test::run_nullspace("plan " + scene + " -o " + quoted(under + "/p.json"));
+  expect_bad_input(plan, {"-o " + under + "/p.json", "cannot write"}, "plan");
+  const auto compare = test::run_nullspace("compare " + scene + " --strategies global -o " + quoted(under));
+  expect_bad_input(compare, {"-o " + under, "cannot write"}, "compare");
+  const auto map = test::run_nullspace("map " + scene + " -o " + quoted(under + "/m.bt"));
+  expect_bad_input(map, {"-o " + under + "/m.bt", "cannot write"}, "map");
+  // A folder given for plan's file.
+  const auto plan_dir = test::run_nullspace("plan " + scene + " -o " + quoted(dir.path()));
+  expect_bad_input(plan_dir, {"cannot write"}, "plan -o DIR");
+  // The probes leave nothing behind.
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator{}), 2);
+}
+
 }  // namespace
 }  // namespace nullspace

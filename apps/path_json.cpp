@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -9,7 +10,18 @@
 
 namespace nullspace::apps {
 
-JointTrajectory read_path_json(const std::string& path, const RobotModel& model) {
+namespace {
+
+std::string joint_list(const RobotModel& model) {
+  std::string out;
+  for (const Joint& j : model.joints()) out += (out.empty() ? "" : ", ") + j.name;
+  return out;
+}
+
+}  // namespace
+
+JointTrajectory read_path_json(const std::string& path, const RobotModel& model,
+                               const Eigen::VectorXd& start) {
   std::ifstream in(path);
   if (!in) throw InputError(fmt::format("{}: cannot read the file (expected a PATH.json from `nullspace plan`)", path));
   nlohmann::json j;
@@ -23,13 +35,16 @@ JointTrajectory read_path_json(const std::string& path, const RobotModel& model)
   try {
     traj.joint_names = j.at("joint_names").get<std::vector<std::string>>();
     if (static_cast<int>(traj.joint_names.size()) != n) {
-      throw InputError(fmt::format("{}: {} joint names, expected {} (the robot's actuated joints)", path,
-                                   traj.joint_names.size(), n));
+      throw InputError(fmt::format(
+          "{}: {} joint names, but robot '{}' has {} actuated joints (expected a path for this robot: {})",
+          path, traj.joint_names.size(), model.name(), n, joint_list(model)));
     }
     for (int i = 0; i < n; ++i) {
       if (traj.joint_names[i] != model.joints()[i].name) {
-        throw InputError(fmt::format("{}: joint_names[{}] is '{}', expected '{}'", path, i, traj.joint_names[i],
-                                     model.joints()[i].name));
+        throw InputError(fmt::format(
+            "{}: joint_names[{}] is '{}', but joint {} of robot '{}' is '{}' (expected a "
+            "path for this robot: {})",
+            path, i, traj.joint_names[i], i, model.name(), model.joints()[i].name, joint_list(model)));
       }
     }
     for (const auto& p : j.at("points")) {
@@ -38,17 +53,20 @@ JointTrajectory read_path_json(const std::string& path, const RobotModel& model)
       const auto q = p.at("q").get<std::vector<double>>();
       const auto qd = p.at("qd").get<std::vector<double>>();
       if (static_cast<int>(q.size()) != n || static_cast<int>(qd.size()) != n) {
-        throw InputError(fmt::format("{}: point {}: q and qd need {} values", path, traj.points.size(), n));
+        throw InputError(fmt::format("{}: points[{}]: q and qd need {} values", path, traj.points.size(), n));
       }
       point.q = Eigen::Map<const Eigen::VectorXd>(q.data(), n);
       point.qd = Eigen::Map<const Eigen::VectorXd>(qd.data(), n);
       if (!traj.points.empty() && !(point.t > traj.points.back().t)) {
-        throw InputError(fmt::format("{}: point {}: times must increase strictly", path, traj.points.size()));
+        throw InputError(
+            fmt::format("{}: points[{}]: times must increase strictly", path, traj.points.size()));
       }
       for (int i = 0; i < n; ++i) {
         if (point.q[i] < model.lower_limits()[i] - 1e-9 || point.q[i] > model.upper_limits()[i] + 1e-9) {
-          throw InputError(fmt::format("{}: point {}: q[{}] = {} is outside the limits of joint '{}'", path,
-                                       traj.points.size(), i, point.q[i], model.joints()[i].name));
+          throw InputError(
+              fmt::format("{}: points[{}].q[{}] (joint '{}') = {} is outside the limits [{}, {}]", path,
+                          traj.points.size(), i, model.joints()[i].name, point.q[i], model.lower_limits()[i],
+                          model.upper_limits()[i]));
         }
       }
       traj.points.push_back(point);
@@ -57,6 +75,15 @@ JointTrajectory read_path_json(const std::string& path, const RobotModel& model)
     throw InputError(fmt::format("{}: {} (expected the PATH.json keys joint_names, points with t, q, qd)", path, e.what()));
   }
   if (traj.points.empty()) throw InputError(fmt::format("{}: no points", path));
+  const Eigen::VectorXd& q0 = traj.points.front().q;
+  for (int i = 0; i < n; ++i) {
+    if (!(std::abs(q0[i] - start[i]) <= kPathStartTolerance)) {
+      throw InputError(
+          fmt::format("{}: points[0].q[{}] (joint '{}') = {}, but the scene's robot.start has {} "
+                      "(expected a path that begins at the scene's start, within {})",
+                      path, i, model.joints()[i].name, q0[i], start[i], kPathStartTolerance));
+    }
+  }
   return traj;
 }
 

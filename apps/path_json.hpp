@@ -2,6 +2,7 @@
 // min_clearance_m.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 
@@ -10,9 +11,16 @@
 
 namespace nullspace::apps {
 
-/// Reads a PATH.json for model: joint names must match the model's, in order; times strictly
-/// increasing; every q within the joint limits. InputError (naming the file) otherwise.
-JointTrajectory read_path_json(const std::string& path, const RobotModel& model);
+/// How far (rad, or m for a prismatic joint) a path's first point may be from the scene's start.
+/// `nullspace plan` writes the start itself, so only a path planned elsewhere differs.
+constexpr double kPathStartTolerance = 1e-6;
+
+/// Reads a PATH.json for model: joint names must match the model's actuated joints (count and
+/// names, in order); times strictly increasing; every q within the joint limits; the first q
+/// within kPathStartTolerance of `start` in every joint. InputError (naming the file and the
+/// mismatch) otherwise.
+JointTrajectory read_path_json(const std::string& path, const RobotModel& model,
+                               const Eigen::VectorXd& start);
 
 void write_path_json(const std::string& path, const JointTrajectory& trajectory, const std::string& planner,
                      double plan_time_s, std::uint32_t seed, double min_clearance_m = -1.0);

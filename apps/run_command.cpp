@@ -299,7 +299,12 @@ int run(const RunArgs& args) {
   const RobotModel& model = scene.model;
   const int n = model.dof();
   const std::string out = args.out.empty() ? fmt::format("out/run-{}-{}", scene.name, s.strategy) : args.out;
-  // Before any work: the output folder.
+  // Before any work: the path to track, the output folder.
+  if (!args.path.empty() && s.strategy == "local") {
+    throw InputError("--path: the local strategy tracks no plan (expected --strategy global or hybrid)");
+  }
+  const JointTrajectory given_path =
+      args.path.empty() ? JointTrajectory{} : read_path_json(args.path, model, scene.robot.start);
   const OutputFolder output_folder(out, "-o");
 
   const auto wall_start = Clock::now();
@@ -317,7 +322,7 @@ int run(const RunArgs& args) {
   double plan_clearance = s.safety_distance + s.plan_margin;
   if (s.strategy != "local") {
     if (!args.path.empty()) {
-      plan = read_path_json(args.path, model);
+      plan = given_path;
     } else {
       if (!seed_ompl(s.seed)) std::cerr << "warning: OMPL's seed was already set in this process\n";
       // Plan with room for the controller: the margin keeps the plan beyond the safety

@@ -160,5 +160,48 @@ TEST(Contract, UnwritableOutputIsRefusedBeforeAnyWork) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator{}), 2);
 }
 
+// (5) A path made for another scene (another start) or another robot is refused, naming the
+// mismatch; the path from `plan` for this scene is accepted.
+TEST(Contract, PathMustFitTheSceneAndRobot) {
+  test::TempDir dir;
+  const std::string scene = dir.write("s.yaml", panda_scene(kJointGoal));
+  const auto planned = test::run_nullspace("plan " + quoted(scene) + " -o " + quoted(dir.file("p.json")));
+  ASSERT_EQ(planned.status, 0) << planned.err;
+  // The same robot and goal from another start (joint 2 at -0.1 rather than -0.3).
+  std::string other_text = panda_scene(kJointGoal);
+  const std::string start = "start: [0, -0.3,";
+  other_text.replace(other_text.find(start), start.size(), "start: [0, -0.1,");
+  const std::string other_scene = dir.write("other.yaml", other_text);
+  const auto other = test::run_nullspace("run " + quoted(other_scene) + " --strategy global --path " +
+                                         quoted(dir.file("p.json")) + " -o " + quoted(dir.file("o1")));
+  expect_bad_input(other, {"points[0].q[1] (joint 'panda_joint2') = -0.3", "robot.start has -0.1"},
+                   "other start");
+  EXPECT_FALSE(fs::exists(dir.file("o1")));
+  // Another robot: the planar arm's four joints.
+  const std::string planar =
+      dir.write("planar.yaml", "robot:\n  urdf: " + test::source_path("models/urdf/planar4r.urdf") +
+                                   "\n  start: [0.5, 0.3, 0.2, 0.1]\ngoal:\n  joints: [0.6, 0.3, 0.2, 0.1]\n"
+                                   "world:\n  bounds: {min: [-2.5, -1, -0.5], max: [2.5, 1, 2.5]}\n");
+  const auto robot = test::run_nullspace("run " + quoted(planar) + " --strategy hybrid --path " +
+                                         quoted(dir.file("p.json")) + " -o " + quoted(dir.file("o2")));
+  expect_bad_input(robot, {"7 joint names", "4 actuated joints"}, "other robot");
+  EXPECT_FALSE(fs::exists(dir.file("o2")));
+  // --path with the local strategy: nothing would track it.
+  const auto local = test::run_nullspace("run " + quoted(scene) + " --strategy local --path " +
+                                         quoted(dir.file("p.json")) + " -o " + quoted(dir.file("o3")));
+  expect_bad_input(local, {"--path", "local"}, "local");
+  // A path that is not one: nothing written, not even the nested output folder.
+  const std::string junk = dir.write("junk.json", R"({"joint_names": ["a"], "points": []})");
+  const auto bad = test::run_nullspace("run " + quoted(scene) + " --strategy global --path " + quoted(junk) +
+                                       " -o " + quoted(dir.file("o5/deeper")));
+  expect_bad_input(bad, {junk}, "junk path");
+  EXPECT_FALSE(fs::exists(dir.file("o5")));
+  // This scene's own path is tracked.
+  const auto own = test::run_nullspace("run " + quoted(scene) + " --strategy global --path " +
+                                       quoted(dir.file("p.json")) + " -o " + quoted(dir.file("o4")));
+  EXPECT_EQ(own.status, 0) << own.out << own.err;
+  EXPECT_TRUE(fs::exists(dir.file("o4/metrics.json")));
+}
+
 }  // namespace
 }  // namespace nullspace

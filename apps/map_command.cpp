@@ -1,8 +1,12 @@
 // nullspace map SCENE -o MAP.bt [--collision exact|octomap]
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <octomap/OcTree.h>
+#include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 
@@ -16,6 +20,31 @@
 
 namespace nullspace::apps {
 namespace {
+
+// Standard error sent to /dev/null for the scope: liboctomap's binary writer prints its progress
+// there with fprintf (OCTOMAP_DEBUG, compiled into the library), whichever overload is called.
+class QuietStderr {
+ public:
+  QuietStderr() {
+    std::fflush(stderr);
+    saved_ = ::dup(STDERR_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, STDERR_FILENO);
+    if (null >= 0) ::close(null);
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, STDERR_FILENO);
+      ::close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  int saved_ = -1;
+};
 
 struct MapOptions {
   std::string scene;
@@ -42,7 +71,12 @@ int run_map(const MapOptions& opt) {
 
   const std::unique_ptr<octomap::OcTree> tree = space.make_octree();
   const std::string tmp = opt.output + ".partial";
-  const bool written = full ? tree->write(tmp) : tree->writeBinary(tmp);
+  bool written = false;
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    const QuietStderr quiet;  // OctoMap's own progress message, " done."
+    written = out && (full ? tree->write(out) : tree->writeBinary(out)) && (out.flush(), out.good());
+  }
   std::error_code ec;
   if (!written || (std::filesystem::rename(tmp, opt.output, ec), ec)) {
     std::filesystem::remove(tmp, ec);

@@ -60,6 +60,8 @@ TEST(MapCommand, WritesTheKnownObstaclesOfAShippedScene) {
   const auto r = test::run_nullspace("map '" + scene + "' -o '" + dir.file("m.bt") + "'");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("occupied voxels"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err, "")
+      << "a successful map prints nothing on standard error (OctoMap's own \" done.\" included)";
   std::ifstream in(dir.file("m.bt"), std::ios::binary);
   std::string first;
   std::getline(in, first);

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -122,6 +123,27 @@ CLI::Validator seed_number() {
 
 namespace {
 
+// Optimal string alignment distance: insertions, deletions, substitutions and transpositions of
+// neighbours cost 1 each.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  }
+  return d[a.size()][b.size()];
+}
+
+std::string strip_dashes(const std::string& s) {
+  return s.substr(std::min(s.find_first_not_of('-'), s.size()));
+}
+
 // The probe file FILE.partial, written and removed; false if it cannot be created.
 bool probe_write(const std::string& file) {
   std::error_code ec;
@@ -137,6 +159,21 @@ bool probe_write(const std::string& file) {
 }
 
 }  // namespace
+
+std::string nearest_name(const std::string& word, const std::vector<std::string>& candidates) {
+  const std::string w = strip_dashes(word);
+  const std::size_t allowed = w.size() < 3 ? 0 : std::max<std::size_t>(1, w.size() / 3);
+  std::string best;
+  std::size_t best_distance = allowed + 1;
+  for (const std::string& c : candidates) {
+    const std::size_t d = edit_distance(w, strip_dashes(c));
+    if (d < best_distance) {
+      best_distance = d;
+      best = c;
+    }
+  }
+  return best;
+}
 
 void check_output_file(const std::string& file, const std::string& flag) {
   namespace fs = std::filesystem;

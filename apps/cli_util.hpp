@@ -33,6 +33,11 @@ CLI::Validator whole_number(long long min, long long max);
 /// A seed: a whole number from 0 to 2^32 - 1.
 CLI::Validator seed_number();
 
+/// The closest of `candidates` to `word` by edit distance (leading dashes aside), or "" if none
+/// is close enough to be a likely typo: at most a third of the word's length in edits, at least
+/// 1 for words of 3 characters or more, none for shorter ones.
+std::string nearest_name(const std::string& word, const std::vector<std::string>& candidates);
+
 /// Checks before any work that `file` can be written: its folder exists and a probe file
 /// FILE.partial can be created there (it is removed again). InputError naming `flag` otherwise.
 void check_output_file(const std::string& file, const std::string& flag);

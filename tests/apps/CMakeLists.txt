@@ -10,7 +10,7 @@ nullspace_add_test(apps_svg_plot_test
   SOURCES svg_plot_test.cpp
   LIBS nullspace_app_support PkgConfig::TINYXML)
 
-# The command line's shared helpers: numeric-flag validators, output checks.
+# The command line's shared helpers: numeric-flag validators, option suggestions, output checks.
 nullspace_add_test(apps_cli_util_test
   SOURCES cli_util_test.cpp
   LIBS nullspace_app_support)

@@ -1,5 +1,5 @@
-// The command line's shared helpers (apps/cli_util.hpp): the numeric-flag validators and the
-// output checks that run before any work.
+// The command line's shared helpers (apps/cli_util.hpp): the numeric-flag validators, the
+// nearest option name for a typo, and the output checks that run before any work.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -37,6 +37,17 @@ TEST(CliUtil, WholeNumbersAndSeeds) {
   for (const char* ok : {"0", "7", "4294967295"}) EXPECT_EQ(check(seed, ok), "") << ok;
   for (const char* bad : {"-1", "4294967296", "99999999999999999999", "3.0"})
     EXPECT_NE(check(seed, bad), "") << bad;
+}
+
+TEST(CliUtil, NearestNameSuggestsOnlyLikelyTypos) {
+  const std::vector<std::string> names = {"--strategy",  "--path", "--planner",
+                                          "--plan-time", "-o",     "--output"};
+  EXPECT_EQ(nearest_name("--stratgey", names), "--strategy");  // a transposition
+  EXPECT_EQ(nearest_name("--planer", names), "--planner");
+  EXPECT_EQ(nearest_name("--plan-tme", names), "--plan-time");
+  EXPECT_EQ(nearest_name("--zzzzzz", names), "");
+  EXPECT_EQ(nearest_name("--x", names), "");
+  EXPECT_EQ(nearest_name("--o", names), "-o");  // the dashes aside
 }
 
 TEST(CliUtil, OutputFolderIsCreatedProbedAndRemovedWhenLeftEmpty) {

@@ -203,5 +203,23 @@ TEST(Contract, PathMustFitTheSceneAndRobot) {
   EXPECT_TRUE(fs::exists(dir.file("o4/metrics.json")));
 }
 
+// (7) Unknown commands, mistyped flags and no command at all.
+TEST(Contract, UnknownCommandsAndFlags) {
+  expect_bad_input(
+      test::run_nullspace("foo"),
+      {"error: unknown command 'foo' (expected one of: inspect, check, map, plan, run, compare)"}, "foo");
+  const std::string scene = quoted(test::source_path("world/scenes/surprise.yaml"));
+  expect_bad_input(test::run_nullspace("run " + scene + " --stratgey local"),
+                   {"unknown option '--stratgey'", "did you mean --strategy?"}, "--stratgey");
+  expect_bad_input(test::run_nullspace("plan " + scene + " --planer prm"),
+                   {"unknown option '--planer'", "did you mean --planner?"}, "--planer");
+  expect_bad_input(test::run_nullspace("check " + scene + " --zzzzzz"), {"unknown option '--zzzzzz'"},
+                   "--zzzzzz");
+  const auto none = test::run_nullspace("");
+  EXPECT_EQ(none.status, 2);
+  EXPECT_NE(none.out.find("Subcommands:"), std::string::npos) << none.out;  // the help
+  EXPECT_EQ(none.err, "error: no command given (expected one of: inspect, check, map, plan, run, compare)\n");
+}
+
 }  // namespace
 }  // namespace nullspace

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -125,10 +126,39 @@ struct XmlSummary {
   std::map<std::string, int> joint_rows;
 };
 
+// What is wrong with input that is not XML at all (empty, binary, another format), before
+// TinyXML reports it as an empty document; "" if it looks like XML.
+std::string not_xml(const std::string& xml) {
+  std::size_t begin = xml.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // a UTF-8 byte order mark
+  begin = xml.find_first_not_of(" \t\r\n", begin);
+  if (begin == std::string::npos) {
+    return xml.empty() ? "the file is empty (expected a URDF: an XML <robot> document)"
+                       : "the file holds only white space (expected a URDF: an XML <robot> document)";
+  }
+  for (char c : xml) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 && c != '\t' && c != '\n' && c != '\r') {
+      return fmt::format("binary data (byte 0x{:02x}), not a URDF (expected an XML <robot> document)", u);
+    }
+  }
+  if (xml[begin] != '<') {
+    std::string head = xml.substr(begin, std::min<std::size_t>(xml.find('\n', begin) - begin, 40));
+    return fmt::format("not a URDF: the text begins with '{}' (expected an XML <robot> document)", head);
+  }
+  return {};
+}
+
 XmlSummary validate(const std::string& xml, const std::string& source) {
   XmlChecker check(source);
+  if (const std::string what = not_xml(xml); !what.empty())
+    throw ModelError(fmt::format("{}: {}", source, what));
   TiXmlDocument doc;
   doc.Parse(xml.c_str(), nullptr, TIXML_ENCODING_UTF8);
+  if ((doc.Error() && doc.ErrorId() == TiXmlBase::TIXML_ERROR_DOCUMENT_EMPTY) ||
+      (!doc.Error() && doc.RootElement() == nullptr)) {
+    throw ModelError(
+        fmt::format("{}: no XML element in the file (expected a URDF: an XML <robot> document)", source));
+  }
   if (doc.Error()) {
     throw ModelError(fmt::format("{}:{}:{}: malformed XML: {}", source, doc.ErrorRow(), doc.ErrorCol(),
                                  doc.ErrorDesc()));
@@ -470,6 +500,11 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
 }
 
 RobotModel RobotModel::from_urdf_file(const std::string& path, const ModelOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ModelError(
+        fmt::format("{}: is a directory, not a URDF file (expected a readable URDF file)", path));
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError(fmt::format("{}: cannot read the file (expected a readable URDF file)", path));
   std::ostringstream text;

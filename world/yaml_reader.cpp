@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -12,6 +13,10 @@
 namespace nullspace {
 
 YAML::Node YamlReader::load_file() const {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file_, ec)) {
+    throw InputError(fmt::format("{}: is a directory, not a scene file (expected a YAML scene file)", file_));
+  }
   std::ifstream in(file_, std::ios::binary);
   if (!in)
     throw InputError(fmt::format("{}: cannot read the file (expected a readable YAML scene file)", file_));

@@ -221,5 +221,14 @@ TEST(Contract, UnknownCommandsAndFlags) {
   EXPECT_EQ(none.err, "error: no command given (expected one of: inspect, check, map, plan, run, compare)\n");
 }
 
+// (8) A folder given as a scene.
+TEST(Contract, FolderAsSceneIsNamed) {
+  test::TempDir dir;
+  for (const char* command : {"check", "plan", "run"}) {
+    expect_bad_input(test::run_nullspace(std::string(command) + " " + quoted(dir.path())),
+                     {dir.path() + ": is a directory, not a scene file"}, command);
+  }
+}
+
 }  // namespace
 }  // namespace nullspace

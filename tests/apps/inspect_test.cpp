@@ -7,6 +7,7 @@
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "run_command.hpp"
+#include "temp_dir.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {
@@ -105,6 +106,24 @@ TEST(InspectCommand, BadInput) {
     f << "<robot name=\"r\">\n  <link name=\"a\">\n</robot>\n";
   }
   expect_bad_input("inspect " + bad, bad + ":");
+}
+
+// Input that is not a URDF at all is named for what it is, not as malformed XML.
+TEST(InspectCommand, NotAUrdfSaysWhatItIs) {
+  test::TempDir dir;
+  const std::string empty = dir.write("empty.urdf", "");
+  expect_bad_input("inspect '" + empty + "'",
+                   empty + ": the file is empty (expected a URDF: an XML <robot> document)");
+  const std::string blank = dir.write("blank.urdf", "  \n\n");
+  expect_bad_input("inspect '" + blank + "'", blank + ": the file holds only white space");
+  const std::string binary = dir.write("binary.urdf", std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16));
+  expect_bad_input("inspect '" + binary + "'", binary + ": binary data (byte 0x1a), not a URDF");
+  const std::string yaml = dir.write("scene.yaml", "robot:\n  urdf: panda.urdf\n");
+  expect_bad_input("inspect '" + yaml + "'",
+                   yaml + ": not a URDF: the text begins with 'robot:' (expected an XML <robot> document)");
+  const std::string declaration = dir.write("decl.urdf", "<?xml version=\"1.0\"?>\n");
+  expect_bad_input("inspect '" + declaration + "'", declaration + ": no XML element in the file");
+  expect_bad_input("inspect '" + dir.path() + "'", dir.path() + ": is a directory, not a URDF file");
 }
 
 }  // namespace

@@ -40,13 +40,15 @@ Eigen::VectorXd parse_configuration(const std::string& text, const RobotModel& m
   for (int i = 0; i < model.dof(); ++i) {
     char* end = nullptr;
     const double x = std::strtod(parts[i].c_str(), &end);
-    if (parts[i].empty() || *end != '\0' || !std::isfinite(x)) {
-      throw InputError(fmt::format("{} '{}': value {} '{}' is not a finite number", what, text, i + 1, parts[i]));
-    }
+    // The scene's convention: WHAT[i] (joint 'NAME'), i counting from 0 in URDF order.
     const Joint& j = model.joints()[i];
+    if (parts[i].empty() || *end != '\0' || !std::isfinite(x)) {
+      throw InputError(fmt::format("{}[{}] (joint '{}'): '{}' is not a finite number (in {} '{}')", what, i,
+                                   j.name, parts[i], what, text));
+    }
     if (x < j.lower || x > j.upper) {
-      throw InputError(fmt::format("{} '{}': value {} = {} is outside the limits [{}, {}] of joint '{}'", what, text,
-                                   i + 1, x, j.lower, j.upper, j.name));
+      throw InputError(fmt::format("{}[{}] (joint '{}') = {} is outside the limits [{}, {}]", what, i, j.name,
+                                   x, j.lower, j.upper));
     }
     q[i] = x;
   }

@@ -126,8 +126,10 @@ ExtraTaskSpec read_task(const YamlReader& r, const YAML::Node& t, const std::str
       spec.q_target = r.numbers(n, ctx + ".target", model.dof());
       for (int i = 0; i < model.dof(); ++i) {
         if (spec.q_target[i] < model.lower_limits()[i] || spec.q_target[i] > model.upper_limits()[i]) {
-          r.fail(n, ctx + ".target", fmt::format("joint {} ({}) outside its limits [{}, {}]", i, spec.q_target[i],
-                                                 model.lower_limits()[i], model.upper_limits()[i]));
+          r.fail(n[i], "",
+                 fmt::format("{}.target[{}] (joint '{}') = {} is outside the limits [{}, {}]", ctx, i,
+                             model.joints()[i].name, spec.q_target[i], model.lower_limits()[i],
+                             model.upper_limits()[i]));
         }
       }
     }

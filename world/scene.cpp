@@ -80,18 +80,8 @@ class SceneLoader {
   }
 
  private:
-  void check_limits(const Eigen::VectorXd& q, const YAML::Node& node, const std::string& context,
-                    const RobotModel& model) const {
-    for (int i = 0; i < model.dof(); ++i) {
-      const Joint& j = model.joints()[i];
-      if (q[i] < j.lower - kLimitSlack || q[i] > j.upper + kLimitSlack) {
-        r_.fail(node[i], context,
-                fmt::format("value {} = {} is outside the limits [{}, {}] of joint '{}'", i, q[i], j.lower,
-                            j.upper, j.name));
-      }
-    }
-  }
-
+  // One convention for a joint in every message: CONTEXT[i] (joint 'NAME'), i counting from 0
+  // in URDF order (the YAML sequence index).
   Eigen::VectorXd configuration(const YAML::Node& node, const std::string& context,
                                 const RobotModel& model) const {
     if (node.IsSequence() && static_cast<int>(node.size()) != model.dof()) {
@@ -99,8 +89,17 @@ class SceneLoader {
               fmt::format("{} value{}, expected {} (one per actuated joint of '{}', in URDF order)",
                           node.size(), node.size() == 1 ? "" : "s", model.dof(), model.name()));
     }
-    const Eigen::VectorXd q = r_.numbers(node, context, model.dof());
-    check_limits(q, node, context, model);
+    if (!node.IsSequence()) return r_.numbers(node, context, model.dof());  // fails: not a sequence
+    Eigen::VectorXd q(model.dof());
+    for (int i = 0; i < model.dof(); ++i) {
+      const Joint& j = model.joints()[i];
+      const std::string joint = fmt::format("{}[{}] (joint '{}')", context, i, j.name);
+      q[i] = r_.number(node[i], joint);
+      if (q[i] < j.lower - kLimitSlack || q[i] > j.upper + kLimitSlack) {
+        r_.fail(node[i], "",
+                fmt::format("{} = {} is outside the limits [{}, {}]", joint, q[i], j.lower, j.upper));
+      }
+    }
     return q;
   }
 

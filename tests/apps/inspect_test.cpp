@@ -96,8 +96,11 @@ TEST(InspectCommand, BadInput) {
   expect_bad_input("inspect /nonexistent.urdf", "/nonexistent.urdf");
   expect_bad_input("inspect " + panda + " --tip nolink", "no link named 'nolink'");
   expect_bad_input("inspect " + panda + " --q 0,0,0", "expected 7");
-  expect_bad_input("inspect " + panda + " --q 0,0,0,x,0,0,0", "not a finite number");
-  expect_bad_input("inspect " + panda + " --q 0,0,0,5,0,0,0", "outside the limits");
+  // The scene's convention for a joint: [i] from 0, and the joint's name (tests/apps/check_errors_test.cpp).
+  expect_bad_input("inspect " + panda + " --q 0,0,0,x,0,0,0",
+                   "--q[3] (joint 'panda_joint4'): 'x' is not a finite number");
+  expect_bad_input("inspect " + panda + " --q 0,0,0,5,0,0,0",
+                   "--q[3] (joint 'panda_joint4') = 5 is outside the limits [");
   expect_bad_input("inspect " + panda + " --axes x,q", "unknown axis 'q'");
   expect_bad_input("inspect", "urdf");
   const std::string bad = "/tmp/nullspace_inspect_bad.urdf";

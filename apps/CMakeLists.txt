@@ -7,6 +7,7 @@ add_library(nullspace_app_support STATIC
   reference.cpp
   run_record.cpp
   run_settings.cpp
+  scene_validation.cpp
   sim_state_checker.cpp
   svg_plot.cpp
 )

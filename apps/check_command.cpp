@@ -3,8 +3,10 @@
 
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "apps/commands.hpp"
+#include "apps/scene_validation.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
@@ -25,13 +27,15 @@ std::string vec(const Eigen::Vector3d& v) {
 
 int run_check(const CheckOptions& opt) {
   const Scene scene = load_scene(opt.scene);
-  CollisionSpace::Options space_options;
-  space_options.mode = opt.collision.empty()        ? scene.collision.mode
-                       : opt.collision == "octomap" ? CollisionMode::Octomap
-                                                    : CollisionMode::Exact;
-  const CollisionSpace space = CollisionSpace::build(scene, space_options);
-  CollisionChecker checker = CollisionChecker::for_scene(scene, space);
-  const SceneStates states = check_scene_states(scene, checker);
+  // The validation `plan` and `run` apply too: the sections, the states, a pose goal's reach and IK.
+  const std::optional<CollisionMode> mode =
+      opt.collision.empty()
+          ? std::nullopt
+          : std::optional(opt.collision == "octomap" ? CollisionMode::Octomap : CollisionMode::Exact);
+  SceneValidation validation(scene, mode, plan_section_from_scene(scene).seed.value_or(1));
+  const CollisionSpace& space = validation.space();
+  CollisionChecker& checker = validation.collision();
+  const SceneStates& states = validation.states();
 
   const RobotModel& model = scene.model;
   int known = 0, unknown = 0, moving = 0, primitive = 0;
@@ -68,9 +72,10 @@ int run_check(const CheckOptions& opt) {
     std::string axes;
     for (int a : scene.goal.axes) axes += (axes.empty() ? "" : ",") + std::string(axis_name(a));
     std::cout << fmt::format(
-        "  goal (pose): xyz {} rpy {}, axes {} (its collision is checked by the planner's inverse "
-        "kinematics)\n",
-        vec(scene.goal.X_WG.p), vec(rpy), axes);
+        "  goal (pose): xyz {} rpy {}, axes {}: reachable ({} collision-free inverse-kinematics "
+        "solution{}; the arm reaches {:.3f} m from its {})\n",
+        vec(scene.goal.X_WG.p), vec(rpy), axes, validation.goals().size(),
+        validation.goals().size() == 1 ? "" : "s", validation.reach()->reach, validation.reach()->base_name);
   }
 
   // Warnings last, and only for a valid scene (an invalid one gets its single error line).

@@ -8,11 +8,12 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
-#include "apps/goal_states.hpp"
 #include "apps/run_settings.hpp"
+#include "apps/scene_validation.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/planning/collision_space_checker.hpp"
 #include "nullspace/planning/ik.hpp"
@@ -89,15 +90,15 @@ int run_plan(const PlanCommandOptions& given) {
   if (!opt.seed_given && section.seed) opt.seed = *section.seed;
   if (section.objective) opt.objective = *section.objective;
   if (!opt.output.empty()) check_output_file(opt.output, "-o");
-  CollisionSpace::Options space_options;
-  space_options.mode = opt.collision.empty()        ? scene.collision.mode
-                       : opt.collision == "octomap" ? CollisionMode::Octomap
-                                                    : CollisionMode::Exact;
-  const CollisionSpace space = CollisionSpace::build(scene, space_options);
-  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
-  check_scene_states(scene,
-                     collision);  // a start or joint goal in collision: InputError naming link and obstacle
-  CollisionSpaceChecker checker(collision);
+  // The validation `check` and `run` apply too (the sections, the start and a joint goal free of
+  // collision, a pose goal within reach with a valid IK solution): InputError at the node.
+  const std::optional<CollisionMode> mode =
+      opt.collision.empty()
+          ? std::nullopt
+          : std::optional(opt.collision == "octomap" ? CollisionMode::Octomap : CollisionMode::Exact);
+  SceneValidation validation(scene, mode, opt.seed);
+  const CollisionSpace& space = validation.space();
+  CollisionSpaceChecker& checker = validation.checker();
 
   PlannerOptions po;
   po.planner = opt.planner;
@@ -106,7 +107,7 @@ int run_plan(const PlanCommandOptions& given) {
   po.objective = opt.objective == "clearance" ? PlanObjective::Clearance : PlanObjective::Length;
   Planner planner(scene.model, checker, po);
 
-  const std::vector<Eigen::VectorXd> goals = goal_states(scene, checker, planner.valid_threshold(), opt.seed);
+  const std::vector<Eigen::VectorXd>& goals = validation.goals();
 
   const PlanResult r = planner.plan(scene.robot.start, goals);
   switch (r.status) {

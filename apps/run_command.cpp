@@ -18,6 +18,7 @@
 #include "apps/reference.hpp"
 #include "apps/run_record.hpp"
 #include "apps/run_settings.hpp"
+#include "apps/scene_validation.hpp"
 #include "apps/sim_state_checker.hpp"
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/error.hpp"
@@ -299,7 +300,9 @@ int run(const RunArgs& args) {
   const RobotModel& model = scene.model;
   const int n = model.dof();
   const std::string out = args.out.empty() ? fmt::format("out/run-{}-{}", scene.name, s.strategy) : args.out;
-  // Before any work: the path to track, the output folder.
+  // Before any work: the scene as `check` and `plan` validate it (every strategy: a pose goal
+  // beyond reach is refused here, not after simulating), the path to track, the output folder.
+  const SceneValidation validation(scene, std::nullopt, s.seed);
   if (!args.path.empty() && s.strategy == "local") {
     throw InputError("--path: the local strategy tracks no plan (expected --strategy global or hybrid)");
   }

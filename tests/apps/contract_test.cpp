@@ -60,7 +60,8 @@ TEST(Contract, OversizedVoxelGridIsRefusedQuickly) {
   const double cells = (2.0 / 0.0025 + 1) * (2.0 / 0.0025 + 1) * (1.55 / 0.0025 + 1);  // about, per axis
   for (const std::string& args : {"check " + scene + " --collision octomap",
                                   "plan " + scene + " --collision octomap -o " + quoted(dir.file("p.json")),
-                                  "map " + scene + " -o " + quoted(dir.file("m.bt"))}) {
+                                  "map " + scene + " -o " + quoted(dir.file("m.bt")),
+                                  "run " + scene + " -o " + quoted(dir.file("out")) + " --strategy local"}) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto r = test::run_nullspace(args);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -228,6 +229,60 @@ TEST(Contract, FolderAsSceneIsNamed) {
     expect_bad_input(test::run_nullspace(std::string(command) + " " + quoted(dir.path())),
                      {dir.path() + ": is a directory, not a scene file"}, command);
   }
+}
+
+// (10) check, plan and run give one verdict: every optional section, and a pose goal's reach.
+TEST(Contract, CheckPlanAndRunGiveTheSameVerdict) {
+  test::TempDir dir;
+  struct Bad {
+    std::string name, scene;
+    std::vector<std::string> fragments;
+  };
+  const std::vector<Bad> cases = {
+      {"control_typo",
+       panda_scene(kJointGoal, "control: {stratgy: local}\n"),
+       {"s.yaml:10:11: control: unknown key 'stratgy'"}},
+      {"control_value", panda_scene(kJointGoal, "control: {dt: -1}\n"), {"control.dt: must be positive"}},
+      {"plan_typo", panda_scene(kJointGoal, "plan: {planer: prm}\n"), {"unknown key 'planer'"}},
+      {"sensing_typo",
+       panda_scene(kJointGoal, "sensing: {mode: lidar}\n"),
+       {"sensing.mode: unknown value 'lidar'"}},
+      {"pose_beyond_reach",
+       panda_scene("  pose: {xyz: [2.5, 0, 0.5]}\n"),
+       {"s.yaml:5:9: goal.pose: [2.5, 0, 0.5] is 2.", "m from the arm's joint 'panda_joint1'",
+        "beyond its reach of"}},
+  };
+  for (const Bad& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string scene = quoted(dir.write(c.name + "/s.yaml", c.scene));
+    std::vector<std::string> lines;
+    const std::vector<std::string> commands = {
+        "check " + scene, "plan " + scene + " -o " + quoted(dir.file("p.json")),
+        "run " + scene + " --strategy local -o " + quoted(dir.file("out")),
+        "run " + scene + " --strategy global -o " + quoted(dir.file("out")),
+        "run " + scene + " --strategy hybrid -o " + quoted(dir.file("out"))};
+    for (const std::string& command : commands) {
+      const auto t0 = std::chrono::steady_clock::now();
+      lines.push_back(expect_bad_input(test::run_nullspace(command), c.fragments, command));
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      EXPECT_LT(seconds, 15.0) << command << ": refused before simulating";
+      EXPECT_FALSE(fs::exists(dir.file("out"))) << command;
+      EXPECT_FALSE(fs::exists(dir.file("p.json"))) << command;
+    }
+    for (const auto& l : lines) EXPECT_EQ(l, lines.front()) << "one verdict, one message";
+  }
+}
+
+// (10) A reachable pose goal is valid for all three, and check reports its IK solutions.
+TEST(Contract, ReachablePoseGoalIsValidEverywhere) {
+  test::TempDir dir;
+  const std::string scene =
+      quoted(dir.write("s.yaml", panda_scene("  pose: {xyz: [0.5, -0.3, 0.5], rpy: [3.14159, 0, 0]}\n")));
+  const auto check = test::run_nullspace("check " + scene);
+  ASSERT_EQ(check.status, 0) << check.err;
+  EXPECT_NE(check.out.find("reachable"), std::string::npos) << check.out;
+  const auto plan = test::run_nullspace("plan " + scene + " -o " + quoted(dir.file("p.json")));
+  EXPECT_EQ(plan.status, 0) << plan.err;
 }
 
 }  // namespace

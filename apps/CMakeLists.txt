@@ -26,6 +26,8 @@ add_executable(nullspace
 )
 target_link_libraries(nullspace PRIVATE nullspace_app_support nullspace_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
                                         fmt::fmt)
+# `nullspace --version` prints the version of CMake's project().
+target_compile_definitions(nullspace PRIVATE NULLSPACE_VERSION="${PROJECT_VERSION}")
 install(TARGETS nullspace RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(NULLSPACE_SANITIZE)
   # The sanitizer tree runs the unit tests only; the command line is exercised by the end-to-end

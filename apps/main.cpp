@@ -14,6 +14,10 @@
 #include "apps/commands.hpp"
 #include "nullspace/models/error.hpp"
 
+#ifndef NULLSPACE_VERSION
+#error "NULLSPACE_VERSION must be defined (apps/CMakeLists.txt: the version of CMake's project())"
+#endif
+
 namespace {
 
 bool is_number(const std::string& s) {
@@ -64,6 +68,8 @@ std::string unknown_option_message(CLI::App& app, int argc, char** argv) {
 int main(int argc, char** argv) {
   using namespace nullspace::apps;
   CLI::App app{"nullspace: redundancy resolution, planning and reactive obstacle avoidance for robot arms"};
+  app.set_version_flag("--version", std::string("nullspace ") + NULLSPACE_VERSION,
+                       "Print the version and exit");
   app.require_subcommand(1);
   std::vector<std::pair<CLI::App*, Command>> commands;
   auto add = [&](Command (*adder)(CLI::App&)) {
@@ -97,6 +103,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     const std::string unknown = unknown_option_message(app, argc, argv);

@@ -83,4 +83,5 @@ nullspace_add_test(apps_contract_test
   LABELS e2e)
 if(TARGET apps_contract_test)
   add_dependencies(apps_contract_test nullspace)
+  target_compile_definitions(apps_contract_test PRIVATE NULLSPACE_EXPECTED_VERSION="${PROJECT_VERSION}")
 endif()

@@ -285,5 +285,13 @@ TEST(Contract, ReachablePoseGoalIsValidEverywhere) {
   EXPECT_EQ(plan.status, 0) << plan.err;
 }
 
+// (11) The version of CMake's project().
+TEST(Contract, Version) {
+  const auto r = test::run_nullspace("--version");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, std::string("nullspace ") + NULLSPACE_EXPECTED_VERSION + "\n");
+  EXPECT_EQ(r.err, "");
+}
+
 }  // namespace
 }  // namespace nullspace

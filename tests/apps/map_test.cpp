@@ -9,13 +9,13 @@
 #include <set>
 #include <string>
 
+#include "nullspace/world/collision_space.hpp"
+#include "nullspace/world/scene.hpp"
 #include "run_command.hpp"
 #include "temp_dir.hpp"
 #include "test_util.hpp"
 #include "voxel_keys.hpp"
 #include "voxel_scenes.hpp"
-#include "nullspace/world/collision_space.hpp"
-#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

@@ -25,9 +25,9 @@
 #include "../planning/fcl_checker.hpp"
 #include "nullspace/planning/collision_space_checker.hpp"
 #include "nullspace/planning/planner.hpp"
-#include "test_util.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
+#include "test_util.hpp"
 
 namespace nullspace {
 namespace {

@@ -22,10 +22,10 @@
 
 #include "fcl_shapes.hpp"
 #include "nullspace/models/kinematics.hpp"
-#include "test_util.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
+#include "test_util.hpp"
 
 namespace nullspace {
 namespace {

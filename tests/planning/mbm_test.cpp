@@ -8,10 +8,10 @@
 #include <filesystem>
 
 #include "nullspace/planning/planner.hpp"
+#include "nullspace/world/scene.hpp"
 #include "planning_test_util.hpp"
 #include "sphere_checker.hpp"
 #include "test_util.hpp"
-#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

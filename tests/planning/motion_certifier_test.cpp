@@ -7,9 +7,9 @@
 
 #include <random>
 
+#include "nullspace/world/scene.hpp"
 #include "sphere_checker.hpp"
 #include "test_util.hpp"
-#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

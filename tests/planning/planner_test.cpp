@@ -11,10 +11,10 @@
 
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/ik.hpp"
+#include "nullspace/world/scene.hpp"
 #include "planning_test_util.hpp"
 #include "sphere_checker.hpp"
 #include "test_util.hpp"
-#include "nullspace/world/scene.hpp"
 
 namespace nullspace {
 namespace {

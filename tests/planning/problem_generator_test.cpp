@@ -11,11 +11,11 @@
 #include <string>
 
 #include "nullspace/models/kinematics.hpp"
-#include "test_util.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene_states.hpp"
 #include "nullspace/world/simulation.hpp"
+#include "test_util.hpp"
 
 namespace nullspace {
 namespace {

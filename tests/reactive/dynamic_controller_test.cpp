@@ -20,8 +20,8 @@
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/reactive/dynamic_controller.hpp"
 #include "nullspace/reactive/virtual_forces.hpp"
-#include "reactive_test_util.hpp"
 #include "nullspace/world/simulation.hpp"
+#include "reactive_test_util.hpp"
 
 namespace nullspace::reactive {
 namespace {

@@ -17,8 +17,8 @@
 #include "dynamic_closed_loop.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/reactive/dynamic_controller.hpp"
-#include "reactive_test_util.hpp"
 #include "nullspace/world/simulation.hpp"
+#include "reactive_test_util.hpp"
 
 namespace nullspace::reactive {
 namespace {

@@ -12,12 +12,12 @@
 #include <random>
 #include <string>
 
+#include "allocation_counter.hpp"
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/reactive/generalized_inverse.hpp"
 #include "nullspace/reactive/kinematic_controller.hpp"
 #include "nullspace/reactive/measures.hpp"
-#include "allocation_counter.hpp"
 #include "reactive_test_util.hpp"
 
 namespace {

@@ -10,10 +10,10 @@
 #include <fstream>
 #include <random>
 
-#include "nullspace/models/kinematics.hpp"
 #include "allocation_counter.hpp"
-#include "test_util.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "nullspace/world/scene.hpp"
+#include "test_util.hpp"
 
 namespace nullspace {
 namespace {

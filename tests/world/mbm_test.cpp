@@ -8,11 +8,11 @@
 #include <map>
 
 #include "nullspace/models/error.hpp"
-#include "test_util.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/scene_states.hpp"
+#include "test_util.hpp"
 
 namespace nullspace {
 namespace {

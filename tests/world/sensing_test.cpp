@@ -11,11 +11,11 @@
 #include <cstring>
 #include <random>
 
-#include "nullspace/models/error.hpp"
 #include "allocation_counter.hpp"
-#include "test_util.hpp"
+#include "nullspace/models/error.hpp"
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/simulation.hpp"
+#include "test_util.hpp"
 
 namespace nullspace {
 namespace {

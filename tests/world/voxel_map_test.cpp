@@ -11,13 +11,13 @@
 #include <set>
 #include <tuple>
 
+#include "nullspace/world/collision_space.hpp"
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/voxel_grid.hpp"
 #include "temp_dir.hpp"
 #include "test_util.hpp"
 #include "voxel_keys.hpp"
 #include "voxel_scenes.hpp"
-#include "nullspace/world/collision_space.hpp"
-#include "nullspace/world/scene.hpp"
-#include "nullspace/world/voxel_grid.hpp"
 
 namespace nullspace {
 namespace {

@@ -10,9 +10,9 @@
 //   limits       joint_limit_violations == 0
 //   velocity     max_joint_velocity_ratio <= 1 + 1e-3
 //   contact      hybrid with exact, redefined or virtual-force only: collided == false
-//   explained    a failed run says why: exit status 3 with an end_reason of "protective stop" or
-//                "time limit", or "goal reached" with a contact or a protective stop; success
-//                exactly when the exit status is 0
+//   explained    a failed run says why: exit status 3 with an end_reason of "collision" (with
+//                end_detail.first_contact), "protective stop" (with end_detail.protective_stop) or
+//                "time limit" (with end_detail.time_limit); success exactly when the exit status is 0
 //   global hits  global only: it touches the ball (collided, or min_clearance_m <= 0.1 mm: Bullet's
 //                contact solver can hold a blocked link at +1e-9 m, which `collided` does not
 //                count), and its plan (path.json) is the generator's plan
@@ -209,9 +209,13 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
     violate(kExplained, "exit " + std::to_string(r.status) + " with success " + (success ? "true" : "false"));
   if (r.status != 0 && r.status != 3) violate(kExplained, "exit " + std::to_string(r.status));
   if (!success) {
-    const bool why = reason == "protective stop" || reason == "time limit" ||
-                     (reason == "goal reached" && (collided || stop));
-    if (!why) violate(kExplained, "failed with end_reason '" + reason + "'");
+    // The cause and its detail: the first contact, the pair of the stop, or the final errors.
+    const nlohmann::json& detail = m.contains("end_detail") ? m["end_detail"] : nlohmann::json();
+    auto has = [&](const char* key) { return detail.is_object() && detail.contains(key) && !detail[key].is_null(); };
+    const bool why = (reason == "collision" && collided && has("first_contact")) ||
+                     (reason == "protective stop" && stop && has("protective_stop")) ||
+                     (reason == "time limit" && has("time_limit"));
+    if (!why) violate(kExplained, "failed with end_reason '" + reason + "' and end_detail " + detail.dump());
   }
   // global hits: the ball is on the plan, and the run's plan is the generator's
   if (method.strategy == "global") {

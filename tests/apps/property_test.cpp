@@ -211,7 +211,9 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
   if (!success) {
     // The cause and its detail: the first contact, the pair of the stop, or the final errors.
     const nlohmann::json& detail = m.contains("end_detail") ? m["end_detail"] : nlohmann::json();
-    auto has = [&](const char* key) { return detail.is_object() && detail.contains(key) && !detail[key].is_null(); };
+    auto has = [&](const char* key) {
+      return detail.is_object() && detail.contains(key) && !detail[key].is_null();
+    };
     const bool why = (reason == "collision" && collided && has("first_contact")) ||
                      (reason == "protective stop" && stop && has("protective_stop")) ||
                      (reason == "time limit" && has("time_limit"));

@@ -10,6 +10,7 @@
 #include "nullspace/models/error.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/voxel_grid.hpp"
+#include "test_util.hpp"
 
 namespace nullspace {
 namespace {
@@ -78,6 +79,9 @@ long status_kib(const std::string& key) {
 TEST(GridMemory, EstimateCoversTheMeasuredPeak) {
   // The octomap mode's grid and distance field over 3.3 million cells; the peak resident memory
   // while they are built, over the cells, against the estimate's bytes per cell.
+  // AddressSanitizer's redzones and quarantine add their own bytes to every allocation: the
+  // uninstrumented build is the one whose memory the estimate describes.
+  if (test::kSanitized) GTEST_SKIP() << "resident memory under AddressSanitizer is not the program's own";
   CollisionSpace::Options octomap;
   octomap.mode = CollisionMode::Octomap;
   const SceneWorld world = box_world(0.0125);

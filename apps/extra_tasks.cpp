@@ -226,7 +226,7 @@ MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& 
       solver_(scene.model.dof(),
               6 + 3 * 16 + scene.model.dof() + static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
       measures_(scene.model, 6),
-      limits_(scene.model, s.velocity_scale, s.dt, s.max_deceleration) {
+      limits_(scene.model, s.velocity_scale, s.dt, s.max_deceleration, acceleration_limits(s, scene.model.dof())) {
   const int n = model_.dof();
   forward_kinematics(model_, data_, scene.robot.start);
   const Eigen::Vector3d c_start = center_of_mass(model_, data_);

@@ -98,6 +98,7 @@ struct TickReport {
   bool saturated = false;   // torque clipped (dynamic: h + g alone beyond a limit)
   bool invalid = false;     // the controller refused its input
   double time_scale = 1.0;  // how far the task part was scaled into the limits (kinematic), 1 otherwise
+  const Eigen::VectorXd* expected_qdd = nullptr;  // torque mode: the controller's commanded q̈
 };
 
 class LoopController {
@@ -113,32 +114,33 @@ class LoopController {
   virtual int protective_stop_pair() const = 0;
 };
 
-/// Kinematic global: q̇ = q̇_ref + K_q (q_ref − q), scaled into the velocity limits.
+/// Kinematic global: q̇ = q̇_ref + K_q (q_ref − q), scaled into the velocity and position bounds
+/// and ramped within the acceleration limits (reactive::JointVelocityLimits).
 class JointTracker final : public LoopController {
  public:
-  JointTracker(const RobotModel& model, double kp, double velocity_scale)
-      : model_(model), kp_(kp), velocity_scale_(velocity_scale), cmd_(model.dof()) {}
+  JointTracker(const RobotModel& model, double kp, const RunSettings& s)
+      : kp_(kp),
+        limits_(model, s.velocity_scale, s.dt, s.max_deceleration, acceleration_limits(s, model.dof())),
+        task_(model.dof()),
+        zero_(Eigen::VectorXd::Zero(model.dof())),
+        cmd_(Eigen::VectorXd::Zero(model.dof())) {}
   CommandMode mode() const override { return CommandMode::Velocity; }
   bool senses() const override { return false; }
   bool protective_stop_latched() const override { return false; }
   int protective_stop_pair() const override { return -1; }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
-    cmd_ = *in.qd_ref + kp_ * (*in.q_ref - in.state->q);
-    const Eigen::VectorXd& vmax = model_.velocity_limits();
-    double scale = 1.0;
-    for (int i = 0; i < model_.dof(); ++i) {
-      const double limit = velocity_scale_ * vmax[i];
-      if (std::abs(cmd_[i]) > limit) scale = std::min(scale, limit / std::abs(cmd_[i]));
-    }
-    cmd_ *= scale;
-    report.limited = scale < 1.0;
+    task_ = *in.qd_ref + kp_ * (*in.q_ref - in.state->q);
+    limits_.set_bounds(in.state->q);
+    const reactive::JointVelocityLimits::Fit fit = limits_.fit(task_, zero_, cmd_);
+    limits_.accept(cmd_);
+    report.limited = fit.limited;
     return cmd_;
   }
 
  private:
-  const RobotModel& model_;
-  double kp_, velocity_scale_;
-  Eigen::VectorXd cmd_;
+  double kp_;
+  reactive::JointVelocityLimits limits_;
+  Eigen::VectorXd task_, zero_, cmd_;
 };
 
 /// Kinematic local and hybrid: reactive::KinematicController, the plan's joints (if any) as the
@@ -224,26 +226,16 @@ class DynamicLoop final : public LoopController {
            *in.qdd_ref;
       x_.noalias() = H * a_;
       controller_.project_null_torque(x_, tau_posture_);
-      const double beta = fit(cmd_, tau_posture_, controller_.torque_limits());
-      cmd_ += beta * tau_posture_;
+      // Scaled into the torque and joint limits the controller kept (never clipped).
+      const double beta = controller_.add_torque(tau_posture_);
+      cmd_ = o.tau;
       report.limited = report.limited || (beta < 1.0 && tau_posture_.squaredNorm() > 0.0);
     }
+    report.expected_qdd = &o.qdd;
     return cmd_;
   }
 
  private:
-  // The largest β in [0, 1] with |base + β part| ≤ limit, never pushing further out.
-  static double fit(const Eigen::VectorXd& base, const Eigen::VectorXd& part, const Eigen::VectorXd& limit) {
-    double beta = 1.0;
-    for (int i = 0; i < static_cast<int>(part.size()); ++i) {
-      const double lim = limit[i], v = part[i];
-      if (!std::isfinite(lim) || v == 0.0) continue;
-      if (base[i] + v > lim && v > 0.0) beta = std::min(beta, std::max(0.0, lim - base[i]) / v);
-      if (base[i] + v < -lim && v < 0.0) beta = std::min(beta, std::min(0.0, -lim - base[i]) / v);
-    }
-    return std::max(0.0, beta);
-  }
-
   const RobotModel& model_;
   reactive::DynamicController controller_;
   RobotData data_;
@@ -421,6 +413,8 @@ int run(const RunArgs& args) {
     o.safety_distance = s.safety_distance;
     o.torque_scale = d.torque_scale;
     o.max_deceleration = s.max_deceleration;
+    o.max_acceleration = acceleration_limits(s, model.dof());
+    o.velocity_scale = s.velocity_scale;
     o.brake_bandwidth = d.brake_bandwidth;
     controller = std::make_unique<DynamicLoop>(wrong_model ? *wrong_model : model, o, s.strategy != "global",
                                                plan_reference ? d.posture_stiffness : 0.0);
@@ -428,7 +422,7 @@ int run(const RunArgs& args) {
     multi_controller = std::make_unique<MultiTaskController>(scene, s, multi);
     controller = std::make_unique<MultiTaskLoop>(*multi_controller);
   } else if (s.strategy == "global") {
-    controller = std::make_unique<JointTracker>(model, s.kp_joint, s.velocity_scale);
+    controller = std::make_unique<JointTracker>(model, s.kp_joint, s);
   } else {
     reactive::KinematicControllerOptions ko;
     ko.pose.frame = scene.robot.tip_frame;
@@ -445,6 +439,7 @@ int run(const RunArgs& args) {
     ko.safety_distance = s.safety_distance;
     ko.velocity_scale = s.velocity_scale;
     ko.max_deceleration = s.max_deceleration;
+    ko.max_acceleration = acceleration_limits(s, model.dof());
     ko.objective.manipulability = s.manipulability_weight;
     ko.objective.joint_limits = s.joint_limit_weight;
     if (s.strategy == "hybrid") {
@@ -507,6 +502,11 @@ int run(const RunArgs& args) {
   // it did not), so a reference the robot cannot follow at full speed slows down instead of
   // running away from it (path-time scaling). Velocities are scaled by σ with it.
   double t_ref = 0.0, sigma = 1.0;
+  // The commanded joint accelerations against a_max: velocity mode (q̇_cmd − q̇_cmd,prev)/dt from
+  // the start's velocity on, torque mode the q̈ the controller expects of its command.
+  const Eigen::VectorXd max_acceleration = acceleration_limits(s, n);
+  rec.max_acceleration = max_acceleration;
+  Eigen::VectorXd previous_command = sim.state().qd;
   const int num_obstacles = static_cast<int>(scene.world.obstacles.size());
   const bool hybrid = s.strategy == "hybrid";
   while (sim.time() < time_limit - 0.5 * s.dt) {
@@ -560,6 +560,13 @@ int run(const RunArgs& args) {
           torque_ratio = std::max(torque_ratio, std::abs(cmd[i]) / effort[i]);
       }
     }
+    double acceleration_ratio = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double a = torque_mode ? (report.expected_qdd ? (*report.expected_qdd)[i] : 0.0)
+                                   : (cmd[i] - previous_command[i]) / s.dt;
+      acceleration_ratio = std::max(acceleration_ratio, std::abs(a) / max_acceleration[i]);
+    }
+    if (!torque_mode) previous_command = cmd;
     if (!rec.stop && controller->protective_stop_latched()) {
       // The tick that latched it: the pair it named, as sensed (the pairs are this tick's).
       StopEvent e;
@@ -605,6 +612,7 @@ int run(const RunArgs& args) {
     rec.note_contacts(now.t, g);
     sample.tick_us = tick_us;
     sample.torque_ratio = torque_ratio;
+    sample.acceleration_ratio = acceleration_ratio;
     sample.limited = report.limited;
     sample.saturated = report.saturated;
     sample.invalid_input = report.invalid;

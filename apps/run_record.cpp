@@ -15,6 +15,7 @@ namespace nullspace::apps {
 namespace {
 
 constexpr double kLimitTolerance = 1e-4;  // rad or m beyond a limit before it counts as a violation
+constexpr double kRatioTolerance = 1e-3;  // relative excess of a velocity, acceleration or torque limit
 
 nlohmann::json finite_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 
@@ -365,7 +366,7 @@ Drawing scene_view(const RunRecord& record, const Scene& scene, bool top) {
 nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
   const RobotModel& model = scene.model;
   int contact_steps = 0, self_contact_steps = 0, violations = 0, limited = 0, saturated = 0, invalid = 0;
-  double torque_ratio = 0.0;
+  double torque_ratio = 0.0, acceleration_ratio = 0.0;
   double min_clearance = std::numeric_limits<double>::infinity();
   double path = 0.0, sq = 0.0, vel_ratio = 0.0;
   std::vector<double> ticks;
@@ -377,6 +378,7 @@ nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
     saturated += s.saturated;
     invalid += s.invalid_input;
     torque_ratio = std::max(torque_ratio, s.torque_ratio);
+    acceleration_ratio = std::max(acceleration_ratio, s.acceleration_ratio);
     self_contact_steps += s.self_contacts > 0;
     min_clearance = std::min(min_clearance, s.min_clearance);
     sq += s.position_error * s.position_error;
@@ -390,6 +392,12 @@ nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
     if (k > 0) ticks.push_back(s.tick_us);  // the first tick warms caches
   }
   const bool collided = contact_steps > 0;
+  // The limits a real arm enforces: a run that went beyond one does not succeed.
+  std::vector<std::string> exceeded;
+  if (violations > 0) exceeded.push_back("position");
+  if (vel_ratio > 1.0 + kRatioTolerance) exceeded.push_back("velocity");
+  if (acceleration_ratio > 1.0 + kRatioTolerance) exceeded.push_back("acceleration");
+  if (r.torque_mode && torque_ratio > 1.0 + kRatioTolerance) exceeded.push_back("torque");
   double mean_tick = 0.0;
   for (double t : ticks) mean_tick += t;
   if (!ticks.empty()) mean_tick /= static_cast<double>(ticks.size());
@@ -398,7 +406,7 @@ nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
   m["strategy"] = r.strategy;
   m["controller"] = r.controller;
   m["avoidance"] = r.avoidance;
-  m["success"] = r.goal_reached && !collided && !r.protective_stop;
+  m["success"] = r.goal_reached && !collided && !r.protective_stop && exceeded.empty();
   m["collided"] = collided;
   m["contact_steps"] = contact_steps;
   m["self_contact_steps"] = self_contact_steps;
@@ -416,6 +424,9 @@ nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
   m["saturated_steps"] = saturated;
   m["invalid_input_steps"] = invalid;
   m["max_torque_ratio"] = r.torque_mode ? nlohmann::json(torque_ratio) : nlohmann::json(nullptr);
+  m["max_joint_acceleration_ratio"] = acceleration_ratio;
+  m["limits_exceeded"] = exceeded;
+  m["replans"] = 0;  // no strategy replans yet
   m["control_step_us"] = {{"mean", mean_tick}, {"p99", percentile(ticks, 0.99)},
                           {"max", ticks.empty() ? 0.0 : *std::max_element(ticks.begin(), ticks.end())}};
   m["wall_time_s"] = r.wall_time_s;
@@ -423,6 +434,7 @@ nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
   const bool success = m["success"].get<bool>();
   const std::string end_reason = collided            ? "collision"
                                  : r.protective_stop ? "protective stop"
+                                 : !exceeded.empty() ? "limit exceeded"
                                  : success           ? "goal reached"
                                                      : "time limit";
   m["end_reason"] = end_reason;
@@ -450,7 +462,7 @@ void write_time_series_csv(const std::string& path, const RunRecord& r, const Sc
   for (const Joint& j : model.joints()) out << ",qd_" << j.name;
   out << ",x,y,z,x_ref,y_ref,z_ref,position_error,orientation_error,min_clearance,closest_link,closest_"
          "obstacle,"
-         "closest_distance,contacts,self_contacts,tick_us";
+         "closest_distance,contacts,self_contacts,tick_us,acceleration_ratio";
   for (const auto& name : r.task_names) out << ",activation_" << name;
   out << "\n";
   for (const RunSample& s : r.samples) {
@@ -464,7 +476,7 @@ void write_time_series_csv(const std::string& path, const RunRecord& r, const Sc
     out << "," << csv_field(link_name(scene, s.closest_body)) << ","
         << csv_field(obstacle_name(scene, s.closest_obstacle)) << ","
         << (closest ? fmt::format("{:.9g}", s.min_clearance) : std::string());
-    out << fmt::format(",{},{},{:.3f}", s.contacts, s.self_contacts, s.tick_us);
+    out << fmt::format(",{},{},{:.3f},{:.6g}", s.contacts, s.self_contacts, s.tick_us, s.acceleration_ratio);
     for (std::size_t k = 0; k < r.task_names.size(); ++k) {
       out << fmt::format(",{:.6g}", k < s.activations.size() ? s.activations[k] : 0.0);
     }
@@ -571,6 +583,26 @@ std::string end_cause(const nlohmann::json& m) {
         num(t, "final_position_error_m"), num(t, "final_orientation_error_rad"),
         t.value("stalled", false) ? "stalled" : "still progressing", 1e3 * num(t, "position_progress_m"),
         num(t, "window_s"));
+  }
+  if (reason == "limit exceeded" && m.contains("limits_exceeded") && m["limits_exceeded"].is_array()) {
+    std::string text = "limit exceeded:";
+    const auto ratio = [&](const char* key) {
+      return m.contains(key) && m[key].is_number() ? m[key].get<double>() : 0.0;
+    };
+    for (const auto& l : m["limits_exceeded"]) {
+      const std::string name = l.is_string() ? l.get<std::string>() : "?";
+      if (name == "position")
+        text += fmt::format(" joint positions on {} step(s)", static_cast<int>(ratio("joint_limit_violations")));
+      else if (name == "velocity")
+        text += fmt::format(" velocity {:.3g}× its limit", ratio("max_joint_velocity_ratio"));
+      else if (name == "acceleration")
+        text += fmt::format(" acceleration {:.3g}× its limit", ratio("max_joint_acceleration_ratio"));
+      else if (name == "torque")
+        text += fmt::format(" torque {:.3g}× its limit", ratio("max_torque_ratio"));
+      text += ",";
+    }
+    text.pop_back();
+    return text;
   }
   return reason;
 }

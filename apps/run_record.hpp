@@ -37,6 +37,7 @@ struct RunSample {
   int self_contacts = 0;           // robot–robot contacts this step
   double tick_us = 0.0;            // controller time for this tick
   double torque_ratio = 0.0;       // torque mode: max |τ_i| / effort limit of the command
+  double acceleration_ratio = 0.0; // max |q̈_i| / a_max,i of the command (RunRecord::max_acceleration)
   bool limited = false;            // the controller scaled its command into velocity or torque limits
   bool saturated = false;          // dynamic: the bias alone exceeded a torque limit (clipped there)
   bool invalid_input = false;      // the controller refused its input (braking)
@@ -90,6 +91,7 @@ struct RunRecord {
   double wall_time_s = 0.0;
   double safety_distance = 0.0;     // drawn on the clearance plot
   double influence_distance = 0.0;  // drawn on the clearance plot
+  Eigen::VectorXd max_acceleration;  // a_max per joint the run was held to
   /// What ended the loop: "goal reached", "protective stop" (at rest), "time limit". The
   /// metrics' end_reason names the cause instead (a collision first, see run_metrics).
   std::string ended_by;

@@ -93,6 +93,11 @@ PlanSection plan_section_from_scene(const Scene& scene) {
   return p;
 }
 
+Eigen::VectorXd acceleration_limits(const RunSettings& settings, int dof) {
+  if (settings.max_acceleration.size() == dof) return settings.max_acceleration;
+  return Eigen::VectorXd::Constant(dof, kDefaultMaxAcceleration);
+}
+
 RunSettings settings_from_scene(const Scene& scene) {
   RunSettings s;
   // The plan: section first; control.planner / plan_* say the same and may not contradict it.
@@ -113,7 +118,7 @@ RunSettings settings_from_scene(const Scene& scene) {
                 "max_angular_speed", "kp_position", "kp_orientation", "kp_joint", "influence_distance",
                 "unity_gain_distance", "safety_distance", "avoidance_speed", "velocity_scale",
                 "manipulability_weight", "joint_limit_weight", "posture_gain", "planner", "plan_time",
-                "plan_margin", "plan_velocity_scale", "max_deceleration", "dynamic",
+                "plan_margin", "plan_velocity_scale", "max_deceleration", "max_acceleration", "dynamic",
                 // read by multi_task_settings (apps/extra_tasks.hpp)
                 "tasks", "tracking_priority", "scheme"});
   auto choice = [&](const char* key, std::string& out, std::initializer_list<const char*> allowed) {
@@ -154,6 +159,17 @@ RunSettings settings_from_scene(const Scene& scene) {
   positive("avoidance_speed", s.nominal_avoidance_speed);
   positive("velocity_scale", s.velocity_scale);
   positive("max_deceleration", s.max_deceleration);
+  if (const YAML::Node n = YamlReader::optional(c, "max_acceleration")) {
+    const int dof = scene.model.dof();
+    const std::string key = ctx + ".max_acceleration";
+    if (n.IsSequence()) {
+      s.max_acceleration = r.numbers(n, key, dof);
+    } else {
+      s.max_acceleration = Eigen::VectorXd::Constant(dof, r.positive(n, key));
+    }
+    if (!(s.max_acceleration.array() > 0.0).all())
+      r.fail(n, key, "every acceleration limit must be positive (expected rad/s²)");
+  }
   non_negative("manipulability_weight", s.manipulability_weight);
   non_negative("joint_limit_weight", s.joint_limit_weight);
   non_negative("posture_gain", s.posture_gain);
@@ -201,6 +217,8 @@ nlohmann::json to_json(const RunSettings& s) {
           {"safety_distance", s.safety_distance},
           {"nominal_avoidance_speed", s.nominal_avoidance_speed},
           {"max_deceleration", s.max_deceleration},
+          {"max_acceleration", s.max_acceleration.size() ? std::vector<double>(s.max_acceleration.data(), s.max_acceleration.data() + s.max_acceleration.size())
+                                                         : std::vector<double>{}},
           {"velocity_scale", s.velocity_scale},
           {"manipulability_weight", s.manipulability_weight},
           {"joint_limit_weight", s.joint_limit_weight},

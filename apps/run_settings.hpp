@@ -57,6 +57,11 @@ struct RunSettings {
   double safety_distance = 0.01;          // m
   double nominal_avoidance_speed = 0.15;  // m/s
   double max_deceleration = 15.0;         // rad/s², the controller's braking for a protective stop
+  // a_max per joint, rad/s² (m/s² for a prismatic joint): every command keeps the joint
+  // accelerations within it (kinematic: the change per tick; dynamic: the expected q̈), and a run
+  // whose arm exceeds it does not succeed. `control.max_acceleration`: one number for every joint
+  // or one per joint; default kDefaultMaxAcceleration for every joint.
+  Eigen::VectorXd max_acceleration;
   double velocity_scale = 0.8;            // fraction of the URDF velocity limits the controller may use
   double manipulability_weight = 0.0;     // null-space objective weights (local)
   double joint_limit_weight = 0.5;
@@ -68,6 +73,15 @@ struct RunSettings {
   double plan_time = 2.0;  // s
   DynamicSettings dynamic;
 };
+
+/// The default joint acceleration limit, rad/s²: a generic bound of the order that 7-axis arms'
+/// datasheets give (Franka Emika Panda: 7.5 to 20 rad/s² by joint, so a real Panda needs its own
+/// values in `control.max_acceleration`). Below it the dynamic controllers' avoidance of the
+/// shipped crossing scene fails (measured: 15 and 20 collide, 25 and 30 succeed).
+inline constexpr double kDefaultMaxAcceleration = 25.0;
+
+/// a_max per joint of the settings for a robot of `dof` joints (the default where none is set).
+Eigen::VectorXd acceleration_limits(const RunSettings& settings, int dof);
 
 /// The avoidance methods of a controller ("kinematic", "dynamic"), its default first, "none" last.
 const std::vector<std::string>& avoidance_methods(const std::string& controller);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "nullspace/models/dynamics.hpp"
@@ -114,6 +115,19 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
     ++r;
   }
   tau_max_ = model.effort_limits() * options.torque_scale;
+  vmax_ = model.velocity_limits() * options.velocity_scale;
+  const Eigen::VectorXd& a = options.max_acceleration;
+  if (a.size() != 0 && (a.size() != n || !(a.array() > 0.0).all())) {
+    throw std::invalid_argument(
+        "DynamicController: max_acceleration must hold one positive limit per joint (rad/s²)");
+  }
+  if (!(options.velocity_scale > 0.0)) {
+    throw std::invalid_argument("DynamicController: velocity_scale must be positive");
+  }
+  amax_ = a.size() ? a : Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  qdd_lo_ = Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
+  qdd_hi_ = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  qdd_part_ = zero;
   q_pref_ = qp;
   if (q_pref_.size() == 0) {
     q_pref_ = zero;
@@ -148,6 +162,96 @@ double DynamicController::fit(const Eigen::VectorXd& base, const Eigen::VectorXd
     if (base[i] + v < -lim && v < 0.0) s = std::min(s, std::min(0.0, -lim - base[i]) / v);
   }
   return std::max(0.0, s);
+}
+
+namespace {
+constexpr double kLimitHorizon = 0.01;  // s, over which a joint's velocity may close on its bound
+}  // namespace
+
+bool DynamicController::keep_joint_limits(const RobotState& state) {
+  const int n = model_.dof();
+  const double dt = options_.dt;
+  out_.limited_joints = 0;
+  for (int i = 0; i < n; ++i) {
+    const double v = state.qd[i];
+    // The velocity limit is closed on over kLimitHorizon, not in one period: a joint nearing it
+    // eases off instead of needing a step in q̈ (and torque) to stop accelerating. The braking
+    // speed of a position limit falls as the joint nears it and is followed within the period
+    // (braking at a_b ≤ a_max), lest the joint lag behind it past the limit.
+    const double horizon = std::max(dt, kLimitHorizon);
+    double alo = (-vmax_[i] - v) / horizon, ahi = (vmax_[i] - v) / horizon;
+    const double qlo = model_.lower_limits()[i], qhi = model_.upper_limits()[i];
+    const double brake = std::min(options_.max_deceleration, amax_[i]);
+    if (std::isfinite(qlo)) alo = std::max(alo, (-braking_speed(state.q[i] - qlo, brake, dt) - v) / dt);
+    if (std::isfinite(qhi)) ahi = std::min(ahi, (braking_speed(qhi - state.q[i], brake, dt) - v) / dt);
+    if (alo > ahi) alo = ahi = 0.5 * (alo + ahi);  // too fast for one of the bounds: between them
+    // Within a_max; where the interval lies beyond it, the bound of a_max nearest to it.
+    alo = std::clamp(alo, -amax_[i], amax_[i]);
+    ahi = std::clamp(ahi, -amax_[i], amax_[i]);
+    qdd_lo_[i] = alo;
+    qdd_hi_[i] = ahi;
+    const double a = out_.qdd[i];
+    if (a < alo || a > ahi) {
+      out_.qdd[i] = std::clamp(a, alo, ahi);
+      ++out_.limited_joints;
+    }
+  }
+  if (out_.limited_joints == 0) return false;
+  // τ = H q̈ + b within the torque limits; where a clipped torque moves another joint's q̈ out of
+  // its interval again, clip that one and repeat (a few passes settle it where both can hold).
+  constexpr int kPasses = 4;
+  for (int pass = 0; pass < kPasses; ++pass) {
+    out_.tau = base_;
+    out_.tau.noalias() += H_ * out_.qdd;
+    int clipped = 0;
+    for (int i = 0; i < n; ++i) {
+      const double lim = tau_max_[i];
+      if (std::abs(out_.tau[i]) > lim * (1.0 + 1e-12)) ++clipped;
+      out_.tau[i] = std::clamp(out_.tau[i], -lim, lim);
+    }
+    out_.qdd = out_.tau - base_;
+    llt_.solveInPlace(out_.qdd);
+    if (clipped == 0) break;
+    if (pass + 1 == kPasses) {
+      out_.saturated_joints += clipped;
+      break;
+    }
+    bool inside = true;
+    for (int i = 0; i < n; ++i) {
+      if (out_.qdd[i] < qdd_lo_[i] || out_.qdd[i] > qdd_hi_[i]) {
+        out_.qdd[i] = std::clamp(out_.qdd[i], qdd_lo_[i], qdd_hi_[i]);
+        inside = false;
+      }
+    }
+    if (inside) {
+      out_.saturated_joints += clipped;
+      break;
+    }
+  }
+  return true;
+}
+
+double DynamicController::add_torque(const Eigen::Ref<const Eigen::VectorXd>& part) {
+  if (!solved_ || latched_ || out_.status == DynamicStatus::InvalidInput) return 0.0;
+  double beta = fit(out_.tau, part);
+  if (options_.max_acceleration.size() == 0) {  // no joint limits at the acceleration level
+    out_.tau += beta * part;
+    qdd_part_ = beta * part;
+    llt_.solveInPlace(qdd_part_);
+    out_.qdd += qdd_part_;
+    return beta;
+  }
+  qdd_part_ = part;
+  llt_.solveInPlace(qdd_part_);  // H⁻¹ part: the expected q̈ grows by β times it
+  for (int i = 0; i < model_.dof(); ++i) {
+    const double a = out_.qdd[i], v = qdd_part_[i];
+    if (a + v > qdd_hi_[i] && v > 0.0) beta = std::min(beta, std::max(0.0, qdd_hi_[i] - a) / v);
+    if (a + v < qdd_lo_[i] && v < 0.0) beta = std::min(beta, std::min(0.0, qdd_lo_[i] - a) / v);
+  }
+  beta = std::max(0.0, beta);
+  out_.tau += beta * part;
+  out_.qdd += beta * qdd_part_;
+  return beta;
 }
 
 void DynamicController::project_null_torque(const Eigen::Ref<const Eigen::VectorXd>& x,
@@ -215,6 +319,7 @@ void DynamicController::brake(const RobotState& state, bool q_valid, bool qd_val
   out_.avoidance_scale = 0.0;
   out_.null_scale = 0.0;
   out_.saturated_joints = 0;
+  out_.limited_joints = 0;
   if (q_valid) {
     q_last_ = state.q;
     have_last_ = true;
@@ -383,9 +488,11 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   const bool limited = (alpha < 1.0 && out_.tau_avoid.squaredNorm() > 0.0) || s < 1.0 ||
                        (beta < 1.0 && out_.tau_null.squaredNorm() > 0.0);
 
-  // The joint acceleration the model expects, and the safety check one period ahead.
+  // The joint acceleration the model expects, within the joint limits; the safety check one
+  // period ahead.
   out_.qdd = tau - base_;
   llt_.solveInPlace(out_.qdd);
+  const bool joint_limited = options_.max_acceleration.size() != 0 && keep_joint_limits(state);
   const double dt = options_.dt;
   int breach = -1;  // the critical point that breaches worst
   double worst = options_.safety_distance;
@@ -418,7 +525,7 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   if (out_.saturated_joints > 0) {
     out_.status = DynamicStatus::Saturated;
   } else {
-    out_.status = limited ? DynamicStatus::Limited : DynamicStatus::Ok;
+    out_.status = limited || joint_limited ? DynamicStatus::Limited : DynamicStatus::Ok;
   }
   return out_;
 }

@@ -32,7 +32,14 @@
 //     self-motion torque by β, each keeping its direction: τ = b + α τ_avoid + s τ_task + β τ_null
 //     (Limited). Only if the bias alone exceeds a limit is τ clipped there (Saturated, with the
 //     count of clipped joints): nothing is clipped silently;
-//  5. safety: if a critical point is closer than the safety distance, or the command would bring
+//  5. joint limits (when max_acceleration is set): the acceleration the model expects, q̈ = H⁻¹(τ − b), must keep every joint
+//     within a_max, and close on its velocity limit and on the fastest speed that can still brake
+//     before a position limit (braking_speed of reactive/velocity_limits.hpp) no faster than
+//     (v_bound − q̇)/T, T = 10 ms (so that it eases off instead of stopping its q̈ at once); a joint
+//     outside that interval gets its q̈ clipped into it and τ = H q̈ + b (Limited), then clipped
+//     to the torque limits (Saturated). Where the interval is empty (a velocity already beyond
+//     what a_max can bring back in one period) the bound nearest to it is taken;
+//  6. safety: if a critical point is closer than the safety distance, or the command would bring
 //     it there within one period (d + dt ḋ + ½dt² d̈ under the model), the controller latches
 //     ProtectiveStop and brakes.
 // Braking: q̈_b = sat_{a_max}(−2ω q̇ − ω² (q − q_hold)) per joint, with q_hold following q while the
@@ -110,6 +117,11 @@ struct DynamicControllerOptions {
   double safety_distance = 0.01;   // m
   double torque_scale = 1.0;       // fraction of the URDF effort limits used
   double max_deceleration = 10.0;  // a_max of braking, rad/s² (m/s²)
+  /// Joint limits at the acceleration level (step 5 of the file comment): the fraction of the
+  /// URDF velocity limits used, and a_max per joint (rad/s², dim dof; empty: no step 5 at all,
+  /// only the torque limits; `run` always sets it).
+  double velocity_scale = 1.0;
+  Eigen::VectorXd max_acceleration;
   double brake_bandwidth = 20.0;   // ω of braking, rad/s
   bool compensate_damping = true;  // add the URDF viscous damping d q̇ to the bias
 };
@@ -129,6 +141,7 @@ struct DynamicOutput {
   double task_scale = 1.0;       // s
   double null_scale = 1.0;       // β
   int saturated_joints = 0;
+  int limited_joints = 0;  // joints whose q̈ was clipped into the joint limits (step 5)
   int rank = 0;  // numerical rank of J H^{-1/2}
   int active_pairs = 0;
   int dropped_pairs = 0;           // beyond max_pairs
@@ -155,6 +168,12 @@ class DynamicController {
   /// y = N̄ᵀ x at the last solved tick (dim dof each): a torque that cannot accelerate the task.
   void project_null_torque(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> y) const;
 
+  /// Adds β·part to the last solved command, β ∈ [0, 1] the largest that keeps it within the
+  /// torque limits and its expected q̈ within the joint limits' interval of that tick (step 5),
+  /// never pushing a joint that is already outside further out; updates tau and qdd, returns β.
+  /// 0 (nothing added) unless the last update() solved its tasks. Never allocates.
+  double add_torque(const Eigen::Ref<const Eigen::VectorXd>& part);
+
   /// Clears a latched protective stop.
   void reset() { latched_ = false, stop_pair_ = -1; }
   bool protective_stop_latched() const { return latched_; }
@@ -180,6 +199,7 @@ class DynamicController {
   void self_motion(const Eigen::VectorXd& q);
   void brake(const RobotState& state, bool q_valid, bool qd_valid);
   double fit(const Eigen::VectorXd& base, const Eigen::VectorXd& part) const;
+  bool keep_joint_limits(const RobotState& state);
 
   const RobotModel& model_;
   DynamicControllerOptions options_;
@@ -192,6 +212,8 @@ class DynamicController {
   Eigen::LLT<Eigen::MatrixXd> llt_;
   DynamicOutput out_;
   Eigen::MatrixXd H_, Wg_, gram_;
+  Eigen::VectorXd amax_, vmax_, qdd_lo_, qdd_hi_;
+  mutable Eigen::VectorXd qdd_part_;
   Eigen::VectorXd tau_max_, q_pref_, grad_, qdd_, qdd_n_, x_, zero_, base_, q_hold_, q_last_, qd_last_;
   Eigen::VectorXd rhs_, kp_, kv_, ki_, integral_, phi_, delta_;
   mutable Eigen::VectorXd w_, z_;  // scratch of project_null_torque

@@ -42,7 +42,7 @@ KinematicController::KinematicController(const RobotModel& model, const Kinemati
       posture_(model, options.posture_gain),
       strategy_(model.dof(), 6, std::max(1, options.max_pairs), 3 + model.dof()),
       measures_(model, 6),
-      limits_(model, options.velocity_scale, options.dt, options.max_deceleration) {
+      limits_(model, options.velocity_scale, options.dt, options.max_deceleration, options.max_acceleration) {
   const int n = model.dof();
   if (options.max_pairs < 1) throw std::invalid_argument("KinematicController: max_pairs must be at least 1");
   if (options.objective.preferred_posture.size() != 0 && options.objective.preferred_posture.size() != n) {

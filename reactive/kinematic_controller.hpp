@@ -9,10 +9,11 @@
 //  2. a latched protective stop keeps decelerating (ProtectiveStop) until reset();
 //  3. the tasks are solved into q̇_task (tracking and avoidance) and q̇_null (from q̇_n);
 //  4. limits: per joint the velocity must lie in [lo, hi], the velocity limits intersected with
-//     what reaches the position limits in one period dt ((q_min − q)/dt, (q_max − q)/dt; never
-//     pushing a joint that is already past a limit further out). The task part is scaled by the
+//     the fastest approach to a position limit that braking still stops there (never pushing a
+//     joint that is already past a limit further out). The task part is scaled by the
 //     largest s ∈ [0, 1] that fits, keeping its direction, then the null-space part by the
-//     largest β ∈ [0, 1] that fits in what is left: q̇ = s q̇_task + β q̇_null;
+//     largest β ∈ [0, 1] that fits in what is left: q̇* = s q̇_task + β q̇_null; the command then
+//     moves from the last one towards q̇* within the acceleration limits (JointVelocityLimits);
 //  5. safety: if a critical point is closer than the safety distance, or the command would bring
 //     it there within one period plus half the time a stop takes from this command
 //     (‖q̇‖∞ / a_max; a braking-distance estimate), the avoidance is infeasible: the controller
@@ -75,6 +76,9 @@ struct KinematicControllerOptions {
   double safety_distance = 0.01;  // m; must exceed the braking distance at the expected speeds
   double velocity_scale = 1.0;    // fraction of the URDF velocity limits used
   double max_deceleration = 5.0;  // rad/s² (m/s²), for InvalidInput and ProtectiveStop
+  /// a_max per joint, rad/s² (m/s²): the command changes by at most a_max dt per tick (dim dof);
+  /// empty: no acceleration limit (single-tick studies; `run` always sets one).
+  Eigen::VectorXd max_acceleration;
   bool com_task = false;          // a COM task below tracking and avoidance
   std::array<bool, 3> com_axes = {true, true, false};
   double com_gain = 5.0;

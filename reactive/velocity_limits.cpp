@@ -2,9 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace nullspace::reactive {
+
+double braking_speed(double distance, double deceleration, double dt) {
+  const double a = deceleration;
+  if (!std::isfinite(a)) return distance / dt;
+  return -a * dt + std::sqrt(a * a * dt * dt + 2.0 * a * std::max(0.0, distance));
+}
 
 bool valid_state(const RobotModel& model, const RobotState& state, bool velocity_required) {
   const int n = model.dof();
@@ -28,13 +35,21 @@ bool valid_pairs(const RobotModel& model, std::span<const ProximityPair> pairs) 
 }
 
 JointVelocityLimits::JointVelocityLimits(const RobotModel& model, double velocity_scale, double dt,
-                                         double max_deceleration)
+                                         double max_deceleration, const Eigen::VectorXd& max_acceleration)
     : model_(model), dt_(dt), max_deceleration_(max_deceleration) {
   if (!(dt > 0.0)) throw std::invalid_argument("JointVelocityLimits: dt must be positive (expected seconds)");
   if (!(max_deceleration > 0.0)) {
     throw std::invalid_argument("JointVelocityLimits: max_deceleration must be positive (expected rad/s²)");
   }
   const int n = model.dof();
+  if (max_acceleration.size() != 0 && max_acceleration.size() != n) {
+    throw std::invalid_argument("JointVelocityLimits: max_acceleration has the wrong size (expected the robot's dof)");
+  }
+  if (max_acceleration.size() != 0 && !(max_acceleration.array() > 0.0).all()) {
+    throw std::invalid_argument("JointVelocityLimits: max_acceleration must be positive (expected rad/s²)");
+  }
+  amax_ = max_acceleration.size() ? max_acceleration
+                                  : Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
   vmax_ = model.velocity_limits() * velocity_scale;
   lo_ = -vmax_;
   hi_ = vmax_;
@@ -53,8 +68,9 @@ void JointVelocityLimits::set_bounds(const Eigen::VectorXd& q) {
     double hi = vmax_[i];
     const double qlo = model_.lower_limits()[i];
     const double qhi = model_.upper_limits()[i];
-    if (std::isfinite(qlo)) lo = std::max(lo, std::min(0.0, (qlo - q[i]) / dt_));
-    if (std::isfinite(qhi)) hi = std::min(hi, std::max(0.0, (qhi - q[i]) / dt_));
+    const double a = std::min(max_deceleration_, amax_[i]);
+    if (std::isfinite(qlo)) lo = std::max(lo, -braking_speed(std::max(0.0, q[i] - qlo), a, dt_));
+    if (std::isfinite(qhi)) hi = std::min(hi, braking_speed(std::max(0.0, qhi - q[i]), a, dt_));
     lo_[i] = lo;
     hi_[i] = hi;
   }
@@ -79,11 +95,20 @@ JointVelocityLimits::Fit JointVelocityLimits::fit(const Eigen::VectorXd& qd_task
   }
   beta = std::max(0.0, beta);
   qd = s * qd_task + beta * qd_null;
-  for (int i = 0; i < n; ++i) qd[i] = std::clamp(qd[i], lo_[i], hi_[i]);  // rounding only
+  // The acceleration limit: from the last command towards qd, keeping the change's direction.
+  double gamma = 1.0;
+  for (int i = 0; i < n; ++i) {
+    const double change = std::abs(qd[i] - last_[i]);
+    const double room = amax_[i] * dt_;
+    if (change > room) gamma = std::min(gamma, room / change);
+  }
+  if (gamma < 1.0) qd = last_ + gamma * (qd - last_);
+  for (int i = 0; i < n; ++i) qd[i] = std::clamp(qd[i], lo_[i], hi_[i]);
   Fit f;
   f.task_scale = s;
   f.null_scale = beta;
-  f.limited = s < 1.0 || (beta < 1.0 && qd_null.squaredNorm() > 0.0);
+  f.ramp = gamma;
+  f.limited = s < 1.0 || (beta < 1.0 && qd_null.squaredNorm() > 0.0) || gamma < 1.0;
   return f;
 }
 
@@ -91,9 +116,10 @@ void JointVelocityLimits::decelerate(const RobotState& state, Eigen::VectorXd& q
   const int n = model_.dof();
   const bool measured = state.qd.size() == n && state.qd.allFinite();
   const bool positioned = state.q.size() == n;
-  const double dv = max_deceleration_ * dt_;
   for (int i = 0; i < n; ++i) {
-    const double v = measured ? state.qd[i] : last_[i];
+    const double dv = std::min(max_deceleration_, amax_[i]) * dt_;
+    // With an acceleration limit the command must not jump: from the last one sent.
+    const double v = measured && !std::isfinite(amax_[i]) ? state.qd[i] : last_[i];
     double next = std::copysign(std::max(0.0, std::abs(v) - dv), v);
     if (positioned && std::isfinite(state.q[i])) next = std::clamp(next, lo_[i], hi_[i]);
     qd[i] = next;

@@ -2,11 +2,19 @@
 // multi-task controller of `run`), and the input checks that every controller makes first.
 //
 // Per joint the command must lie in [lo, hi]: the velocity limits (times a scale) intersected
-// with what reaches the position limits in one period dt, (q_min − q)/dt and (q_max − q)/dt,
-// never pushing a joint that is already past a limit further out. A command made of a task part
-// and a null-space part is fitted as q̇ = s q̇_task + β q̇_null: s ∈ [0, 1] the largest that keeps
-// the task part (and its direction) inside the bounds, β ∈ [0, 1] the largest that fits the
-// null-space part into what is left. The protective stop looks one period plus half a stop
+// with the fastest approach to a position limit from which braking at a_b still stops at the
+// limit: with D the distance left, v dt + v²/(2 a_b) ≤ D, i.e. v ≤ −a_b dt + √(a_b² dt² + 2 a_b D)
+// (one period at v, then the stop), never pushing a joint that is already past a limit further
+// out. A command made of a task part and a null-space part is fitted as
+// q̇* = s q̇_task + β q̇_null: s ∈ [0, 1] the largest that keeps the task part (and its direction)
+// inside the bounds, β ∈ [0, 1] the largest that fits the null-space part into what is left.
+// Acceleration: the command sent moves from the last one sent, q̇_prev, towards q̇* by the largest
+// γ ∈ [0, 1] with |γ (q̇*_i − q̇_prev,i)| ≤ a_max,i dt for every joint, q̇ = q̇_prev + γ (q̇* − q̇_prev):
+// the change keeps its direction, so the command stays a continuous function of its inputs, and
+// it never jumps (the ramp of a real arm's interface; see Flacco, De Luca & Khatib, IEEE T-RO
+// 31(3) 2015, on shaping commands into velocity and acceleration bounds). Then q̇ is clipped into
+// [lo, hi] (the position bounds win over the acceleration limit: counted as a limit exceeded by
+// who records the run). a_b = min(max_deceleration, a_max). The protective stop looks one period plus half a stop
 // ahead (t_stop = ‖q̇‖∞ / a_max, a braking-distance estimate) for the robot's own approach, and
 // one period for a moving obstacle's (braking does not slow the obstacle down). Everything is
 // sized in the constructor; no member allocates or throws afterwards.
@@ -21,6 +29,11 @@
 
 namespace nullspace::reactive {
 
+/// The fastest speed towards a position limit `distance` away (≥ 0) from which one period dt at
+/// that speed and then braking at `deceleration` still stop at the limit: the largest v with
+/// v dt + v²/(2a) ≤ distance.
+double braking_speed(double distance, double deceleration, double dt);
+
 /// Whether a robot state can be used: q of the robot's size and finite; q̇ likewise, or empty
 /// when `velocity_required` is false.
 bool valid_state(const RobotModel& model, const RobotState& state, bool velocity_required);
@@ -31,8 +44,10 @@ bool valid_pairs(const RobotModel& model, std::span<const ProximityPair> pairs);
 
 class JointVelocityLimits {
  public:
-  /// Throws std::invalid_argument unless dt and max_deceleration are positive.
-  JointVelocityLimits(const RobotModel& model, double velocity_scale, double dt, double max_deceleration);
+  /// Throws std::invalid_argument unless dt, max_deceleration and every max_acceleration are
+  /// positive. max_acceleration: a_max per joint (dim dof), or empty for none (∞).
+  JointVelocityLimits(const RobotModel& model, double velocity_scale, double dt, double max_deceleration,
+                      const Eigen::VectorXd& max_acceleration = {});
 
   /// The bounds [lo, hi] at configuration q; only the velocity limits when q is not usable
   /// (wrong size or not finite).
@@ -41,13 +56,16 @@ class JointVelocityLimits {
   struct Fit {
     double task_scale = 1.0;  // s
     double null_scale = 1.0;  // β
-    bool limited = false;     // s < 1, or β < 1 on a non-zero null-space part
+    bool limited = false;     // s < 1, or β < 1 on a non-zero null-space part, or γ < 1
+    double ramp = 1.0;        // γ, the acceleration limit's share of the change
   };
-  /// qd = s qd_task + β qd_null within the bounds (see the file comment).
+  /// qd = s qd_task + β qd_null within the bounds, then ramped from the last accepted command
+  /// within the acceleration limits (see the file comment).
   Fit fit(const Eigen::VectorXd& qd_task, const Eigen::VectorXd& qd_null, Eigen::VectorXd& qd) const;
 
-  /// qd one deceleration step (a_max dt) nearer rest than the measured velocity, or than the
-  /// last accepted command when the measurement is not usable; within the bounds. Accepts it.
+  /// qd one deceleration step (a_b dt) nearer rest than the measured velocity, or than the last
+  /// accepted command when the measurement is not usable or the joint has an acceleration limit
+  /// (the command stays continuous); within the bounds. Accepts it.
   void decelerate(const RobotState& state, Eigen::VectorXd& qd);
   /// Remembers the command sent (the starting point of a deceleration without a measurement).
   void accept(const Eigen::VectorXd& qd) { last_ = qd; }
@@ -64,11 +82,13 @@ class JointVelocityLimits {
   const Eigen::VectorXd& lower() const { return lo_; }
   const Eigen::VectorXd& upper() const { return hi_; }
   double dt() const { return dt_; }
+  /// a_max per joint (+inf where none is set).
+  const Eigen::VectorXd& max_acceleration() const { return amax_; }
 
  private:
   const RobotModel& model_;
   double dt_, max_deceleration_;
-  Eigen::VectorXd vmax_, lo_, hi_, last_;
+  Eigen::VectorXd vmax_, amax_, lo_, hi_, last_;
 };
 
 }  // namespace nullspace::reactive

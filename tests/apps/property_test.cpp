@@ -9,14 +9,16 @@
 //                timeseries.csv no nan or inf
 //   limits       joint_limit_violations == 0
 //   velocity     max_joint_velocity_ratio <= 1 + 1e-3
+//   acceleration max_joint_acceleration_ratio <= 1 + 1e-3 (the commanded joint accelerations)
 //   contact      hybrid with exact, redefined or virtual-force only: collided == false
 //   explained    a failed run says why: exit status 3 with an end_reason of "collision" (with
-//                end_detail.first_contact), "protective stop" (with end_detail.protective_stop) or
-//                "time limit" (with end_detail.time_limit); success exactly when the exit status is 0
+//                end_detail.first_contact), "protective stop" (with end_detail.protective_stop),
+//                "limit exceeded" (with limits_exceeded naming them) or "time limit" (with
+//                end_detail.time_limit); success exactly when the exit status is 0
 //   global hits  global only: it touches the ball (collided, or min_clearance_m <= 0.1 mm: Bullet's
 //                contact solver can hold a blocked link at +1e-9 m, which `collided` does not
 //                count), and its plan (path.json) is the generator's plan
-// Global is judged on finite, explained and global hits only: it is the baseline that must hit
+// Global is judged on finite, acceleration, explained and global hits only: it is the baseline that must hit
 // the ball, and the contact may push the arm past its limits. The table's "touched only" column
 // counts the runs that came within 0.1 mm of an obstacle without a contact counted (see global
 // hits): `collided` false, and yet the arm may have been blocked by the ball.
@@ -65,8 +67,8 @@ constexpr int kDefaultPerCell = 1;
 constexpr bool kLong = false;
 #endif
 
-enum Property { kFinite, kLimits, kVelocity, kContact, kExplained, kGlobalHits, kNumProperties };
-constexpr const char* kPropertyNames[kNumProperties] = {"finite",  "limits",    "velocity",
+enum Property { kFinite, kLimits, kVelocity, kAcceleration, kContact, kExplained, kGlobalHits, kNumProperties };
+constexpr const char* kPropertyNames[kNumProperties] = {"finite",  "limits",    "velocity", "acceleration",
                                                         "contact", "explained", "global hits"};
 
 // What the CI slice asserts: the properties that hold on it today (finite, explained, global
@@ -81,7 +83,7 @@ constexpr const char* kPropertyNames[kNumProperties] = {"finite",  "limits",    
 //    virtual-force the LWR's surprise ball.
 // The long suite asserts all of them.
 constexpr bool kSliceAsserts[kNumProperties] = {
-    /*finite=*/true,     /*limits=*/false,   /*velocity=*/false,
+    /*finite=*/true,     /*limits=*/false,   /*velocity=*/false, /*acceleration=*/false,
     /*contact=*/false,   /*explained=*/true,
     /*global hits=*/true};
 
@@ -117,9 +119,10 @@ int env_int(const char* name, int fallback) {
 }
 
 // Which properties a method is judged on: global is the baseline that must hit the ball (its
-// contact may push the arm past its limits: no method of issue 13 is at work there).
+// contact may push the arm past its position and velocity limits; its commands must still keep
+// the acceleration limits).
 bool applies(const Method& m, Property p) {
-  if (m.strategy == "global") return p == kFinite || p == kExplained || p == kGlobalHits;
+  if (m.strategy == "global") return p == kFinite || p == kExplained || p == kGlobalHits || p == kAcceleration;
   if (p == kGlobalHits) return false;
   if (p == kContact) return m.contact_free();
   return true;
@@ -148,7 +151,7 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
   std::ifstream in(dir + "/metrics.json");
   if (!in.good()) {
     violate(kExplained, "no metrics.json (exit " + std::to_string(r.status) + "): " + r.err.substr(0, 200));
-    for (Property p : {kFinite, kLimits, kVelocity, kContact, kGlobalHits}) o.violated[p] = true;
+    for (Property p : {kFinite, kLimits, kVelocity, kAcceleration, kContact, kGlobalHits}) o.violated[p] = true;
     return o;
   }
   nlohmann::json m;
@@ -199,6 +202,9 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
   if (m.contains("max_joint_velocity_ratio") && m["max_joint_velocity_ratio"].is_number() &&
       m["max_joint_velocity_ratio"].get<double>() > 1.0 + 1e-3)
     violate(kVelocity, "max_joint_velocity_ratio = " + m["max_joint_velocity_ratio"].dump());
+  if (!m.contains("max_joint_acceleration_ratio") || !m["max_joint_acceleration_ratio"].is_number() ||
+      m["max_joint_acceleration_ratio"].get<double>() > 1.0 + 1e-3)
+    violate(kAcceleration, "max_joint_acceleration_ratio = " + m.value("max_joint_acceleration_ratio", nlohmann::json()).dump());
   // contact
   if (method.contact_free() && collided)
     violate(kContact, "collided (" + m["contact_steps"].dump() + " steps, min clearance " +
@@ -216,6 +222,8 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
     };
     const bool why = (reason == "collision" && collided && has("first_contact")) ||
                      (reason == "protective stop" && stop && has("protective_stop")) ||
+                     (reason == "limit exceeded" && m.contains("limits_exceeded") &&
+                      m["limits_exceeded"].is_array() && !m["limits_exceeded"].empty()) ||
                      (reason == "time limit" && has("time_limit"));
     if (!why) violate(kExplained, "failed with end_reason '" + reason + "' and end_detail " + detail.dump());
   }

@@ -1,12 +1,16 @@
 // The joint-velocity side shared by the kinematic controllers (reactive/velocity_limits.hpp):
-// the bounds reach but never cross a position limit in one period, the fitted command stays in
-// them with the largest task scale that fits, deceleration removes a_max·dt per tick, and the
+// the bounds approach a position limit no faster than braking can still stop at it, the fitted
+// command stays in them with the largest task scale that fits, the acceleration limit ramps the
+// command without changing the direction of its change, deceleration removes a_max·dt per tick, and the
 // protective stop's look-ahead counts the robot's approach over a period and half a stop but a
 // moving obstacle's over one period only. Every expectation is worked out from the definitions.
 #include "nullspace/reactive/velocity_limits.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "nullspace/models/kinematics.hpp"
@@ -32,10 +36,15 @@ TEST(JointVelocityLimits, BoundsReachButNeverCrossAPositionLimit) {
   EXPECT_TRUE(limits.upper().isApprox(vmax));
   EXPECT_TRUE(limits.lower().isApprox(-vmax));
   // Joint 0 a quarter period's travel below its upper limit, joint 1 past its lower limit.
-  q[0] = model.upper_limits()[0] - 0.25 * vmax[0] * kDt;
+  const double D = 0.25 * vmax[0] * kDt;
+  q[0] = model.upper_limits()[0] - D;
   q[1] = model.lower_limits()[1] - 0.1;
   limits.set_bounds(q);
-  EXPECT_NEAR(limits.upper()[0], 0.25 * vmax[0], 1e-9);
+  // One period at the bound and then braking at kDecel end exactly at the limit: v dt + v²/2a = D.
+  const double v = limits.upper()[0];
+  EXPECT_GT(v, 0.0);
+  EXPECT_LT(v, 0.25 * vmax[0]);
+  EXPECT_NEAR(v * kDt + v * v / (2.0 * kDecel), D, 1e-12);
   EXPECT_DOUBLE_EQ(limits.lower()[0], -vmax[0]);
   EXPECT_DOUBLE_EQ(limits.lower()[1], 0.0);  // never further out
   EXPECT_DOUBLE_EQ(limits.upper()[1], vmax[1]);
@@ -46,6 +55,67 @@ TEST(JointVelocityLimits, BoundsReachButNeverCrossAPositionLimit) {
   EXPECT_TRUE(limits.upper().isApprox(vmax));
   limits.set_bounds(Eigen::VectorXd::Zero(n + 1));
   EXPECT_TRUE(limits.lower().isApprox(-vmax));
+}
+
+// From any speed within the bounds, one period at it and braking at a_max per tick never cross
+// the position limit (checked by integrating the discrete stop), over random distances.
+TEST(JointVelocityLimits, BrakingFromTheBoundNeverCrossesTheLimit) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> distance(0.0, 0.5), decel(0.5, 40.0), period(1e-4, 2e-2);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const double D = distance(rng), a = decel(rng), dt = period(rng);
+    double v = braking_speed(D, a, dt);
+    ASSERT_GE(v, 0.0);
+    ASSERT_LE(v, D / dt + 1e-12);
+    double x = v * dt;  // the period at v
+    while (v > 0.0) {
+      v = std::max(0.0, v - a * dt);
+      x += v * dt;
+    }
+    EXPECT_LE(x, D + 1e-12) << "D " << D << " a " << a << " dt " << dt;
+  }
+  EXPECT_DOUBLE_EQ(braking_speed(0.0, 5.0, 0.01), 0.0);
+  EXPECT_DOUBLE_EQ(braking_speed(0.2, std::numeric_limits<double>::infinity(), 0.01), 0.2 / 0.01);
+}
+
+// With a_max: each command differs from the last accepted one by at most a_max dt per joint, the
+// change points the way the unlimited command lies (q̇ − q̇_prev = γ (q̇* − q̇_prev)), and a
+// constant target is reached in the number of ticks the largest change needs.
+TEST(JointVelocityLimits, AccelerationLimitRampsTheCommand) {
+  const RobotModel model = panda();
+  const int n = model.dof();
+  const Eigen::VectorXd amax = Eigen::VectorXd::LinSpaced(n, 5.0, 20.0);
+  JointVelocityLimits limits(model, 1.0, kDt, kDecel, amax);
+  JointVelocityLimits unlimited(model, 1.0, kDt, kDecel);
+  const Eigen::VectorXd q = 0.5 * (model.lower_limits() + model.upper_limits());
+  limits.set_bounds(q);
+  unlimited.set_bounds(q);
+  std::mt19937 rng(8);
+  Eigen::VectorXd qd(n), target(n), previous = Eigen::VectorXd::Zero(n);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::VectorXd task = test::random_vector(n, rng, 2.0);
+    const Eigen::VectorXd null = test::random_vector(n, rng, 0.5);
+    unlimited.fit(task, null, target);
+    const JointVelocityLimits::Fit f = limits.fit(task, null, qd);
+    const Eigen::VectorXd change = qd - previous;
+    for (int i = 0; i < n; ++i) EXPECT_LE(std::abs(change[i]), amax[i] * kDt * (1 + 1e-12));
+    EXPECT_LT((change - f.ramp * (target - previous)).norm(), 1e-12);
+    EXPECT_EQ(f.limited, f.ramp < 1.0 || f.task_scale < 1.0 || f.null_scale < 1.0);
+    limits.accept(qd);
+    previous = qd;
+  }
+  // A constant target: reached after ceil(max_i |Δ_i| / (a_max,i dt)) ticks, not before.
+  const Eigen::VectorXd task = 0.3 * model.velocity_limits();
+  unlimited.fit(task, zero, target);
+  double ticks = 0.0;
+  for (int i = 0; i < n; ++i) ticks = std::max(ticks, std::abs(target[i] - previous[i]) / (amax[i] * kDt));
+  const int needed = static_cast<int>(std::ceil(ticks - 1e-9));
+  for (int k = 1; k <= needed; ++k) {
+    limits.fit(task, zero, qd);
+    limits.accept(qd);
+    EXPECT_EQ((qd - target).norm() < 1e-12, k == needed) << "tick " << k << " of " << needed;
+  }
 }
 
 TEST(JointVelocityLimits, FitKeepsTheTaskDirectionWithTheLargestScale) {
@@ -114,6 +184,14 @@ TEST(JointVelocityLimits, DecelerationRemovesAMaxDtPerTick) {
   EXPECT_NEAR(qd[2], -0.5 + kDecel * kDt, 1e-15);
   limits.decelerate(blind, qd);  // and on from there
   EXPECT_NEAR(qd[2], -0.5 + 2 * kDecel * kDt, 1e-15);
+  // With an acceleration limit: from the last command even with a measurement (which a contact
+  // or a drive that lags may have moved away from it), so that the command never jumps.
+  JointVelocityLimits ramped(model, 1.0, kDt, kDecel, Eigen::VectorXd::Constant(n, 2.0 * kDecel));
+  ramped.set_bounds(s.q);
+  ramped.accept(sent);
+  ramped.decelerate(s, qd);  // s.qd[2] = 0 was measured; the command was −0.5
+  EXPECT_NEAR(qd[2], -0.5 + kDecel * kDt, 1e-15);
+  EXPECT_EQ(qd[0], 0.0);  // the command was 0 there, whatever was measured
 }
 
 TEST(JointVelocityLimits, ProtectiveStopLooksAheadAPeriodAndHalfAStop) {

@@ -350,7 +350,8 @@ void DynamicController::brake(const RobotState& state, bool q_valid, bool qd_val
   const double a_max = options_.max_deceleration;
   for (int i = 0; i < n; ++i) {
     if (std::abs(qd_last_[i]) > kRestSpeed) q_hold_[i] = q_last_[i];
-    qdd_[i] = std::clamp(-2.0 * w * qd_last_[i] - w * w * (q_last_[i] - q_hold_[i]), -a_max, a_max);
+    const double a = std::min(a_max, amax_[i]);  // braking within the acceleration limits too
+    qdd_[i] = std::clamp(-2.0 * w * qd_last_[i] - w * w * (q_last_[i] - q_hold_[i]), -a, a);
   }
   out_.tau_task.noalias() = H_ * qdd_;  // while braking: the braking torque H q̈_b
   const double s = fit(base_, out_.tau_task);

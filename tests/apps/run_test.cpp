@@ -41,7 +41,8 @@ void expect_every_contract_key(const nlohmann::json& m) {
                           "min_clearance_m", "final_position_error_m", "final_orientation_error_rad", "duration_s",
                           "plan_time_s", "path_length_ee_m", "tracking_error_rms_m", "joint_limit_violations",
                           "max_joint_velocity_ratio", "protective_stop", "control_step_us", "wall_time_s",
-                          "limited_steps", "saturated_steps", "invalid_input_steps", "max_torque_ratio"}) {
+                          "limited_steps", "saturated_steps", "invalid_input_steps", "max_torque_ratio",
+                          "max_joint_acceleration_ratio", "limits_exceeded", "replans", "end_reason", "seed"}) {
     EXPECT_TRUE(m.contains(key)) << key;
   }
   for (const char* key : {"mean", "p99", "max"}) EXPECT_TRUE(m["control_step_us"].contains(key)) << key;
@@ -393,6 +394,63 @@ std::map<std::string, double> last_row(const std::string& csv) {
     if (!value.empty() && *end == '\0') row[name] = x;  // the numeric columns (not the names)
   }
   return row;
+}
+
+// Joint limits at every tick (docs/commands.md, "Joint limits"): with a low acceleration limit
+// that binds, both levels keep it (the metric, and per step in timeseries.csv), and for the
+// kinematic level a second route agrees: the simulated arm's velocities, which follow the
+// command within the step, change by at most a_max dt.
+TEST(RunLimits, BothLevelsKeepAnAccelerationLimitThatBinds) {
+  constexpr double kAmax = 4.0;  // rad/s²: the default 25 would not bind on this scene
+  const std::string path = scene_with_control("surprise", "surprise-amax.yaml", "control:\n  max_acceleration: 4\n");
+  for (const std::string args : {"--strategy hybrid", "--strategy local", "--strategy global",
+                                 "--strategy hybrid --controller dynamic"}) {
+    const std::string dir = testing::TempDir() + "/run-amax-" + std::to_string(std::hash<std::string>{}(args));
+    std::filesystem::remove_all(dir);
+    const auto r = test::run_nullspace("run " + path + " " + args + " -o '" + dir + "'");
+    ASSERT_TRUE(r.status == 0 || r.status == 3) << r.out << r.err;
+    std::ifstream in(dir + "/metrics.json");
+    const auto m = nlohmann::json::parse(in);
+    SCOPED_TRACE(args + ": " + r.out);
+    const double ratio = m["max_joint_acceleration_ratio"].get<double>();
+    EXPECT_LE(ratio, 1.0 + 1e-3);
+    EXPECT_GT(ratio, 0.9) << "the limit should bind here";
+    EXPECT_GT(m["limited_steps"].get<int>(), 0);
+    EXPECT_EQ(m["replans"], 0);
+    const bool kept = m["limits_exceeded"].empty();
+    if (m["success"].get<bool>()) EXPECT_TRUE(kept);
+    if (!kept) EXPECT_EQ(m["end_reason"], m["collided"].get<bool>() ? "collision" : m["protective_stop"].get<bool>() ? "protective stop" : "limit exceeded");
+    const auto rows = csv_rows(dir + "/timeseries.csv");
+    ASSERT_FALSE(rows.empty());
+    double column = 0.0, measured = 0.0;
+    std::vector<double> previous;
+    double t_prev = 0.0;
+    for (const auto& row : rows) {
+      column = std::max(column, std::stod(row.at("acceleration_ratio")));
+      std::vector<double> qd;
+      for (const auto& [key, value] : row)
+        if (key.rfind("qd_", 0) == 0) qd.push_back(std::stod(value));
+      const double t = std::stod(row.at("t"));
+      if (!previous.empty() && row.at("contacts") == "0") {
+        for (std::size_t i = 0; i < qd.size(); ++i)
+          measured = std::max(measured, std::abs(qd[i] - previous[i]) / (t - t_prev) / kAmax);
+      }
+      previous = qd;
+      t_prev = t;
+    }
+    EXPECT_NEAR(column, ratio, 1e-5);
+    if (m["controller"] == "kinematic" && !m["collided"].get<bool>()) EXPECT_LE(measured, 1.0 + 1e-3);
+  }
+}
+
+TEST(RunLimits, BadAccelerationLimitsAreOneLineAndExit2) {
+  expect_refused(scene_with_control("surprise", "surprise-amax-neg.yaml", "control:\n  max_acceleration: -1\n"), "",
+                 "max_acceleration");
+  expect_refused(scene_with_control("surprise", "surprise-amax-len.yaml", "control:\n  max_acceleration: [1, 2]\n"),
+                 "", "max_acceleration");
+  expect_refused(scene_with_control("surprise", "surprise-amax-zero.yaml",
+                                    "control:\n  max_acceleration: [1, 2, 3, 0, 5, 6, 7]\n"),
+                 "", "max_acceleration");
 }
 
 TEST(RunCommandDynamic, LocalOnSurpriseAvoidsTheBoxWithEveryKey) {

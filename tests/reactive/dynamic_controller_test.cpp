@@ -318,6 +318,46 @@ TEST_P(DynamicArm, TorqueLimitsAreRespectedByScalingAndReported) {
   }
 }
 
+// Step 5 of reactive/dynamic_controller.hpp: with a_max set, the q̈ the controller expects of its
+// command stays within a_max, and the velocity after one period within the velocity limit, on
+// every joint, wherever the torque limits leave room (no joint saturated); the same large task
+// errors without a_max do need more, so the limit is exercised. The posture torque added with
+// add_torque keeps them too.
+TEST_P(DynamicArm, JointAccelerationAndVelocityLimitsAreKept) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  options_.torque_scale = 1e6;  // torque room everywhere: the joint limits alone shape q̈
+  options_.avoidance = DynamicAvoidance::Impedance;
+  DynamicController free_controller(model, options_);
+  options_.max_acceleration = Eigen::VectorXd::LinSpaced(n, 5.0, 12.0);
+  options_.velocity_scale = 0.8;
+  DynamicController controller(model, options_);
+  const Eigen::VectorXd vmax = 0.8 * model.velocity_limits();
+  std::mt19937 rng(23);
+  int beyond_without = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.8);
+    state.qd = test::random_vector(n, rng, 0.6).cwiseMin(0.9 * vmax).cwiseMax(-0.9 * vmax);
+    PoseReference ref = reference_near(model, state.q, options_.pose.frame, rng);
+    ref.X_WD.p += test::random_vector(3, rng, 0.3);
+    const auto pairs = random_pairs(model, state.q, 3, rng);
+    const DynamicOutput& free_out = free_controller.update(state, ref, pairs);
+    for (int i = 0; i < n; ++i) beyond_without += std::abs(free_out.qdd[i]) > options_.max_acceleration[i] * 1.01;
+    const DynamicOutput& out = controller.update(state, ref, pairs);
+    ASSERT_TRUE(out.tau.allFinite());
+    ASSERT_EQ(out.saturated_joints, 0);
+    const Eigen::VectorXd part = test::random_vector(n, rng, 50.0);
+    controller.add_torque(part);
+    for (int i = 0; i < n; ++i) {
+      EXPECT_LE(std::abs(out.qdd[i]), options_.max_acceleration[i] * (1 + 1e-9)) << "joint " << i;
+      const double v_next = state.qd[i] + options_.dt * out.qdd[i];
+      EXPECT_LE(std::abs(v_next), vmax[i] * (1 + 1e-9) + 1e-12) << "joint " << i;
+    }
+  }
+  EXPECT_GT(beyond_without, 10) << "without a_max the same ticks must need more";
+}
+
 TEST_P(DynamicArm, MalformedInputIsRejectedWithAStatus) {
   const RobotModel& model = *model_;
   const int n = model.dof();

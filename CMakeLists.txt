@@ -3,6 +3,7 @@ project(nullspace VERSION 0.1.0 LANGUAGES CXX)
 
 option(NULLSPACE_TESTS "Build the tests" ON)
 option(NULLSPACE_BENCHMARKS "Build the benchmarks in tests/benchmarks" ON)
+option(NULLSPACE_LONG_TESTS "Build the long test suites (ctest label long)" ON)
 option(NULLSPACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 set(CMAKE_CXX_STANDARD 20)

@@ -14,7 +14,8 @@ target_link_libraries(nullspace_allocation_counter PRIVATE nullspace_warnings)
 
 # nullspace_add_test(NAME SOURCES... LIBS ... [LABELS ...] [COST c] [NOT_SANITIZED])
 # The sanitizer tree runs the unit tests only (scripts/test --sanitize excludes the labels "long"
-# and "e2e"), so it does not build the others, nor those marked NOT_SANITIZED; code after a call
+# and "e2e"), so it does not build the others, nor those marked NOT_SANITIZED; without
+# NULLSPACE_LONG_TESTS (scripts/test's default suite) the "long" ones are not built either; code after a call
 # that configures such a target checks if(TARGET ...). COST (ctest's property, default 0) makes
 # ctest -j start the binary's tests first on a tree that has no timings recorded yet, as in CI.
 function(nullspace_add_test name)
@@ -23,6 +24,9 @@ function(nullspace_add_test name)
     set(ARG_COST 0)
   endif()
   if(NULLSPACE_SANITIZE AND (ARG_NOT_SANITIZED OR "long" IN_LIST ARG_LABELS OR "e2e" IN_LIST ARG_LABELS))
+    return()
+  endif()
+  if(NOT NULLSPACE_LONG_TESTS AND "long" IN_LIST ARG_LABELS)  # scripts/test builds them for --long only
     return()
   endif()
   add_executable(${name} ${ARG_SOURCES})

@@ -28,12 +28,14 @@ constexpr SchemeName kSchemes[] = {{"augmented", reactive::Scheme::Augmented},
 
 int priority_value(const YamlReader& r, const YAML::Node& n, const std::string& ctx) {
   const double v = r.number(n, ctx);
-  if (v < 0.0 || v != std::floor(v) || v > 100.0) r.fail(n, ctx, "expected an integer from 0 (highest) to 100");
+  if (v < 0.0 || v != std::floor(v) || v > 100.0)
+    r.fail(n, ctx, "expected an integer from 0 (highest) to 100");
   return static_cast<int>(v);
 }
 
 // Axes as row indices [x, y, z, rx, ry, rz]; `linear_only` allows x, y, z only.
-std::vector<int> read_axes(const YamlReader& r, const YAML::Node& n, const std::string& ctx, bool linear_only) {
+std::vector<int> read_axes(const YamlReader& r, const YAML::Node& n, const std::string& ctx,
+                           bool linear_only) {
   static const char* names[] = {"x", "y", "z", "rx", "ry", "rz"};
   const int count = linear_only ? 3 : 6;
   const std::string expected = linear_only ? "x, y, z" : "x, y, z, rx, ry, rz";
@@ -47,7 +49,8 @@ std::vector<int> read_axes(const YamlReader& r, const YAML::Node& n, const std::
       if (a == names[k]) row = k;
     }
     if (row < 0) r.fail(n[i], c, fmt::format("unknown axis '{}' (expected one of: {})", a, expected));
-    if (std::find(rows.begin(), rows.end(), row) != rows.end()) r.fail(n[i], c, fmt::format("axis '{}' given twice", a));
+    if (std::find(rows.begin(), rows.end(), row) != rows.end())
+      r.fail(n[i], c, fmt::format("axis '{}' given twice", a));
     rows.push_back(row);
   }
   std::sort(rows.begin(), rows.end());
@@ -79,7 +82,8 @@ reactive::AvoidanceMethod method_of(const std::string& name) {
   return reactive::AvoidanceMethod::None;
 }
 
-ExtraTaskSpec read_task(const YamlReader& r, const YAML::Node& t, const std::string& ctx, const Scene& scene) {
+ExtraTaskSpec read_task(const YamlReader& r, const YAML::Node& t, const std::string& ctx,
+                        const Scene& scene) {
   ExtraTaskSpec spec;
   if (!t.IsMap()) r.fail(t, ctx, "expected a map with a kind (com, pose or posture)");
   const YAML::Node kind = YamlReader::optional(t, "kind");
@@ -97,23 +101,27 @@ ExtraTaskSpec read_task(const YamlReader& r, const YAML::Node& t, const std::str
       spec.com_target = r.vector3(n, ctx + ".target");
       spec.has_target = true;
     }
-    if (const YAML::Node n = YamlReader::optional(t, "tolerance")) spec.tolerance = r.positive(n, ctx + ".tolerance");
+    if (const YAML::Node n = YamlReader::optional(t, "tolerance"))
+      spec.tolerance = r.positive(n, ctx + ".tolerance");
   } else if (k == "pose") {
     spec.kind = ExtraTaskKind::Pose;
     r.expect_map(t, ctx, {"kind", "tip", "tool", "pose", "axes", "priority", "gain", "tolerance"});
     const YAML::Node tip = r.required(t, "tip", ctx);
     spec.tip = r.string(tip, ctx + ".tip");
     spec.frame = model.frame_index(spec.tip);
-    if (spec.frame < 0) r.fail(tip, ctx + ".tip", fmt::format("unknown link '{}' of robot '{}'", spec.tip, model.name()));
+    if (spec.frame < 0)
+      r.fail(tip, ctx + ".tip", fmt::format("unknown link '{}' of robot '{}'", spec.tip, model.name()));
     if (spec.frame == scene.robot.tip_frame) {
       r.fail(tip, ctx + ".tip", fmt::format("'{}' is the goal's own tip (expected another link)", spec.tip));
     }
     if (const YAML::Node n = YamlReader::optional(t, "tool")) spec.X_TO = r.pose(n, ctx + ".tool");
     spec.X_WG = r.pose(r.required(t, "pose", ctx), ctx + ".pose");
-    if (const YAML::Node n = YamlReader::optional(t, "axes")) spec.axes = read_axes(r, n, ctx + ".axes", false);
+    if (const YAML::Node n = YamlReader::optional(t, "axes"))
+      spec.axes = read_axes(r, n, ctx + ".axes", false);
     if (const YAML::Node n = YamlReader::optional(t, "tolerance")) {
       r.expect_map(n, ctx + ".tolerance", {"position", "orientation"});
-      if (const YAML::Node p = YamlReader::optional(n, "position")) spec.tolerance = r.positive(p, ctx + ".tolerance.position");
+      if (const YAML::Node p = YamlReader::optional(n, "position"))
+        spec.tolerance = r.positive(p, ctx + ".tolerance.position");
       if (const YAML::Node o = YamlReader::optional(n, "orientation")) {
         spec.orientation_tolerance = r.positive(o, ctx + ".tolerance.orientation");
       }
@@ -134,9 +142,11 @@ ExtraTaskSpec read_task(const YamlReader& r, const YAML::Node& t, const std::str
       }
     }
   } else {
-    r.fail(kind, ctx + ".kind", fmt::format("unknown task kind '{}' (expected one of: com, pose, posture)", k));
+    r.fail(kind, ctx + ".kind",
+           fmt::format("unknown task kind '{}' (expected one of: com, pose, posture)", k));
   }
-  if (const YAML::Node n = YamlReader::optional(t, "priority")) spec.priority = priority_value(r, n, ctx + ".priority");
+  if (const YAML::Node n = YamlReader::optional(t, "priority"))
+    spec.priority = priority_value(r, n, ctx + ".priority");
   if (const YAML::Node n = YamlReader::optional(t, "gain")) spec.gain = r.positive(n, ctx + ".gain");
   return spec;
 }
@@ -154,7 +164,8 @@ MultiTaskSettings multi_task_settings(const Scene& scene, const RunSettings& set
   const YAML::Node scheme = YamlReader::optional(c, "scheme");
   if (tasks) {
     if (!tasks.IsSequence() || tasks.size() == 0) {
-      r.fail(tasks, "control.tasks", "expected a non-empty sequence of tasks ({kind: com | pose | posture, ...})");
+      r.fail(tasks, "control.tasks",
+             "expected a non-empty sequence of tasks ({kind: com | pose | posture, ...})");
     }
     for (std::size_t i = 0; i < tasks.size(); ++i) {
       m.tasks.push_back(read_task(r, tasks[i], fmt::format("control.tasks[{}]", i), scene));
@@ -173,18 +184,22 @@ MultiTaskSettings multi_task_settings(const Scene& scene, const RunSettings& set
       if (v == s.name) m.scheme = s.scheme, found = true;
       list += (list.empty() ? "" : ", ") + std::string(s.name);
     }
-    if (!found) r.fail(scheme, "control.scheme", fmt::format("unknown scheme '{}' (expected one of: {})", v, list));
+    if (!found)
+      r.fail(scheme, "control.scheme", fmt::format("unknown scheme '{}' (expected one of: {})", v, list));
   }
   if (!m.active()) return m;
   if (settings.controller != "kinematic") {
     r.fail(tasks, "control.tasks",
-           fmt::format("extra tasks need the kinematic controller (this run uses the {} controller)", settings.controller));
+           fmt::format("extra tasks need the kinematic controller (this run uses the {} controller)",
+                       settings.controller));
   }
   if (settings.strategy == "global") {
-    r.fail(tasks, "control.tasks", "extra tasks need the local or hybrid strategy (global tracks the plan's joints only)");
+    r.fail(tasks, "control.tasks",
+           "extra tasks need the local or hybrid strategy (global tracks the plan's joints only)");
   }
   if (settings.priority == "blended") {
-    r.fail(tasks, "control.tasks", "with extra tasks the avoidance priority is lower or higher (not blended)");
+    r.fail(tasks, "control.tasks",
+           "with extra tasks the avoidance priority is lower or higher (not blended)");
   }
   return m;
 }
@@ -203,7 +218,8 @@ struct MultiTaskController::Entry {
   double max_orientation_error = 0.0;  // pose, rad
 };
 
-MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& s, const MultiTaskSettings& multi)
+MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& s,
+                                         const MultiTaskSettings& multi)
     : scene_(scene),
       model_(scene.model),
       settings_(s),
@@ -222,11 +238,13 @@ MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& 
       obstacles_(scene.model, 16),
       plan_posture_(scene.model, s.posture_gain),
       stack_(scene.model.dof(), 2 + static_cast<int>(multi.tasks.size()) + 16,
-             6 + 3 * 16 + scene.model.dof() + static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
-      solver_(scene.model.dof(),
-              6 + 3 * 16 + scene.model.dof() + static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
+             6 + 3 * 16 + scene.model.dof() +
+                 static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
+      solver_(scene.model.dof(), 6 + 3 * 16 + scene.model.dof() +
+                                     static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
       measures_(scene.model, 6),
-      limits_(scene.model, s.velocity_scale, s.dt, s.max_deceleration, acceleration_limits(s, scene.model.dof())) {
+      limits_(scene.model, s.velocity_scale, s.dt, s.max_deceleration,
+              acceleration_limits(s, scene.model.dof())) {
   const int n = model_.dof();
   forward_kinematics(model_, data_, scene.robot.start);
   const Eigen::Vector3d c_start = center_of_mass(model_, data_);
@@ -262,8 +280,10 @@ MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& 
   const double tp = multi_.tracking_priority;
   order_.emplace_back(tp, kTrackingItem);
   order_.emplace_back(s.priority == "higher" ? tp - 0.5 : tp + 0.5, kObstacleItem);
-  for (std::size_t i = 0; i < entries_.size(); ++i) order_.emplace_back(entries_[i]->spec->priority, static_cast<int>(i));
-  std::stable_sort(order_.begin(), order_.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (std::size_t i = 0; i < entries_.size(); ++i)
+    order_.emplace_back(entries_[i]->spec->priority, static_cast<int>(i));
+  std::stable_sort(order_.begin(), order_.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
   qd_ = Eigen::VectorXd::Zero(n);
   qd_task_ = Eigen::VectorXd::Zero(n);
   qd_null_ = Eigen::VectorXd::Zero(n);
@@ -288,8 +308,9 @@ void MultiTaskController::objective(const Eigen::VectorXd& q) {
   if (!qd_n_.allFinite()) qd_n_.setZero();
 }
 
-const Eigen::VectorXd& MultiTaskController::update(const RobotState& state, const reactive::PoseReference& tracking,
-                                                   Clock clock, std::span<const ProximityPair> pairs,
+const Eigen::VectorXd& MultiTaskController::update(const RobotState& state,
+                                                   const reactive::PoseReference& tracking, Clock clock,
+                                                   std::span<const ProximityPair> pairs,
                                                    const Eigen::VectorXd* q_ref, Report& report) {
   report = {};
   limits_.set_bounds(state.q);
@@ -539,7 +560,8 @@ void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen:
   // How far the operational point moved in the axes the goal leaves free (functional redundancy).
   std::vector<int> free;
   for (int a = 0; a < 6; ++a) {
-    if (std::find(scene.goal.axes.begin(), scene.goal.axes.end(), a) == scene.goal.axes.end()) free.push_back(a);
+    if (std::find(scene.goal.axes.begin(), scene.goal.axes.end(), a) == scene.goal.axes.end())
+      free.push_back(a);
   }
   if (free.empty()) {
     metrics["free_axes_change"] = nullptr;

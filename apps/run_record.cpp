@@ -17,7 +17,9 @@ namespace {
 constexpr double kLimitTolerance = 1e-4;  // rad or m beyond a limit before it counts as a violation
 constexpr double kRatioTolerance = 1e-3;  // relative excess of a velocity, acceleration or torque limit
 
-nlohmann::json finite_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+nlohmann::json finite_or_null(double x) {
+  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+}
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -34,12 +36,15 @@ void write_file(const std::string& path, const std::string& text) {
 }
 
 // Projection of world points onto a view plane: top (x, y) or side (x, z).
-Eigen::Vector2d project(const Eigen::Vector3d& p, bool top) { return top ? Eigen::Vector2d(p.x(), p.y()) : Eigen::Vector2d(p.x(), p.z()); }
+Eigen::Vector2d project(const Eigen::Vector3d& p, bool top) {
+  return top ? Eigen::Vector2d(p.x(), p.y()) : Eigen::Vector2d(p.x(), p.z());
+}
 
 std::vector<Eigen::Vector2d> box_outline(const Transform& X, const Eigen::Vector3d& half, bool top) {
   std::vector<Eigen::Vector2d> pts;
   for (int k = 0; k < 8; ++k) {
-    const Eigen::Vector3d c((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(), (k & 4 ? 1 : -1) * half.z());
+    const Eigen::Vector3d c((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(),
+                            (k & 4 ? 1 : -1) * half.z());
     pts.push_back(project(X * c, top));
   }
   return convex_hull(pts);
@@ -49,7 +54,8 @@ std::vector<Eigen::Vector2d> cylinder_outline(const Transform& X, double r, doub
   std::vector<Eigen::Vector2d> pts;
   for (int k = 0; k < 48; ++k) {
     const double a = 2.0 * M_PI * k / 48.0;
-    for (double z : {-0.5 * length, 0.5 * length}) pts.push_back(project(X * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), z), top));
+    for (double z : {-0.5 * length, 0.5 * length})
+      pts.push_back(project(X * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), z), top));
   }
   return convex_hull(pts);
 }
@@ -153,8 +159,8 @@ constexpr const char* kStopColor = "#9467bd";
 constexpr int kRobotInstants = 6;
 constexpr int kObstacleInstants = 5;  // a moving obstacle drawn at this many instants
 
-void draw_robot(Drawing& d, const RobotModel& model, const RobotData& data, const std::string& color, double opacity,
-                bool top) {
+void draw_robot(Drawing& d, const RobotModel& model, const RobotData& data, const std::string& color,
+                double opacity, bool top) {
   const std::string cls = "robot";
   for (const CollisionShape& s : model.collision_shapes()) {
     const Transform X = data.X_WB[s.body] * s.X_BS;
@@ -270,8 +276,8 @@ void RunRecord::note_contacts(double t, const GroundTruth& truth) {
 
 Drawing scene_view(const RunRecord& record, const Scene& scene, bool top) {
   Drawing d;
-  d.title = fmt::format("{}: {} ({}, {}), {} view", record.scene, record.strategy, record.controller, record.avoidance,
-                        top ? "top" : "side");
+  d.title = fmt::format("{}: {} ({}, {}), {} view", record.scene, record.strategy, record.controller,
+                        record.avoidance, top ? "top" : "side");
   d.x_label = "x [m]";
   d.y_label = top ? "y [m]" : "z [m]";
   const double t_end = record.samples.empty() ? 0.0 : record.samples.back().t;
@@ -385,7 +391,8 @@ nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
     if (k > 0) path += (s.p_op - r.samples[k - 1].p_op).norm();
     bool violated = false;
     for (int i = 0; i < model.dof(); ++i) {
-      violated |= s.q[i] < model.lower_limits()[i] - kLimitTolerance || s.q[i] > model.upper_limits()[i] + kLimitTolerance;
+      violated |= s.q[i] < model.lower_limits()[i] - kLimitTolerance ||
+                  s.q[i] > model.upper_limits()[i] + kLimitTolerance;
       vel_ratio = std::max(vel_ratio, std::abs(s.qd[i]) / model.velocity_limits()[i]);
     }
     violations += violated;
@@ -427,7 +434,8 @@ nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
   m["max_joint_acceleration_ratio"] = acceleration_ratio;
   m["limits_exceeded"] = exceeded;
   m["replans"] = 0;  // no strategy replans yet
-  m["control_step_us"] = {{"mean", mean_tick}, {"p99", percentile(ticks, 0.99)},
+  m["control_step_us"] = {{"mean", mean_tick},
+                          {"p99", percentile(ticks, 0.99)},
                           {"max", ticks.empty() ? 0.0 : *std::max_element(ticks.begin(), ticks.end())}};
   m["wall_time_s"] = r.wall_time_s;
   // The cause, most telling first: a collision, else a protective stop, else the goal, else the clock.
@@ -498,7 +506,8 @@ void write_run_plots(const std::string& dir, const RunRecord& r, const Scene& sc
     p.title = fmt::format("{}: minimum clearance ({})", r.scene, r.strategy);
     p.x_label = "time [s]";
     p.y_label = "distance to the nearest obstacle [m]";
-    p.series.push_back({"true clearance", t, column([](const RunSample& s) { return s.min_clearance; }), "", false});
+    p.series.push_back(
+        {"true clearance", t, column([](const RunSample& s) { return s.min_clearance; }), "", false});
     if (r.safety_distance > 0) p.lines.push_back({r.safety_distance, "safety distance", "#d62728"});
     if (r.influence_distance > 0) p.lines.push_back({r.influence_distance, "influence distance", "#ff9800"});
     p.lines.push_back({0.0, "contact", "#000000"});
@@ -509,8 +518,10 @@ void write_run_plots(const std::string& dir, const RunRecord& r, const Scene& sc
     p.title = fmt::format("{}: tracking error ({})", r.scene, r.strategy);
     p.x_label = "time [s]";
     p.y_label = "error";
-    p.series.push_back({"position [m]", t, column([](const RunSample& s) { return s.position_error; }), "", false});
-    p.series.push_back({"orientation [rad]", t, column([](const RunSample& s) { return s.orientation_error; }), "", true});
+    p.series.push_back(
+        {"position [m]", t, column([](const RunSample& s) { return s.position_error; }), "", false});
+    p.series.push_back(
+        {"orientation [rad]", t, column([](const RunSample& s) { return s.orientation_error; }), "", true});
     write_file(dir + "/tracking_error.svg", render_line_plot(p));
   }
   {
@@ -521,9 +532,9 @@ void write_run_plots(const std::string& dir, const RunRecord& r, const Scene& sc
     for (int i = 0; i < model.dof(); ++i) {
       const double lo = model.lower_limits()[i], hi = model.upper_limits()[i];
       const bool bounded = std::isfinite(lo) && std::isfinite(hi) && hi > lo;
-      p.series.push_back({model.joints()[i].name, t,
-                          column([&](const RunSample& s) { return bounded ? (s.q[i] - lo) / (hi - lo) : 0.5; }), "",
-                          false});
+      p.series.push_back(
+          {model.joints()[i].name, t,
+           column([&](const RunSample& s) { return bounded ? (s.q[i] - lo) / (hi - lo) : 0.5; }), "", false});
     }
     p.lines.push_back({0.0, "lower limit", "#000000"});
     p.lines.push_back({1.0, "upper limit", "#000000"});
@@ -592,7 +603,8 @@ std::string end_cause(const nlohmann::json& m) {
     for (const auto& l : m["limits_exceeded"]) {
       const std::string name = l.is_string() ? l.get<std::string>() : "?";
       if (name == "position")
-        text += fmt::format(" joint positions on {} step(s)", static_cast<int>(ratio("joint_limit_violations")));
+        text +=
+            fmt::format(" joint positions on {} step(s)", static_cast<int>(ratio("joint_limit_violations")));
       else if (name == "velocity")
         text += fmt::format(" velocity {:.3g}× its limit", ratio("max_joint_velocity_ratio"));
       else if (name == "acceleration")
@@ -608,7 +620,9 @@ std::string end_cause(const nlohmann::json& m) {
 }
 
 std::string run_summary(const nlohmann::json& m) {
-  auto num = [&](const char* key) { return m[key].is_null() ? std::string("n/a") : fmt::format("{:.4g}", m[key].get<double>()); };
+  auto num = [&](const char* key) {
+    return m[key].is_null() ? std::string("n/a") : fmt::format("{:.4g}", m[key].get<double>());
+  };
   return fmt::format(
       "{} on {} ({} controller, avoidance {}): {} after {} s: {}. Minimum clearance {} m, {} contact "
       "step(s); "

@@ -33,15 +33,15 @@ struct RunSample {
   int closest_obstacle = -1;
   double goal_position_error = 0.0;     // operational point against the goal (not the reference), m
   double goal_orientation_error = 0.0;  // rad
-  int contacts = 0;                // robot–obstacle contacts this step
-  int self_contacts = 0;           // robot–robot contacts this step
-  double tick_us = 0.0;            // controller time for this tick
-  double torque_ratio = 0.0;       // torque mode: max |τ_i| / effort limit of the command
-  double acceleration_ratio = 0.0; // max |q̈_i| / a_max,i of the command (RunRecord::max_acceleration)
-  bool limited = false;            // the controller scaled its command into velocity or torque limits
-  bool saturated = false;          // dynamic: the bias alone exceeded a torque limit (clipped there)
-  bool invalid_input = false;      // the controller refused its input (braking)
-  std::vector<double> activations; // per named task (RunRecord::task_names)
+  int contacts = 0;                     // robot–obstacle contacts this step
+  int self_contacts = 0;                // robot–robot contacts this step
+  double tick_us = 0.0;                 // controller time for this tick
+  double torque_ratio = 0.0;            // torque mode: max |τ_i| / effort limit of the command
+  double acceleration_ratio = 0.0;      // max |q̈_i| / a_max,i of the command (RunRecord::max_acceleration)
+  bool limited = false;                 // the controller scaled its command into velocity or torque limits
+  bool saturated = false;               // dynamic: the bias alone exceeded a torque limit (clipped there)
+  bool invalid_input = false;           // the controller refused its input (braking)
+  std::vector<double> activations;      // per named task (RunRecord::task_names)
 };
 
 /// A robot contact of the run (from the simulation's ground truth).
@@ -84,13 +84,13 @@ struct RunRecord {
   std::vector<std::string> task_names;
   std::vector<RunSample> samples;
   bool protective_stop = false;
-  bool torque_mode = false;  // the dynamic controller commanded torques
+  bool torque_mode = false;   // the dynamic controller commanded torques
   bool goal_reached = false;  // within tolerance at the end
   double final_position_error = 0.0;
   double final_orientation_error = 0.0;
   double wall_time_s = 0.0;
-  double safety_distance = 0.0;     // drawn on the clearance plot
-  double influence_distance = 0.0;  // drawn on the clearance plot
+  double safety_distance = 0.0;      // drawn on the clearance plot
+  double influence_distance = 0.0;   // drawn on the clearance plot
   Eigen::VectorXd max_acceleration;  // a_max per joint the run was held to
   /// What ended the loop: "goal reached", "protective stop" (at rest), "time limit". The
   /// metrics' end_reason names the cause instead (a collision first, see run_metrics).

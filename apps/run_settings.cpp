@@ -217,7 +217,9 @@ nlohmann::json to_json(const RunSettings& s) {
           {"safety_distance", s.safety_distance},
           {"nominal_avoidance_speed", s.nominal_avoidance_speed},
           {"max_deceleration", s.max_deceleration},
-          {"max_acceleration", s.max_acceleration.size() ? std::vector<double>(s.max_acceleration.data(), s.max_acceleration.data() + s.max_acceleration.size())
+          {"max_acceleration", s.max_acceleration.size() ? std::vector<double>(s.max_acceleration.data(),
+                                                                               s.max_acceleration.data() +
+                                                                                   s.max_acceleration.size())
                                                          : std::vector<double>{}},
           {"velocity_scale", s.velocity_scale},
           {"manipulability_weight", s.manipulability_weight},

@@ -62,8 +62,8 @@ struct RunSettings {
   // whose arm exceeds it does not succeed. `control.max_acceleration`: one number for every joint
   // or one per joint; default kDefaultMaxAcceleration for every joint.
   Eigen::VectorXd max_acceleration;
-  double velocity_scale = 0.8;            // fraction of the URDF velocity limits the controller may use
-  double manipulability_weight = 0.0;     // null-space objective weights (local)
+  double velocity_scale = 0.8;         // fraction of the URDF velocity limits the controller may use
+  double manipulability_weight = 0.0;  // null-space objective weights (local)
   double joint_limit_weight = 0.5;
   double posture_gain = 10.0;             // hybrid: null-space pull toward the plan's joints, 1/s
   std::string plan_objective = "length";  // length | clearance (plan.objective)

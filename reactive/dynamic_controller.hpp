@@ -32,7 +32,8 @@
 //     self-motion torque by β, each keeping its direction: τ = b + α τ_avoid + s τ_task + β τ_null
 //     (Limited). Only if the bias alone exceeds a limit is τ clipped there (Saturated, with the
 //     count of clipped joints): nothing is clipped silently;
-//  5. joint limits (when max_acceleration is set): the acceleration the model expects, q̈ = H⁻¹(τ − b), must keep every joint
+//  5. joint limits (when max_acceleration is set): the acceleration the model expects, q̈ = H⁻¹(τ − b), must
+//  keep every joint
 //     within a_max, and close on its velocity limit and on the fastest speed that can still brake
 //     before a position limit (braking_speed of reactive/velocity_limits.hpp) no faster than
 //     (v_bound − q̇)/T, T = 10 ms (so that it eases off instead of stopping its q̈ at once); a joint
@@ -142,7 +143,7 @@ struct DynamicOutput {
   double null_scale = 1.0;       // β
   int saturated_joints = 0;
   int limited_joints = 0;  // joints whose q̈ was clipped into the joint limits (step 5)
-  int rank = 0;  // numerical rank of J H^{-1/2}
+  int rank = 0;            // numerical rank of J H^{-1/2}
   int active_pairs = 0;
   int dropped_pairs = 0;           // beyond max_pairs
   double min_distance = INFINITY;  // over the evaluated pairs, m

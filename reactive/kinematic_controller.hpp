@@ -79,7 +79,7 @@ struct KinematicControllerOptions {
   /// a_max per joint, rad/s² (m/s²): the command changes by at most a_max dt per tick (dim dof);
   /// empty: no acceleration limit (single-tick studies; `run` always sets one).
   Eigen::VectorXd max_acceleration;
-  bool com_task = false;          // a COM task below tracking and avoidance
+  bool com_task = false;  // a COM task below tracking and avoidance
   std::array<bool, 3> com_axes = {true, true, false};
   double com_gain = 5.0;
   bool posture_task = false;  // a joint posture task at the lowest priority

@@ -43,7 +43,8 @@ JointVelocityLimits::JointVelocityLimits(const RobotModel& model, double velocit
   }
   const int n = model.dof();
   if (max_acceleration.size() != 0 && max_acceleration.size() != n) {
-    throw std::invalid_argument("JointVelocityLimits: max_acceleration has the wrong size (expected the robot's dof)");
+    throw std::invalid_argument(
+        "JointVelocityLimits: max_acceleration has the wrong size (expected the robot's dof)");
   }
   if (max_acceleration.size() != 0 && !(max_acceleration.array() > 0.0).all()) {
     throw std::invalid_argument("JointVelocityLimits: max_acceleration must be positive (expected rad/s²)");

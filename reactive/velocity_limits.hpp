@@ -14,10 +14,10 @@
 // it never jumps (the ramp of a real arm's interface; see Flacco, De Luca & Khatib, IEEE T-RO
 // 31(3) 2015, on shaping commands into velocity and acceleration bounds). Then q̇ is clipped into
 // [lo, hi] (the position bounds win over the acceleration limit: counted as a limit exceeded by
-// who records the run). a_b = min(max_deceleration, a_max). The protective stop looks one period plus half a stop
-// ahead (t_stop = ‖q̇‖∞ / a_max, a braking-distance estimate) for the robot's own approach, and
-// one period for a moving obstacle's (braking does not slow the obstacle down). Everything is
-// sized in the constructor; no member allocates or throws afterwards.
+// who records the run). a_b = min(max_deceleration, a_max). The protective stop looks one period plus half a
+// stop ahead (t_stop = ‖q̇‖∞ / a_max, a braking-distance estimate) for the robot's own approach, and one
+// period for a moving obstacle's (braking does not slow the obstacle down). Everything is sized in the
+// constructor; no member allocates or throws afterwards.
 #pragma once
 
 #include <Eigen/Core>

@@ -67,8 +67,17 @@ constexpr int kDefaultPerCell = 1;
 constexpr bool kLong = false;
 #endif
 
-enum Property { kFinite, kLimits, kVelocity, kAcceleration, kContact, kExplained, kGlobalHits, kNumProperties };
-constexpr const char* kPropertyNames[kNumProperties] = {"finite",  "limits",    "velocity", "acceleration",
+enum Property {
+  kFinite,
+  kLimits,
+  kVelocity,
+  kAcceleration,
+  kContact,
+  kExplained,
+  kGlobalHits,
+  kNumProperties
+};
+constexpr const char* kPropertyNames[kNumProperties] = {"finite",  "limits",    "velocity",   "acceleration",
                                                         "contact", "explained", "global hits"};
 
 // What the CI slice asserts: the properties that hold on it today (finite, explained, global
@@ -122,7 +131,8 @@ int env_int(const char* name, int fallback) {
 // contact may push the arm past its position and velocity limits; its commands must still keep
 // the acceleration limits).
 bool applies(const Method& m, Property p) {
-  if (m.strategy == "global") return p == kFinite || p == kExplained || p == kGlobalHits || p == kAcceleration;
+  if (m.strategy == "global")
+    return p == kFinite || p == kExplained || p == kGlobalHits || p == kAcceleration;
   if (p == kGlobalHits) return false;
   if (p == kContact) return m.contact_free();
   return true;
@@ -151,7 +161,8 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
   std::ifstream in(dir + "/metrics.json");
   if (!in.good()) {
     violate(kExplained, "no metrics.json (exit " + std::to_string(r.status) + "): " + r.err.substr(0, 200));
-    for (Property p : {kFinite, kLimits, kVelocity, kAcceleration, kContact, kGlobalHits}) o.violated[p] = true;
+    for (Property p : {kFinite, kLimits, kVelocity, kAcceleration, kContact, kGlobalHits})
+      o.violated[p] = true;
     return o;
   }
   nlohmann::json m;
@@ -204,7 +215,8 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
     violate(kVelocity, "max_joint_velocity_ratio = " + m["max_joint_velocity_ratio"].dump());
   if (!m.contains("max_joint_acceleration_ratio") || !m["max_joint_acceleration_ratio"].is_number() ||
       m["max_joint_acceleration_ratio"].get<double>() > 1.0 + 1e-3)
-    violate(kAcceleration, "max_joint_acceleration_ratio = " + m.value("max_joint_acceleration_ratio", nlohmann::json()).dump());
+    violate(kAcceleration, "max_joint_acceleration_ratio = " +
+                               m.value("max_joint_acceleration_ratio", nlohmann::json()).dump());
   // contact
   if (method.contact_free() && collided)
     violate(kContact, "collided (" + m["contact_steps"].dump() + " steps, min clearance " +

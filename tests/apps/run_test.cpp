@@ -23,7 +23,8 @@ std::string scene(const std::string& name) {
 }
 
 nlohmann::json run(const std::string& scene_name, const std::string& args, int expected_status) {
-  const std::string dir = testing::TempDir() + "/run-" + scene_name + "-" + std::to_string(std::hash<std::string>{}(args));
+  const std::string dir =
+      testing::TempDir() + "/run-" + scene_name + "-" + std::to_string(std::hash<std::string>{}(args));
   std::filesystem::remove_all(dir);
   const auto r = test::run_nullspace("run " + scene(scene_name) + " " + args + " -o '" + dir + "'");
   EXPECT_EQ(r.status, expected_status) << r.out << r.err;
@@ -37,12 +38,34 @@ nlohmann::json run(const std::string& scene_name, const std::string& args, int e
 }
 
 void expect_every_contract_key(const nlohmann::json& m) {
-  for (const char* key : {"scene", "strategy", "controller", "avoidance", "success", "collided", "contact_steps",
-                          "min_clearance_m", "final_position_error_m", "final_orientation_error_rad", "duration_s",
-                          "plan_time_s", "path_length_ee_m", "tracking_error_rms_m", "joint_limit_violations",
-                          "max_joint_velocity_ratio", "protective_stop", "control_step_us", "wall_time_s",
-                          "limited_steps", "saturated_steps", "invalid_input_steps", "max_torque_ratio",
-                          "max_joint_acceleration_ratio", "limits_exceeded", "replans", "end_reason", "seed"}) {
+  for (const char* key : {"scene",
+                          "strategy",
+                          "controller",
+                          "avoidance",
+                          "success",
+                          "collided",
+                          "contact_steps",
+                          "min_clearance_m",
+                          "final_position_error_m",
+                          "final_orientation_error_rad",
+                          "duration_s",
+                          "plan_time_s",
+                          "path_length_ee_m",
+                          "tracking_error_rms_m",
+                          "joint_limit_violations",
+                          "max_joint_velocity_ratio",
+                          "protective_stop",
+                          "control_step_us",
+                          "wall_time_s",
+                          "limited_steps",
+                          "saturated_steps",
+                          "invalid_input_steps",
+                          "max_torque_ratio",
+                          "max_joint_acceleration_ratio",
+                          "limits_exceeded",
+                          "replans",
+                          "end_reason",
+                          "seed"}) {
     EXPECT_TRUE(m.contains(key)) << key;
   }
   for (const char* key : {"mean", "p99", "max"}) EXPECT_TRUE(m["control_step_us"].contains(key)) << key;
@@ -65,9 +88,9 @@ TEST(RunCommand, MetricsHaveEveryContractKey) {
   const auto m = run("surprise", "--strategy local", 0);
   expect_every_contract_key(m);
   EXPECT_EQ(m["controller"], "kinematic");
-  EXPECT_EQ(m["avoidance"], "exact");  // the kinematic default
+  EXPECT_EQ(m["avoidance"], "exact");            // the kinematic default
   EXPECT_TRUE(m["max_torque_ratio"].is_null());  // velocity mode
-  EXPECT_TRUE(m["plan_time_s"].is_null());  // local: no plan
+  EXPECT_TRUE(m["plan_time_s"].is_null());       // local: no plan
   EXPECT_EQ(m["strategy"], "local");
 }
 
@@ -347,8 +370,8 @@ TEST(RunCommandWhy, TimeSeriesCarriesTheClosestPairPerStep) {
 }
 
 TEST(RunCommand, BadInputIsOneLineAndExit2) {
-  for (const std::string args :
-       {"--strategy sideways", "--avoidance magic", "--controller fuzzy", "--strategy global --planner astar"}) {
+  for (const std::string args : {"--strategy sideways", "--avoidance magic", "--controller fuzzy",
+                                 "--strategy global --planner astar"}) {
     const std::string dir = testing::TempDir() + "/run-bad";
     std::filesystem::remove_all(dir);
     const auto r = test::run_nullspace("run " + scene("surprise") + " " + args + " -o '" + dir + "'");
@@ -402,10 +425,12 @@ std::map<std::string, double> last_row(const std::string& csv) {
 // command within the step, change by at most a_max dt.
 TEST(RunLimits, BothLevelsKeepAnAccelerationLimitThatBinds) {
   constexpr double kAmax = 4.0;  // rad/s²: the default 25 would not bind on this scene
-  const std::string path = scene_with_control("surprise", "surprise-amax.yaml", "control:\n  max_acceleration: 4\n");
+  const std::string path =
+      scene_with_control("surprise", "surprise-amax.yaml", "control:\n  max_acceleration: 4\n");
   for (const std::string args : {"--strategy hybrid", "--strategy local", "--strategy global",
                                  "--strategy hybrid --controller dynamic"}) {
-    const std::string dir = testing::TempDir() + "/run-amax-" + std::to_string(std::hash<std::string>{}(args));
+    const std::string dir =
+        testing::TempDir() + "/run-amax-" + std::to_string(std::hash<std::string>{}(args));
     std::filesystem::remove_all(dir);
     const auto r = test::run_nullspace("run " + path + " " + args + " -o '" + dir + "'");
     ASSERT_TRUE(r.status == 0 || r.status == 3) << r.out << r.err;
@@ -419,7 +444,10 @@ TEST(RunLimits, BothLevelsKeepAnAccelerationLimitThatBinds) {
     EXPECT_EQ(m["replans"], 0);
     const bool kept = m["limits_exceeded"].empty();
     if (m["success"].get<bool>()) EXPECT_TRUE(kept);
-    if (!kept) EXPECT_EQ(m["end_reason"], m["collided"].get<bool>() ? "collision" : m["protective_stop"].get<bool>() ? "protective stop" : "limit exceeded");
+    if (!kept)
+      EXPECT_EQ(m["end_reason"], m["collided"].get<bool>()          ? "collision"
+                                 : m["protective_stop"].get<bool>() ? "protective stop"
+                                                                    : "limit exceeded");
     const auto rows = csv_rows(dir + "/timeseries.csv");
     ASSERT_FALSE(rows.empty());
     double column = 0.0, measured = 0.0;
@@ -444,10 +472,12 @@ TEST(RunLimits, BothLevelsKeepAnAccelerationLimitThatBinds) {
 }
 
 TEST(RunLimits, BadAccelerationLimitsAreOneLineAndExit2) {
-  expect_refused(scene_with_control("surprise", "surprise-amax-neg.yaml", "control:\n  max_acceleration: -1\n"), "",
-                 "max_acceleration");
-  expect_refused(scene_with_control("surprise", "surprise-amax-len.yaml", "control:\n  max_acceleration: [1, 2]\n"),
-                 "", "max_acceleration");
+  expect_refused(
+      scene_with_control("surprise", "surprise-amax-neg.yaml", "control:\n  max_acceleration: -1\n"), "",
+      "max_acceleration");
+  expect_refused(
+      scene_with_control("surprise", "surprise-amax-len.yaml", "control:\n  max_acceleration: [1, 2]\n"), "",
+      "max_acceleration");
   expect_refused(scene_with_control("surprise", "surprise-amax-zero.yaml",
                                     "control:\n  max_acceleration: [1, 2, 3, 0, 5, 6, 7]\n"),
                  "", "max_acceleration");
@@ -457,10 +487,12 @@ TEST(RunCommandDynamic, LocalOnSurpriseAvoidsTheBoxWithEveryKey) {
   for (const std::string method : {"", "impedance"}) {
     SCOPED_TRACE(method);
     const auto m =
-        run("surprise", "--strategy local --controller dynamic" + (method.empty() ? "" : " --avoidance " + method), 0);
+        run("surprise",
+            "--strategy local --controller dynamic" + (method.empty() ? "" : " --avoidance " + method), 0);
     expect_every_contract_key(m);
     EXPECT_EQ(m["controller"], "dynamic");
-    EXPECT_EQ(m["avoidance"], method.empty() ? "virtual-force" : method);  // virtual-force: the dynamic default
+    EXPECT_EQ(m["avoidance"],
+              method.empty() ? "virtual-force" : method);  // virtual-force: the dynamic default
     EXPECT_TRUE(m["success"].get<bool>());
     EXPECT_FALSE(m["collided"].get<bool>());
     EXPECT_FALSE(m["protective_stop"].get<bool>());
@@ -482,7 +514,8 @@ TEST(RunCommandDynamic, GlobalTracksThePlan) {
   // trap: the U is known, so the plan goes around it and tracking the plan succeeds.
   const std::string dir = testing::TempDir() + "/run-trap-global-dynamic";
   std::filesystem::remove_all(dir);
-  const auto r = test::run_nullspace("run " + scene("trap") + " --strategy global --controller dynamic -o '" + dir + "'");
+  const auto r = test::run_nullspace("run " + scene("trap") + " --strategy global --controller dynamic -o '" +
+                                     dir + "'");
   ASSERT_EQ(r.status, 0) << r.out << r.err;
   std::ifstream in(dir + "/metrics.json");
   const auto m = nlohmann::json::parse(in);
@@ -515,11 +548,12 @@ TEST(RunCommandDynamic, HybridOnCrossingKeepsAwayFromTheBall) {
 
 TEST(RunCommandDynamic, ModelErrorStillReachesTheGoal) {
   // 10 % heavier controller model, integral action against the steady error it leaves.
-  const std::string path = scene_with_control("surprise", "surprise-ki.yaml", "control:\n  dynamic: {ki_position: 300}\n");
+  const std::string path =
+      scene_with_control("surprise", "surprise-ki.yaml", "control:\n  dynamic: {ki_position: 300}\n");
   const std::string dir = testing::TempDir() + "/run-model-error";
   std::filesystem::remove_all(dir);
-  const auto r =
-      test::run_nullspace("run " + path + " --strategy local --controller dynamic --model-error 1.1 -o '" + dir + "'");
+  const auto r = test::run_nullspace(
+      "run " + path + " --strategy local --controller dynamic --model-error 1.1 -o '" + dir + "'");
   ASSERT_EQ(r.status, 0) << r.out << r.err;
   std::ifstream in(dir + "/metrics.json");
   const auto m = nlohmann::json::parse(in);
@@ -538,7 +572,8 @@ TEST(RunCommandDynamic, SameSeedSameMetrics) {
 
 TEST(RunCommandDynamic, IncompatibleCombinationsAreOneLineAndExit2) {
   const std::string s = scene("surprise");
-  expect_refused(s, "--controller kinematic --avoidance impedance", "not a method of the kinematic controller");
+  expect_refused(s, "--controller kinematic --avoidance impedance",
+                 "not a method of the kinematic controller");
   expect_refused(s, "--avoidance virtual-force", "not a method of the kinematic controller");
   expect_refused(s, "--controller dynamic --avoidance exact", "not a method of the dynamic controller");
   expect_refused(s, "--controller dynamic --avoidance approximate", "not a method of the dynamic controller");
@@ -559,9 +594,9 @@ TEST(RunCommandDynamic, IncompatibleCombinationsAreOneLineAndExit2) {
 TEST(CompareCommand, DynamicCombinationsRunTheirOwnMethods) {
   const std::string dir = testing::TempDir() + "/compare-dynamic";
   std::filesystem::remove_all(dir);
-  const auto r = test::run_nullspace("compare " + scene("surprise") +
-                                     " --strategies global,local --controller kinematic,dynamic --jobs 2 -o '" + dir +
-                                     "'");
+  const auto r = test::run_nullspace(
+      "compare " + scene("surprise") +
+      " --strategies global,local --controller kinematic,dynamic --jobs 2 -o '" + dir + "'");
   ASSERT_EQ(r.status, 0) << r.err;
   std::ifstream in(dir + "/compare.json");
   const auto all = nlohmann::json::parse(in);
@@ -571,9 +606,9 @@ TEST(CompareCommand, DynamicCombinationsRunTheirOwnMethods) {
                   m["avoidance"].get<std::string>());
     EXPECT_FALSE(m.contains("error")) << m.dump();
   }
-  const std::set<std::string> expected = {"global/kinematic/none",        "local/kinematic/exact",
-                                          "local/kinematic/redefined",    "local/kinematic/approximate",
-                                          "global/dynamic/none",          "local/dynamic/virtual-force",
+  const std::set<std::string> expected = {"global/kinematic/none",     "local/kinematic/exact",
+                                          "local/kinematic/redefined", "local/kinematic/approximate",
+                                          "global/dynamic/none",       "local/dynamic/virtual-force",
                                           "local/dynamic/impedance"};
   EXPECT_EQ(combos, expected);
   EXPECT_EQ(all.size(), expected.size());
@@ -583,8 +618,8 @@ TEST(CompareCommand, DynamicCombinationsRunTheirOwnMethods) {
   // A method list that leaves a controller without a method is bad input.
   const std::string bad = testing::TempDir() + "/compare-bad";
   std::filesystem::remove_all(bad);
-  const auto e = test::run_nullspace("compare " + scene("surprise") + " --controller dynamic --avoidance exact -o '" +
-                                     bad + "'");
+  const auto e = test::run_nullspace("compare " + scene("surprise") +
+                                     " --controller dynamic --avoidance exact -o '" + bad + "'");
   EXPECT_EQ(e.status, 2);
   EXPECT_EQ(e.err.rfind("error: ", 0), 0u) << e.err;
   EXPECT_FALSE(std::filesystem::exists(bad));
@@ -600,7 +635,8 @@ TEST(CompareCommand, TableAndJsonForEveryCombination) {
   const auto from = key + std::string("\ndescription: \"").size();
   const std::string description = yaml.substr(from, yaml.find("\"\n", from) - from);
   const auto r = test::run_nullspace("compare " + scene("surprise") +
-                                     " --strategies global,hybrid --avoidance exact,redefined --jobs 2 -o '" + dir + "'");
+                                     " --strategies global,hybrid --avoidance exact,redefined --jobs 2 -o '" +
+                                     dir + "'");
   ASSERT_EQ(r.status, 0) << r.err;
   std::ifstream in(dir + "/compare.json");
   const auto all = nlohmann::json::parse(in);

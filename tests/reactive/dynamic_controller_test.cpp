@@ -343,7 +343,8 @@ TEST_P(DynamicArm, JointAccelerationAndVelocityLimitsAreKept) {
     ref.X_WD.p += test::random_vector(3, rng, 0.3);
     const auto pairs = random_pairs(model, state.q, 3, rng);
     const DynamicOutput& free_out = free_controller.update(state, ref, pairs);
-    for (int i = 0; i < n; ++i) beyond_without += std::abs(free_out.qdd[i]) > options_.max_acceleration[i] * 1.01;
+    for (int i = 0; i < n; ++i)
+      beyond_without += std::abs(free_out.qdd[i]) > options_.max_acceleration[i] * 1.01;
     const DynamicOutput& out = controller.update(state, ref, pairs);
     ASSERT_TRUE(out.tau.allFinite());
     ASSERT_EQ(out.saturated_joints, 0);

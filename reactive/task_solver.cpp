@@ -99,7 +99,6 @@ int TaskSolver::gather(const TaskStack& stack, int first, int last, double thres
 
 void TaskSolver::successive_level(const TaskStack& stack, int first, int last, double threshold, bool blended,
                                   const SolverOptions& o, SolveReport& report) {
-  const int n = n_;
   const int m = gather(stack, first, last, threshold, false);
   if (m == 0) return;
   double alpha = 1.0;
@@ -112,9 +111,13 @@ void TaskSolver::successive_level(const TaskStack& stack, int first, int last, d
   inv_.compute(G_.topRows(m), o.inverse);
   report.min_singular_value = std::min(report.min_singular_value, inv_.sigma_min());
   report.max_damping = std::max(report.max_damping, inv_.damping());
-  // The level's own term J^#ẋ, under the projectors of the levels above: t += P J^#ẋ.
-  auto y = y_.head(n);
-  inv_.solve(g_.head(m), y);
+  serve_level(g_.head(m), alpha);
+}
+
+void TaskSolver::serve_level(const Eigen::Ref<const Eigen::VectorXd>& rhs, double alpha) {
+  // The level's own term J^#ẋ (from inv_), under the projectors of the levels above: t += P J^#ẋ.
+  auto y = y_.head(n_);
+  inv_.solve(rhs, y);
   if (identity_) {
     t_ += y;
   } else {
@@ -332,30 +335,9 @@ void TaskSolver::run_first_level(const TaskStack& stack, double threshold, Kind 
       inv_.project_null(qn_, u_);
       report.null_space_dim = n - inv_.rank();
       return;
-    case Kind::Successive: {
-      auto y = y_.head(n);
-      inv_.solve(e_task, y);
-      if (identity_) {
-        t_ += y;
-      } else {
-        t_.noalias() += P_ * y;
-      }
-      const double alpha = blended ? alpha_in_ : 1.0;
-      if (alpha <= 0.0) return;
-      const auto B = inv_.null_basis();
-      const int nz = static_cast<int>(B.cols());
-      auto PB = Zn_.leftCols(nz);
-      if (identity_) {
-        PB = B;
-        P_.setIdentity();
-      } else {
-        PB.noalias() = P_ * B;
-      }
-      P_ *= 1.0 - alpha;
-      P_.noalias() += alpha * PB * B.transpose();
-      identity_ = false;
+    case Kind::Successive:
+      serve_level(e_task, blended ? alpha_in_ : 1.0);
       return;
-    }
     case Kind::Augmented: {
       ++report.levels_served;
       auto yt = yt_.head(c);

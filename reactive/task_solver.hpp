@@ -93,6 +93,8 @@ class TaskSolver {
   void run_first_level(const TaskStack& stack, double threshold, Kind kind, bool blended,
                        const InverseOptions& inverse, SolveReport& report);
   void add_row(int cols, int rhs);
+  /// t += P J^#·rhs with the inverse in inv_, then P ← (1 − α) P + α P Z Zᵀ (α ≤ 0: P kept).
+  void serve_level(const Eigen::Ref<const Eigen::VectorXd>& rhs, double alpha);
   // Augmented: t += Z y_t, u += Z y_u and Z ← Z · null(first level) from the last run.
   void apply_first_level(int cols, const Eigen::VectorXd& yt, const Eigen::VectorXd& yu);
 

@@ -8,7 +8,6 @@ add_library(nullspace_app_support STATIC
   run_record.cpp
   run_settings.cpp
   scene_validation.cpp
-  sim_state_checker.cpp
   svg_plot.cpp
 )
 target_include_directories(nullspace_app_support PUBLIC ${PROJECT_SOURCE_DIR})  # "apps/..."

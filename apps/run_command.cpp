@@ -19,12 +19,12 @@
 #include "apps/run_record.hpp"
 #include "apps/run_settings.hpp"
 #include "apps/scene_validation.hpp"
-#include "apps/sim_state_checker.hpp"
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/ik.hpp"
 #include "nullspace/planning/planner.hpp"
+#include "nullspace/planning/simulation_state_checker.hpp"
 #include "nullspace/planning/time_parameterization.hpp"
 #include "nullspace/reactive/dynamic_controller.hpp"
 #include "nullspace/reactive/kinematic_controller.hpp"
@@ -326,13 +326,15 @@ int run(const RunArgs& args) {
       // scene whose start is closer than that to an obstacle can still be planned.
       double margin = s.safety_distance + s.plan_margin;
       {
-        SimStateChecker probe(scene);
-        double c = probe.clearance(scene.robot.start, margin);
-        if (scene.goal.kind == GoalKind::Joints) c = std::min(c, probe.clearance(scene.goal.joints, margin));
-        if (c > 0.0) margin = std::min(margin, 0.9 * c);
+        SimulationStateChecker probe(scene);
+        const double start = probe.clearance(scene.robot.start, margin);
+        margin = capped_plan_margin(margin, start,
+                                    scene.goal.kind == GoalKind::Joints
+                                        ? std::optional(probe.clearance(scene.goal.joints, margin))
+                                        : std::nullopt);
       }
       plan_clearance = margin;
-      SimStateChecker checker(scene, margin);
+      SimulationStateChecker checker(scene, margin);
       PlannerOptions po;
       po.timing = default_timing(model, s.plan_velocity_scale);
       po.planner = s.planner;

@@ -10,6 +10,7 @@ add_library(nullspace_planning
   ompl_adapter.cpp
   planner.cpp
   problem_generator.cpp
+  simulation_state_checker.cpp
   time_parameterization.cpp
 )
 nullspace_module(planning PATTERN ompl_adapter.hpp EXCLUDE)

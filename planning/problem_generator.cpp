@@ -14,6 +14,7 @@
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/ik.hpp"
 #include "nullspace/planning/planner.hpp"
+#include "nullspace/planning/simulation_state_checker.hpp"
 #include "nullspace/planning/time_parameterization.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
@@ -71,64 +72,6 @@ std::string vec(const Eigen::VectorXd& v, int precision = 4) {
 std::string vec3(const Eigen::Vector3d& v, int precision = 4) {
   return vec(Eigen::VectorXd(v), precision);
 }
-
-// ---------------------------------------------------------------------------------------------
-// The planner's view of the known obstacles in `nullspace run` (apps/sim_state_checker.cpp): the
-// simulation's exact (Bullet) distances, self contacts included. The same code, so that the plan
-// made here is the run's plan.
-
-std::vector<Obstacle> known_obstacles(const Scene& scene) {
-  std::vector<Obstacle> out;
-  for (const Obstacle& o : scene.world.obstacles) {
-    if (o.known) out.push_back(o);
-  }
-  return out;
-}
-
-double simulated_clearance(Simulation& sim, const Eigen::VectorXd& q, double t = 0.0) {
-  sim.reset(q, Eigen::VectorXd::Zero(q.size()), t);
-  const GroundTruth& g = sim.ground_truth();
-  double c = g.min_distance;
-  for (const Contact& k : g.contacts) c = std::min(c, -k.depth);
-  return c;
-}
-
-class KnownObstacleChecker final : public StateChecker {
- public:
-  explicit KnownObstacleChecker(const Scene& scene, double margin = 0.0)
-      : model_(scene.model), sim_(scene.model, known_obstacles(scene), SimulationOptions{}), margin_(margin) {
-    for (const Obstacle& o : sim_.obstacles()) names_.push_back(o.name);
-  }
-  int dof() const override { return model_.dof(); }
-  double clearance(const Eigen::Ref<const Eigen::VectorXd>& q, double) override {
-    return simulated_clearance(sim_, q);
-  }
-  double margin() const override { return margin_; }
-  ClosestPair closest_pair(const Eigen::Ref<const Eigen::VectorXd>& q) override {
-    ClosestPair p;
-    p.distance = clearance(q, 0.0);
-    const GroundTruth& g = sim_.ground_truth();
-    for (const Contact& k : g.contacts) {
-      if (-k.depth <= p.distance) {
-        p.link = model_.bodies()[k.body].name;
-        p.self = k.obstacle < 0;
-        p.obstacle = p.self ? model_.bodies()[k.other_body].name : names_[k.obstacle];
-        return p;
-      }
-    }
-    if (g.min_body >= 0) {
-      p.link = model_.bodies()[g.min_body].name;
-      p.obstacle = names_[g.min_obstacle];
-    }
-    return p;
-  }
-
- private:
-  const RobotModel& model_;
-  Simulation sim_;
-  std::vector<std::string> names_;
-  double margin_;
-};
 
 // ---------------------------------------------------------------------------------------------
 // What every draw of a spec shares: the robot, its reach, the axes, the floor and the bounds.
@@ -672,7 +615,7 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
   }
 
   // Start and goal: clear of the known obstacles (and of the robot itself) in the simulation...
-  KnownObstacleChecker probe(scene);
+  SimulationStateChecker probe(scene);
   const double start_clearance = probe.clearance(scene.robot.start, 0.0);
   if (start_clearance < spec.known_clearance) return reject("start near a known obstacle or itself");
   const Eigen::VectorXd goal_q = spec.goal_form == GoalForm::Joints ? scene.goal.joints : d.goal;
@@ -709,7 +652,7 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
     } catch (const InputError&) {
       return reject("start or goal invalid in the collision space");
     }
-    KnownObstacleChecker all(scene);
+    SimulationStateChecker all(scene);
     start_clearance_all = all.clearance(scene.robot.start, 0.0);
     goal_clearance_all = all.clearance(goal_q, 0.0);
     if (std::min(start_clearance_all, goal_clearance_all) < spec.known_clearance)
@@ -717,13 +660,10 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
   }
 
   // The plan, exactly as `nullspace run` makes it (apps/run_command.cpp).
-  double margin = spec.safety_distance + spec.plan_margin;
-  {
-    double cl = start_clearance_all;
-    if (scene.goal.kind == GoalKind::Joints) cl = std::min(cl, goal_clearance_all);
-    if (cl > 0.0) margin = std::min(margin, 0.9 * cl);
-  }
-  KnownObstacleChecker checker(scene, margin);
+  const double margin = capped_plan_margin(
+      spec.safety_distance + spec.plan_margin, start_clearance_all,
+      scene.goal.kind == GoalKind::Joints ? std::optional(goal_clearance_all) : std::nullopt);
+  SimulationStateChecker checker(scene, margin);
   PlannerOptions po;
   po.timing = default_timing(model, spec.plan_velocity_scale);
   po.planner = spec.planner;
@@ -749,14 +689,8 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
   const double duration = traj.duration();
   if (!(duration > 0.0)) return reject("no plan");
   const Eigen::VectorXd& end_q = traj.points.back().q;
-
-  if (structure_family(spec.family)) {
-    std::string names;
-    for (const auto& n : structure_names) names += (names.empty() ? "" : ", ") + n;
-    d.comment = fmt::format(
-        "# Generated by nullspace's problem generator (planning/problem_generator.hpp): family {}, seed {}.\n"
-        "# The family's known obstacles: {}. A certified plan over them takes {:.3f} s.\n",
-        family, seed, names, duration);
+  // The accepted problem: the scene as written (d, with its comment) and the plan.
+  auto accepted = [&] {
     ProblemDraw out;
     out.accepted = true;
     GeneratedProblem& g = out.problem;
@@ -766,6 +700,16 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
     g.scene = load_scene_from_string(g.yaml, scene_path);
     g.plan = traj;
     return out;
+  };
+
+  if (structure_family(spec.family)) {
+    std::string names;
+    for (const auto& n : structure_names) names += (names.empty() ? "" : ", ") + n;
+    d.comment = fmt::format(
+        "# Generated by nullspace's problem generator (planning/problem_generator.hpp): family {}, seed {}.\n"
+        "# The family's known obstacles: {}. A certified plan over them takes {:.3f} s.\n",
+        family, seed, names, duration);
+    return accepted();
   }
 
   // The unknown ball.
@@ -885,14 +829,8 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
         family, seed, num(ball.radius, 3),
         spec.family == ProblemFamily::Crossing ? fmt::format(", {} m/s", num(speed, 3)) : std::string(),
         model.bodies()[body].name, num(t_meet, 3), t_meet / duration, duration);
-    ProblemDraw out;
-    out.accepted = true;
+    ProblemDraw out = accepted();
     GeneratedProblem& g = out.problem;
-    g.seed = seed;
-    g.draw_seed = seed;
-    g.yaml = scene_yaml(c, d);
-    g.scene = load_scene_from_string(g.yaml, scene_path);
-    g.plan = traj;
     g.meet_time = t_meet;
     g.meet_fraction = t_meet / duration;
     traj.sample(t_meet, q, qd);

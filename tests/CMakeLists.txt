@@ -12,14 +12,14 @@ target_link_libraries(nullspace_test_support INTERFACE GTest::gtest GTest::gtest
 add_library(nullspace_allocation_counter OBJECT allocation_counter.cpp)
 target_link_libraries(nullspace_allocation_counter PRIVATE nullspace_warnings)
 
-# nullspace_add_test(NAME SOURCES... LIBS ... [LABELS ...] [COST c] [NOT_SANITIZED])
+# nullspace_add_test(NAME SOURCES... LIBS ... [LABELS ...] [DEFINES ...] [COST c] [NOT_SANITIZED] [CLI])
+# CLI: the test runs the `nullspace` binary, which is built first. DEFINES: compile definitions.
 # The sanitizer tree runs the unit tests only (scripts/test --sanitize excludes the labels "long"
 # and "e2e"), so it does not build the others, nor those marked NOT_SANITIZED; without
-# NULLSPACE_LONG_TESTS (scripts/test's default suite) the "long" ones are not built either; code after a call
-# that configures such a target checks if(TARGET ...). COST (ctest's property, default 0) makes
+# NULLSPACE_LONG_TESTS (scripts/test's default suite) the "long" ones are not built either. COST (ctest's property, default 0) makes
 # ctest -j start the binary's tests first on a tree that has no timings recorded yet, as in CI.
 function(nullspace_add_test name)
-  cmake_parse_arguments(ARG "NOT_SANITIZED" "COST" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "NOT_SANITIZED;CLI" "COST" "SOURCES;LIBS;LABELS;DEFINES" ${ARGN})
   if(NOT ARG_COST)
     set(ARG_COST 0)
   endif()
@@ -31,6 +31,12 @@ function(nullspace_add_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE nullspace_test_support ${ARG_LIBS})
+  if(ARG_DEFINES)
+    target_compile_definitions(${name} PRIVATE ${ARG_DEFINES})
+  endif()
+  if(ARG_CLI)
+    add_dependencies(${name} nullspace)
+  endif()
   # An empty LABELS value would vanish from the property list and make the next word a label.
   if(ARG_LABELS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES COST ${ARG_COST} LABELS "${ARG_LABELS}")

@@ -1,10 +1,8 @@
 nullspace_add_test(apps_inspect_test
   SOURCES inspect_test.cpp
   LIBS nullspace::models nlohmann_json::nlohmann_json
-  LABELS e2e)
-if(TARGET apps_inspect_test)
-  add_dependencies(apps_inspect_test nullspace)
-endif()
+  LABELS e2e
+  CLI)
 
 nullspace_add_test(apps_svg_plot_test
   SOURCES svg_plot_test.cpp
@@ -18,43 +16,33 @@ nullspace_add_test(apps_cli_util_test
 nullspace_add_test(apps_check_test
   SOURCES check_errors_test.cpp
   LIBS nullspace::models
-  LABELS e2e)
-if(TARGET apps_check_test)
-  add_dependencies(apps_check_test nullspace)
-endif()
+  LABELS e2e
+  CLI)
 
 nullspace_add_test(apps_run_test
   SOURCES run_test.cpp
   LIBS nlohmann_json::nlohmann_json Eigen3::Eigen nullspace::models
-  LABELS e2e)
-if(TARGET apps_run_test)
-  add_dependencies(apps_run_test nullspace)
-endif()
+  LABELS e2e
+  CLI)
 
 nullspace_add_test(apps_plan_test
   SOURCES plan_test.cpp
   LIBS nullspace::models nlohmann_json::nlohmann_json
-  LABELS e2e)
-if(TARGET apps_plan_test)
-  add_dependencies(apps_plan_test nullspace)
-endif()
+  LABELS e2e
+  CLI)
 
 # `nullspace map` against the library's collision space.
 nullspace_add_test(apps_map_test
   SOURCES map_test.cpp
   LIBS nullspace::world
-  LABELS e2e)
-if(TARGET apps_map_test)
-  add_dependencies(apps_map_test nullspace)
-endif()
+  LABELS e2e
+  CLI)
 
 nullspace_add_test(apps_lecture_test
   SOURCES lecture_test.cpp
   LIBS nlohmann_json::nlohmann_json nullspace::models
-  LABELS e2e)
-if(TARGET apps_lecture_test)
-  add_dependencies(apps_lecture_test nullspace)
-endif()
+  LABELS e2e
+  CLI)
 
 # Property runs over the generated problems (planning/problem_generator.hpp; issue 13): a slice
 # of one problem for each robot in the default suite (33 runs, 36 s with two at a time), asserting
@@ -63,25 +51,19 @@ endif()
 nullspace_add_test(apps_property_test
   SOURCES property_test.cpp
   LIBS nullspace::planning nlohmann_json::nlohmann_json
-  LABELS e2e)
-if(TARGET apps_property_test)
-  add_dependencies(apps_property_test nullspace)
-endif()
+  LABELS e2e
+  CLI)
 nullspace_add_test(apps_property_long_test
   SOURCES property_test.cpp
   LIBS nullspace::planning nlohmann_json::nlohmann_json
-  LABELS long)
-if(TARGET apps_property_long_test)
-  add_dependencies(apps_property_long_test nullspace)
-  target_compile_definitions(apps_property_long_test PRIVATE NULLSPACE_PROPERTY_LONG)
-endif()
+  LABELS long
+  CLI
+  DEFINES NULLSPACE_PROPERTY_LONG)
 
 # The exit-status contract of every command (docs/commands.md).
 nullspace_add_test(apps_contract_test
   SOURCES contract_test.cpp
   LIBS nullspace::models
-  LABELS e2e)
-if(TARGET apps_contract_test)
-  add_dependencies(apps_contract_test nullspace)
-  target_compile_definitions(apps_contract_test PRIVATE NULLSPACE_EXPECTED_VERSION="${PROJECT_VERSION}")
-endif()
+  LABELS e2e
+  CLI
+  DEFINES NULLSPACE_EXPECTED_VERSION="${PROJECT_VERSION}")

@@ -14,8 +14,8 @@ nullspace_add_test(planning_planner_test
 # MotionBenchMaker: a subset in the default suite, all 300 problems under the "long" label.
 nullspace_add_test(planning_mbm_test
   SOURCES mbm_test.cpp
-  LIBS nullspace::planning nullspace::world fcl)
-target_compile_definitions(planning_mbm_test PRIVATE MBM_SUBSET=3)
+  LIBS nullspace::planning nullspace::world fcl
+  DEFINES MBM_SUBSET=3)
 nullspace_add_test(planning_mbm_all_test
   SOURCES mbm_test.cpp
   LIBS nullspace::planning nullspace::world fcl
@@ -25,10 +25,8 @@ nullspace_add_test(planning_mbm_all_test
 nullspace_add_test(planning_every_planner_long_test
   SOURCES planner_test.cpp
   LIBS nullspace::planning nullspace::world fcl fmt::fmt
-  LABELS long)
-if(TARGET planning_every_planner_long_test)
-  target_compile_definitions(planning_every_planner_long_test PRIVATE NULLSPACE_EVERY_PLANNER_LONG)
-endif()
+  LABELS long
+  DEFINES NULLSPACE_EVERY_PLANNER_LONG)
 
 # The seeded problem generator (planning/problem_generator.hpp) on the planar 4R, the LWR and the Panda.
 nullspace_add_test(planning_problem_generator_test

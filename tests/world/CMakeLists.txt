@@ -20,10 +20,8 @@ nullspace_add_test(world_mbm_test
 nullspace_add_test(world_mbm_long_test
   SOURCES mbm_test.cpp
   LIBS nullspace::world
-  LABELS long)
-if(TARGET world_mbm_long_test)
-  target_compile_definitions(world_mbm_long_test PRIVATE NULLSPACE_MBM_LONG)
-endif()
+  LABELS long
+  DEFINES NULLSPACE_MBM_LONG)
 
 nullspace_add_test(world_sensing_test
   SOURCES sensing_test.cpp

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -622,14 +623,18 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
   const double goal_clearance = probe.clearance(goal_q, 0.0);
   if (goal_clearance < spec.known_clearance) return reject("goal near a known obstacle or itself");
   // ... and valid for `nullspace check` (its collision space, self pairs by distance).
-  try {
-    const CollisionSpace space = CollisionSpace::build(scene);
-    CollisionChecker checker = CollisionChecker::for_scene(scene, space);
-    check_scene_states(scene, checker);
-    if (!checker.check(goal_q).valid()) return reject("goal invalid in the collision space");
-  } catch (const InputError&) {
-    return reject("start or goal invalid in the collision space");
-  }
+  auto invalid_for_check = [&]() -> std::optional<std::string> {
+    try {
+      const CollisionSpace space = CollisionSpace::build(scene);
+      CollisionChecker checker = CollisionChecker::for_scene(scene, space);
+      check_scene_states(scene, checker);
+      if (!checker.check(goal_q).valid()) return "goal invalid in the collision space";
+    } catch (const InputError&) {
+      return "start or goal invalid in the collision space";
+    }
+    return std::nullopt;
+  };
+  if (const auto invalid = invalid_for_check()) return reject(*invalid);
 
   // The family's own draws: a stream of their own.
   Rng frng(seed ^ (0xa5a5a5a5ULL * (1 + static_cast<std::uint64_t>(spec.family))));
@@ -645,13 +650,10 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
     }
     try {
       scene = load_scene_from_string(scene_yaml(c, d), scene_path);
-      const CollisionSpace space = CollisionSpace::build(scene);
-      CollisionChecker checker = CollisionChecker::for_scene(scene, space);
-      check_scene_states(scene, checker);
-      if (!checker.check(goal_q).valid()) return reject("goal invalid in the collision space");
     } catch (const InputError&) {
       return reject("start or goal invalid in the collision space");
     }
+    if (const auto invalid = invalid_for_check()) return reject(*invalid);
     SimulationStateChecker all(scene);
     start_clearance_all = all.clearance(scene.robot.start, 0.0);
     goal_clearance_all = all.clearance(goal_q, 0.0);

@@ -150,7 +150,8 @@ bool DynamicController::valid(const RobotState& state, const PoseReference& refe
          valid_pairs(model_, pairs);
 }
 
-double DynamicController::fit(const Eigen::VectorXd& base, const Eigen::VectorXd& part) const {
+double DynamicController::fit(const Eigen::VectorXd& base,
+                              const Eigen::Ref<const Eigen::VectorXd>& part) const {
   // The largest s in [0, 1] with |base + s part| ≤ τ_max, never pushing a joint that is already
   // past its limit further out.
   double s = 1.0;

@@ -199,7 +199,7 @@ class DynamicController {
              std::span<const ProximityPair> pairs) const;
   void self_motion(const Eigen::VectorXd& q);
   void brake(const RobotState& state, bool q_valid, bool qd_valid);
-  double fit(const Eigen::VectorXd& base, const Eigen::VectorXd& part) const;
+  double fit(const Eigen::VectorXd& base, const Eigen::Ref<const Eigen::VectorXd>& part) const;
   bool keep_joint_limits(const RobotState& state);
 
   const RobotModel& model_;

@@ -15,6 +15,7 @@
 #include "allocation_counter.hpp"
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/dynamic_controller.hpp"
 #include "nullspace/reactive/generalized_inverse.hpp"
 #include "nullspace/reactive/kinematic_controller.hpp"
 #include "nullspace/reactive/measures.hpp"
@@ -123,6 +124,7 @@ TEST_P(NoMalloc, ControlTickNeverAllocates) {
     o.com_task = true;
     o.posture_task = true;
     o.safety_distance = 0.005;
+    o.max_acceleration = Eigen::VectorXd::Constant(n, 20.0);  // the acceleration ramp in every tick
     KinematicController c(model, o);
     long allocations = 0;
     std::string eigen;
@@ -144,6 +146,72 @@ TEST_P(NoMalloc, ControlTickNeverAllocates) {
     EXPECT_EQ(eigen, "") << name;
     EXPECT_EQ(statuses[static_cast<int>(ControlStatus::InvalidInput)], 1) << name;
     EXPECT_GE(statuses[static_cast<int>(ControlStatus::ProtectiveStop)], 2) << name;
+  }
+}
+
+// The dynamic controller's tick, with every avoidance, the joint limits at the acceleration level
+// (max_acceleration) and add_torque, through bad input and a latched protective stop.
+TEST_P(NoMalloc, DynamicControlTickNeverAllocates) {
+  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const int n = model.dof();
+  const int tip = test::tip_frame_of(model);
+  std::mt19937 rng(72);
+  constexpr int kTicks = 12;
+  std::vector<RobotState> states(kTicks);
+  std::vector<PoseReference> refs(kTicks);
+  std::vector<std::vector<ProximityPair>> pairs(kTicks);
+  RobotData data(model);
+  for (int k = 0; k < kTicks; ++k) {
+    states[k].q = test::random_configuration(model, rng, 0.8);
+    states[k].qd = test::random_vector(n, rng, 0.5);
+    forward_kinematics(model, data, states[k].q);
+    refs[k].X_WD = frame_pose(model, data, tip);
+    refs[k].X_WD.p += 0.05 * test::random_vector(3, rng);
+    for (int i = 0; i < 8; ++i) {
+      ProximityPair pr;
+      pr.body = 1 + i % (model.num_bodies() - 1);
+      pr.p_robot = data.X_WB[pr.body] * Eigen::Vector3d(0.02, 0.01 * i, 0.03);
+      pr.normal = Eigen::Vector3d(test::random_vector(3, rng)).normalized();
+      pr.distance = 0.03 + 0.02 * i;
+      pairs[k].push_back(pr);
+    }
+  }
+  RobotState bad = states[0];
+  bad.qd[0] = std::numeric_limits<double>::quiet_NaN();
+  std::vector<ProximityPair> touching = pairs[0];
+  touching[0].distance = 0.001;
+  const Eigen::VectorXd extra = test::random_vector(n, rng, 5.0);
+  for (DynamicAvoidance a :
+       {DynamicAvoidance::None, DynamicAvoidance::VirtualForce, DynamicAvoidance::Impedance}) {
+    DynamicControllerOptions o;
+    o.pose.frame = tip;
+    o.avoidance = a;
+    o.null_space.manipulability = 0.5;
+    o.null_space.joint_limits = 1.0;
+    o.null_space.gravity_torque = 0.1;
+    o.max_acceleration = Eigen::VectorXd::Constant(n, 15.0);
+    o.velocity_scale = 0.8;
+    o.safety_distance = 0.005;
+    DynamicController c(model, o);
+    long allocations = 0;
+    int stops = 0, invalid = 0;
+    {
+      Window w;
+      for (int k = 0; k < kTicks; ++k) {
+        c.update(states[k], refs[k], pairs[k]);
+        c.add_torque(extra);
+      }
+      invalid += c.update(bad, refs[0], pairs[0]).status == DynamicStatus::InvalidInput;
+      stops += c.update(states[0], refs[0], touching).status == DynamicStatus::ProtectiveStop;
+      stops += c.update(states[1], refs[1], pairs[1]).status == DynamicStatus::ProtectiveStop;  // latched
+      c.reset();
+      allocations = w.allocations();
+    }
+    const std::string eigen = failure();
+    EXPECT_EQ(allocations, 0) << to_string(a);
+    EXPECT_EQ(eigen, "") << to_string(a);
+    EXPECT_EQ(invalid, 1) << to_string(a);
+    EXPECT_EQ(stops, 2) << to_string(a);
   }
 }
 

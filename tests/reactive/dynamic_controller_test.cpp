@@ -258,6 +258,88 @@ TEST_P(DynamicArm, TheCommandRealisesTheTaskAccelerationInBullet) {
   }
 }
 
+// The lecture's operational-space dynamics under impedance avoidance, at single states: with the
+// whole command applied in Bullet, the task error obeys ë + K_v ė + K_p e = −J H⁻¹ J_oᵀ F_o, where
+// e, ė, ë come from models/ at the simulated state and acceleration, and F_o is rebuilt from the
+// impedance law at each critical point (apparent mass times the desired acceleration along the
+// normal), not taken from the controller.
+TEST_P(DynamicArm, ImpedanceGivesTheLecturesTaskSpaceDynamics) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  options_.torque_scale = 1e6;  // no limit active: the command is the whole law
+  options_.avoidance = DynamicAvoidance::Impedance;
+  DynamicController controller(model, options_);
+  SimulationOptions so;
+  so.mode = CommandMode::Torque;
+  so.joint_limits = false;
+  Simulation sim(model, {}, so);
+  RobotData data(model);
+  Matrix6Xd J6(6, n), Jp(6, n);
+  std::mt19937 rng(17);
+  int felt = 0, stopped = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.7);
+    state.qd = test::random_vector(n, rng, 0.3);
+    const PoseReference ref = reference_near(model, state.q, options_.pose.frame, rng);
+    const Vector6d A = test::random_vector(6, rng, 0.5);
+    const auto pairs = random_pairs(model, state.q, 4, rng, 0.02, 0.14);
+    controller.reset();
+    const DynamicOutput& out = controller.update(state, ref, A, pairs);
+    // Without torque limits a pair whose normal the arm can hardly move along (a planar arm and an
+    // off-plane normal: a huge apparent mass) may ask for an acceleration that the one-period look
+    // ahead refuses; such a state stops protectively, as it should, and is not a sample here.
+    if (out.status == DynamicStatus::ProtectiveStop) {
+      ++stopped;
+      continue;
+    }
+    ASSERT_EQ(out.status, DynamicStatus::Ok) << "trial " << trial;
+    sim.reset(state.q, state.qd);
+    sim.set_command(out.tau);
+    sim.step();
+    const Eigen::VectorXd qdd = (sim.state().qd - state.qd) / so.dt;
+
+    forward_kinematics(model, data, state.q);
+    const Eigen::MatrixXd H = mass_matrix(model, data, state.q);
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
+    // τ_o = Σ J_o,iᵀ F_o,i, F_o,i = m_d,i a_i n_i, from the pairs themselves.
+    Eigen::VectorXd tau_o = Eigen::VectorXd::Zero(n);
+    for (const ProximityPair& p : pairs) {
+      point_jacobian(model, data, p.body, p.p_robot, Jp);
+      const Eigen::RowVectorXd Jd = p.normal.transpose() * Jp.topRows<3>();
+      const double inv_mass = Jd * ldlt.solve(Jd.transpose());
+      if (inv_mass < 1e-12) continue;  // a point the joints cannot move along n gets no force
+      const double a =
+          impedance_acceleration(p.distance, Jd.dot(state.qd), options_.activation, options_.impedance);
+      tau_o += (a / inv_mass) * Jd.transpose();
+    }
+    EXPECT_LT((tau_o - out.tau_avoid).norm(), 1e-8 * (1.0 + tau_o.norm())) << "τ_o = Σ J_oᵀ F_o";
+
+    const Transform X_WF = frame_pose(model, data, options_.pose.frame);
+    frame_jacobian(model, data, options_.pose.frame, J6);
+    const Vector6d Jdqd =
+        point_jdot_qdot(model, data, state.qd, model.frames()[options_.pose.frame].body, X_WF.p);
+    const Eigen::MatrixXd& T = controller.pose_task().row_map();
+    Vector6d e, ed;
+    e.head<3>() = ref.X_WD.p - X_WF.p;
+    e.tail<3>() = rotation_error(ref.X_WD.R, X_WF.R);
+    ed = ref.V_WD - J6 * state.qd;
+    const Vector6d edd = A - (J6 * qdd + Jdqd);  // ë = ẍ_d − ẍ
+    Vector6d lhs;
+    lhs.head<3>() = edd.head<3>() + options_.kv_position * ed.head<3>() + options_.kp_position * e.head<3>();
+    lhs.tail<3>() =
+        edd.tail<3>() + options_.kv_orientation * ed.tail<3>() + options_.kp_orientation * e.tail<3>();
+    const Eigen::VectorXd left = T * lhs;
+    const Eigen::VectorXd right = -T * J6 * ldlt.solve(tau_o);
+    const double scale = 1.0 + out.xdd_c.norm() + right.norm();
+    EXPECT_LT((left - right).norm() / scale, 1e-5)
+        << "ë + K_v ė + K_p e " << left.transpose() << "\n−J H⁻¹ J_oᵀ F_o " << right.transpose();
+    if (right.norm() > 0.05 * scale) ++felt;
+  }
+  EXPECT_LE(stopped, 3);
+  EXPECT_GE(felt, 6) << "the avoidance forces must reach the task in most trials (the check can fail)";
+}
+
 TEST_P(DynamicArm, TorqueLimitsAreRespectedByScalingAndReported) {
   const RobotModel& model = *model_;
   const int n = model.dof();

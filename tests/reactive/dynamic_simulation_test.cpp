@@ -251,10 +251,19 @@ class LwrObstacle : public ::testing::Test {
     const Eigen::Vector3d end = elbow_ + closest * tangent_;
     return {test::sphere_obstacle(start, 0.05, {{0.0, start}, {0.3, start}, {1.5, end}})};
   }
+  /// The same ball, which then leaves along the tangent: back at 0.45 m by t = 2.5 s, 0.8 m
+  /// (beyond any influence distance) by t = 3 s.
+  std::vector<Obstacle> passing_ball(double closest) const {
+    const Eigen::Vector3d start = elbow_ + 0.45 * tangent_;
+    const Eigen::Vector3d end = elbow_ + closest * tangent_;
+    const Eigen::Vector3d gone = elbow_ + 0.8 * tangent_;
+    return {test::sphere_obstacle(
+        start, 0.05, {{0.0, start}, {0.3, start}, {1.5, end}, {2.0, end}, {2.5, start}, {3.0, gone}})};
+  }
   test::DynamicRun run(const DynamicControllerOptions& o, double closest, double T,
-                       const RobotModel* controller_model = nullptr) {
+                       const RobotModel* controller_model = nullptr, bool passing = false) {
     DynamicController c(controller_model ? *controller_model : *model_, o);
-    Simulation sim(*model_, ball(closest), torque_mode());
+    Simulation sim(*model_, passing ? passing_ball(closest) : ball(closest), torque_mode());
     sim.reset(q0_, Eigen::VectorXd::Zero(7));
     test::DynamicReference ref;
     ref.pose.X_WD = X0_;
@@ -322,6 +331,29 @@ TEST_F(LwrObstacle, ImpedanceKeepsTheLinksAwayByYielding) {
   EXPECT_LT(imp.max_of(imp.position_error), 0.05);
   // The unprojected forces reach the task: the end-effector yields, unlike with virtual forces.
   EXPECT_GT(imp.max_of(imp.position_error), 5.0 * vf.max_of(vf.position_error));
+}
+
+// Once nothing is within the influence distance, the impedance lets go: the end-effector, pushed
+// off its goal while the ball was near, returns to it, and the self-motion to its posture.
+TEST_F(LwrObstacle, ImpedanceReturnsToTheGoalOnceTheObstacleHasGone) {
+  // 5 s after the ball has gone: the self-motion returns with the posture objective's time
+  // constant of 1 s (w_p = 1), the task at once.
+  const test::DynamicRun r = run(options(DynamicAvoidance::Impedance), 0.06, 8.0, nullptr, true);
+  const size_t gone = r.index_at(3.0);
+  std::printf(
+      "LWR, impedance, passing ball: min clearance %.4f m, max EE error %.2e m while near, "
+      "%.2e m / %.2e rad at the end, final |qd| %.2e rad/s, contact %d, stops %d\n",
+      r.min_clearance(), r.max_of(r.position_error), r.position_error.back(), r.orientation_error.back(),
+      r.qd_final.norm(), r.contact, r.count(DynamicStatus::ProtectiveStop));
+  EXPECT_FALSE(r.contact);
+  EXPECT_EQ(r.count(DynamicStatus::ProtectiveStop), 0);
+  EXPECT_GT(r.max_of(r.position_error), 2e-3)
+      << "the ball must have pushed the end-effector (the check can fail)";
+  EXPECT_GT(r.clearance[gone], 0.2) << "the ball must be out of reach by then";
+  EXPECT_LT(r.position_error.back(), 1e-4) << "back on the goal";
+  EXPECT_LT(r.orientation_error.back(), 1e-3);
+  EXPECT_LT((r.q_final - q0_).norm(), 2e-2) << "and the posture back where it started";
+  EXPECT_LT(r.qd_final.norm(), 2e-2) << "at rest";
 }
 
 TEST_F(LwrObstacle, ProtectiveStopBringsTheArmToRestWithinTheTorqueLimits) {

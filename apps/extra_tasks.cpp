@@ -57,17 +57,6 @@ std::vector<int> read_axes(const YamlReader& r, const YAML::Node& n, const std::
   return rows;
 }
 
-// Errors of a pose against a goal over the given axes (world axes), as `run` judges the goal.
-void pose_errors(const Transform& X_goal, const Transform& X, const std::vector<int>& axes, double& position,
-                 double& orientation) {
-  const Eigen::Vector3d ep = X_goal.p - X.p;
-  const Eigen::Vector3d eo = rotation_error(X_goal.R, X.R);
-  double p2 = 0.0, o2 = 0.0;
-  for (int a : axes) (a < 3 ? p2 : o2) += a < 3 ? ep[a] * ep[a] : eo[a - 3] * eo[a - 3];
-  position = std::sqrt(p2);
-  orientation = std::sqrt(o2);
-}
-
 reactive::AxesMask mask_of(const std::vector<int>& axes) {
   reactive::AxesMask m;
   m.fill(false);
@@ -242,7 +231,7 @@ MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& 
                  static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
       solver_(scene.model.dof(), 6 + 3 * 16 + scene.model.dof() +
                                      static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
-      measures_(scene.model, 6),
+      objective_(scene.model, null_space_objective(s)),
       limits_(scene.model, s.velocity_scale, s.dt, s.max_deceleration,
               acceleration_limits(s, scene.model.dof())) {
   const int n = model_.dof();
@@ -288,21 +277,12 @@ MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& 
   qd_task_ = Eigen::VectorXd::Zero(n);
   qd_null_ = Eigen::VectorXd::Zero(n);
   qd_n_ = Eigen::VectorXd::Zero(n);
-  grad_ = Eigen::VectorXd::Zero(n);
 }
 
 MultiTaskController::~MultiTaskController() = default;
 
 void MultiTaskController::objective(const Eigen::VectorXd& q) {
-  qd_n_.setZero();
-  if (settings_.manipulability_weight != 0.0) {
-    measures_.manipulability_cholesky(tracking_.jacobian_world(), tracking_.row_map(), grad_);
-    qd_n_ += settings_.manipulability_weight * grad_;
-  }
-  if (settings_.joint_limit_weight != 0.0) {
-    reactive::joint_limit_measure(model_, q, grad_);
-    qd_n_ -= settings_.joint_limit_weight * grad_;
-  }
+  objective_.gradient(data_, q, tracking_.jacobian_world(), tracking_.row_map(), qd_n_);
   const double peak = qd_n_.cwiseAbs().maxCoeff();
   if (peak > 1.0) qd_n_ /= peak;  // NullSpaceObjective's default cap, 1 rad/s
   if (!qd_n_.allFinite()) qd_n_.setZero();
@@ -535,12 +515,15 @@ nlohmann::json priority_json(const RunSettings& s, const MultiTaskSettings& mult
 }
 
 void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen::VectorXd& q_final,
-                       MultiTaskController* multi) {
+                       const Eigen::Matrix3d& R_WT, MultiTaskController* multi) {
   const RobotModel& model = scene.model;
   RobotData data(model);
   // Manipulability √det(J Jᵀ) over the goal's axes at the operational point, start and end.
   Eigen::MatrixXd T = Eigen::MatrixXd::Zero(static_cast<int>(scene.goal.axes.size()), 6);
-  for (std::size_t i = 0; i < scene.goal.axes.size(); ++i) T(static_cast<int>(i), scene.goal.axes[i]) = 1.0;
+  for (std::size_t i = 0; i < scene.goal.axes.size(); ++i) {  // S R̃ᵀ, as reactive::PoseTask builds it
+    const int a = scene.goal.axes[i];
+    T.row(static_cast<int>(i)).segment<3>(a < 3 ? 0 : 3) = R_WT.col(a % 3).transpose();
+  }
   reactive::Measures measures(model, 6);
   Matrix6Xd J = Matrix6Xd::Zero(6, model.dof());
   Eigen::VectorXd grad = Eigen::VectorXd::Zero(model.dof());
@@ -555,6 +538,21 @@ void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen:
   Eigen::Vector3d c0, c1;
   metrics["start_manipulability"] = at(scene.robot.start, X0, c0);
   metrics["final_manipulability"] = at(q_final, X1, c1);
+  // The other two measures of the null-space objective (reactive/objective.hpp): κ = σmax/σmin
+  // over the same rows (null when singular), and gᵀWg with W = diag(1/τ_max²).
+  const reactive::ObjectiveGradient weights(model, {});
+  Eigen::VectorXd none;  // no gradient wanted
+  auto measures_at = [&](const Eigen::VectorXd& q, const char* when) {
+    forward_kinematics(model, data, q);
+    frame_jacobian(model, data, scene.robot.tip_frame, J, scene.robot.X_TO.p);
+    const double kappa = measures.condition_number(J, T, none);
+    metrics[fmt::format("{}_condition_number", when)] =
+        std::isfinite(kappa) ? nlohmann::json(kappa) : nullptr;
+    metrics[fmt::format("{}_gravity_torque_norm", when)] =
+        measures.gravity_torque_norm(model, data, q, weights.gravity_weights(), none);
+  };
+  measures_at(scene.robot.start, "start");
+  measures_at(q_final, "final");
   metrics["start_com_m"] = {c0.x(), c0.y(), c0.z()};
   metrics["final_com_m"] = {c1.x(), c1.y(), c1.z()};
   // How far the operational point moved in the axes the goal leaves free (functional redundancy).
@@ -567,7 +565,7 @@ void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen:
     metrics["free_axes_change"] = nullptr;
   } else {
     double dp = 0.0, dro = 0.0;
-    pose_errors(X1, X0, free, dp, dro);
+    pose_errors(X1, X0, free, R_WT, dp, dro);
     std::string names;
     for (int a : free) {
       if (!names.empty()) names += ',';

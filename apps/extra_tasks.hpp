@@ -88,7 +88,8 @@ class MultiTaskController {
   };
   /// One tick. The extra pose tasks follow the reference clock, as the tracking reference does.
   const Eigen::VectorXd& update(const RobotState& state, const reactive::PoseReference& tracking, Clock clock,
-                                std::span<const ProximityPair> pairs, const Eigen::VectorXd* q_ref, Report& report);
+                                std::span<const ProximityPair> pairs, const Eigen::VectorXd* q_ref,
+                                Report& report);
   bool protective_stop_latched() const { return latched_; }
   /// While latched: the pair that latched the stop, as an index into the `pairs` of that
   /// update() (JointVelocityLimits::breach); −1 otherwise.
@@ -115,9 +116,9 @@ class MultiTaskController {
   std::vector<std::pair<double, int>> order_;  // (priority, item: entry index or k*Item), sorted
   reactive::TaskStack stack_;
   reactive::TaskSolver solver_;
-  reactive::Measures measures_;
+  reactive::ObjectiveGradient objective_;
   reactive::JointVelocityLimits limits_;
-  Eigen::VectorXd qd_, qd_task_, qd_null_, qd_n_, grad_;
+  Eigen::VectorXd qd_, qd_task_, qd_null_, qd_n_;
   bool latched_ = false;
   int stop_pair_ = -1;
 };
@@ -130,10 +131,11 @@ nlohmann::json to_json(const MultiTaskSettings& multi);
 /// each extra task's priority (`tracking`, `tasks`). Null where a run has no such thing.
 nlohmann::json priority_json(const RunSettings& settings, const MultiTaskSettings& multi);
 
-/// Additional metrics.json keys of every run (docs/commands.md): `final_manipulability` (over
-/// the goal's axes at the operational point), `free_axes_change` (start to end, over the axes
-/// the goal leaves free), `start_com_m`, `final_com_m`, and with extra tasks `tasks`.
+/// Additional metrics.json keys of every run (docs/commands.md): `start_`/`final_manipulability`,
+/// `_condition_number` and `_gravity_torque_norm` (over the goal's axes at the operational point),
+/// `free_axes_change` (start to end, over the axes the goal leaves free, in the task frame R_WT at
+/// the goal), `start_com_m`, `final_com_m`, and with extra tasks `tasks`.
 void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen::VectorXd& q_final,
-                       MultiTaskController* multi);
+                       const Eigen::Matrix3d& R_WT, MultiTaskController* multi);
 
 }  // namespace nullspace::apps

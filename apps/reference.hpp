@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "nullspace/models/robot_data.hpp"
 #include "nullspace/models/robot_model.hpp"
@@ -20,7 +21,18 @@ class TaskReference {
   /// A_WD(t) = [p̈; ω̇] (world), the feed-forward of the dynamic-level controller. The default is
   /// the central difference of V_WD over ±0.5 ms (clamped to [0, duration]). Never allocates.
   virtual void acceleration(double t, Vector6d& A_WD);
+  /// R_WT(t): the task frame whose axes the goal's axes name (world by default).
+  virtual Eigen::Matrix3d task_frame(double t) const;
 };
+
+/// The goal's position and orientation errors over its axes, taken in the task frame R_WT:
+/// e_p = R_WTᵀ (p_goal − p), e_o = R_WTᵀ rot(R_goal Rᵀ) (angle-axis vector), norms over the axes.
+void pose_errors(const Transform& X_goal, const Transform& X, const std::vector<int>& axes,
+                 const Eigen::Matrix3d& R_WT, double& position, double& orientation);
+inline void pose_errors(const Transform& X_goal, const Transform& X, const std::vector<int>& axes,
+                        double& position, double& orientation) {
+  pose_errors(X_goal, X, axes, Eigen::Matrix3d::Identity(), position, orientation);
+}
 
 /// Straight line in position and a constant-axis rotation (slerp) in orientation, with the
 /// quintic time scaling s(t) = 10τ³ − 15τ⁴ + 6τ⁵ (τ = t/T): rest to rest, zero acceleration
@@ -41,10 +53,38 @@ class LineReference : public TaskReference {
   double T_ = 1.0;
 };
 
+/// A circular arc about an axis (the lecture's hoop): the position turns about the line through
+/// `center` along `axis` from the start to the goal's angle, p(s) = c + Rot(a, sθ)(p₀ − c) + sΔ
+/// (Δ, zero when the goal lies on the start's circle, takes up what does not), and the
+/// orientation turns with it, R(s) = Rot(a, sθ) exp(s[φ]×) R₀ with exp([φ]×) = Rot(a, θ)ᵀ R_goal R₀ᵀ
+/// (so R(1) = R_goal), ω = ṡ (θa + Rot(a, sθ) φ). The time scaling s(t) is LineReference's
+/// quintic, its duration from the arc length and the angle turned. The task frame travels with
+/// the point: x radial (away from the axis), y the tangent (the direction of travel), z = x × y
+/// (±a).
+class ArcReference : public TaskReference {
+ public:
+  /// θ is the signed angle about a from p₀ − c to p_goal − c, in (−π, π]. Throws
+  /// std::invalid_argument when the axis is zero or the start lies on it.
+  ArcReference(const Transform& X_start, const Transform& X_goal, const Eigen::Vector3d& center,
+               const Eigen::Vector3d& axis, double max_speed, double max_angular_speed,
+               double min_duration = 1.0);
+  double duration() const override { return T_; }
+  void at(double t, Transform& X_WD, Vector6d& V_WD) override;
+  Eigen::Matrix3d task_frame(double t) const override;
+  double angle() const { return theta_; }
+
+ private:
+  double progress(double t, double* rate) const;  // s(t) and ṡ(t)
+  Transform X0_;
+  Eigen::Vector3d c_, a_, r0_, delta_, phi_;
+  double theta_ = 0.0, T_ = 1.0;
+};
+
 /// The operational point along a joint trajectory: X(t) = FK(q(t)), V(t) = J(q(t)) q̇(t).
 class PlanReference : public TaskReference {
  public:
-  PlanReference(const RobotModel& model, const JointTrajectory& trajectory, int frame, const Eigen::Vector3d& p_F);
+  PlanReference(const RobotModel& model, const JointTrajectory& trajectory, int frame,
+                const Eigen::Vector3d& p_F);
   double duration() const override { return trajectory_.duration(); }
   void at(double t, Transform& X_WD, Vector6d& V_WD) override;
   /// Joint position and velocity of the plan at t (the null-space guide).

@@ -44,17 +44,6 @@ struct RunArgs {
 
 using Clock = std::chrono::steady_clock;
 
-// Errors of the operational point against a pose over the controlled axes (world axes).
-void pose_errors(const Transform& X_goal, const Transform& X, const std::vector<int>& axes, double& position,
-                 double& orientation) {
-  const Eigen::Vector3d ep = X_goal.p - X.p;
-  const Eigen::Vector3d eo = rotation_error(X_goal.R, X.R);
-  double p2 = 0.0, o2 = 0.0;
-  for (int a : axes) (a < 3 ? p2 : o2) += a < 3 ? ep[a] * ep[a] : eo[a - 3] * eo[a - 3];
-  position = std::sqrt(p2);
-  orientation = std::sqrt(o2);
-}
-
 reactive::AvoidanceMethod avoidance_method(const std::string& name) {
   if (name == "exact") return reactive::AvoidanceMethod::Exact;
   if (name == "redefined") return reactive::AvoidanceMethod::Redefined;
@@ -288,7 +277,22 @@ int run(const RunArgs& args) {
     throw InputError("--model-error: only the dynamic controller uses a model of the inertias");
   }
   if (s.strategy == "global") s.avoidance = "none";
+  if (s.arc_center && s.strategy != "local") {
+    throw InputError(fmt::format("--strategy {}: {}: control.path is the local strategy's reference",
+                                 s.strategy, scene.path));
+  }
   const MultiTaskSettings multi = multi_task_settings(scene, s);  // control.tasks (validated)
+  if (s.arc_center) {
+    RobotData start(scene.model);
+    forward_kinematics(scene.model, start, scene.robot.start);
+    try {
+      ArcReference(scene.operational_point(start), scene.goal.X_WG, *s.arc_center, *s.arc_axis, s.max_speed,
+                   s.max_angular_speed);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(fmt::format(
+          "{}: control.path.{} (expected the start's operational point off the axis)", scene.path, e.what()));
+    }
+  }
   const RobotModel& model = scene.model;
   const int n = model.dof();
   const std::string out = args.out.empty() ? fmt::format("out/run-{}-{}", scene.name, s.strategy) : args.out;
@@ -363,7 +367,10 @@ int run(const RunArgs& args) {
   const Transform X_start = scene.operational_point(data);
   std::unique_ptr<TaskReference> reference;
   std::unique_ptr<PlanReference> plan_reference;
-  if (s.strategy == "local") {
+  if (s.strategy == "local" && s.arc_center) {
+    reference = std::make_unique<ArcReference>(X_start, scene.goal.X_WG, *s.arc_center, *s.arc_axis,
+                                               s.max_speed, s.max_angular_speed);
+  } else if (s.strategy == "local") {
     reference = std::make_unique<LineReference>(X_start, scene.goal.X_WG, s.max_speed, s.max_angular_speed);
   } else {
     plan_reference = std::make_unique<PlanReference>(model, plan, scene.robot.tip_frame, scene.robot.X_TO.p);
@@ -398,11 +405,10 @@ int run(const RunArgs& args) {
     o.kv_orientation = d.kv_orientation;
     o.ki_position = d.ki_position;
     o.ki_orientation = d.ki_orientation;
+    static_cast<reactive::NullSpaceObjective&>(o.null_space) = null_space_objective(s);
     o.null_space.damping = d.null_damping;
     // With a plan, the plan's joints hold the self-motion (DynamicLoop), not the controller's φ.
     o.null_space.stiffness = plan_reference ? 0.0 : d.null_stiffness;
-    o.null_space.manipulability = s.manipulability_weight;
-    o.null_space.joint_limits = s.joint_limit_weight;
     o.avoidance = dynamic_avoidance(s.avoidance);
     o.activation.influence_distance = s.influence_distance;
     o.activation.unity_gain_distance = s.unity_gain_distance;
@@ -442,8 +448,7 @@ int run(const RunArgs& args) {
     ko.velocity_scale = s.velocity_scale;
     ko.max_deceleration = s.max_deceleration;
     ko.max_acceleration = acceleration_limits(s, model.dof());
-    ko.objective.manipulability = s.manipulability_weight;
-    ko.objective.joint_limits = s.joint_limit_weight;
+    ko.objective = null_space_objective(s);
     if (s.strategy == "hybrid") {
       ko.posture_task = true;
       ko.posture_gain = s.posture_gain;
@@ -489,6 +494,10 @@ int run(const RunArgs& args) {
   Eigen::VectorXd q_ref = Eigen::VectorXd::Zero(n), qd_ref = Eigen::VectorXd::Zero(n),
                   qdd_ref = Eigen::VectorXd::Zero(n);
   const Eigen::Matrix3d R_TO = scene.robot.X_TO.R;
+  // The goal's axes in the task frame: the world's, or (task_frame: path) the arc's, which
+  // travels with the reference; the goal is judged in its frame at the end of the path.
+  const bool path_frame = s.task_frame == "path";
+  const Eigen::Matrix3d R_WT_goal = path_frame ? ref.task_frame(ref.duration()) : Eigen::Matrix3d::Identity();
   const bool torque_mode = controller->mode() == CommandMode::Torque;
   const Eigen::VectorXd& effort = model.effort_limits();
   TickInput in;
@@ -522,6 +531,7 @@ int run(const RunArgs& args) {
     in.t_ref = t;
     in.rate = sigma;
     in.pose.X_WD = Transform(X_WD.R * R_TO.transpose(), X_WD.p);
+    if (path_frame) in.pose.R_WT = ref.task_frame(t);
     in.pose.V_WD = sigma * V_WD;
     if (torque_mode) ref.acceleration(t, in.A_WD);
     if (plan_reference) {
@@ -600,9 +610,9 @@ int run(const RunArgs& args) {
     sample.qd = now.qd;
     sample.p_op = X.p;
     sample.p_ref = X_WD.p;
-    pose_errors(X_WD, X, scene.goal.axes, sample.position_error, sample.orientation_error);
+    pose_errors(X_WD, X, scene.goal.axes, in.pose.R_WT, sample.position_error, sample.orientation_error);
     double ep = 0.0, eo = 0.0;
-    pose_errors(scene.goal.X_WG, X, scene.goal.axes, ep, eo);
+    pose_errors(scene.goal.X_WG, X, scene.goal.axes, R_WT_goal, ep, eo);
     sample.goal_position_error = ep;
     sample.goal_orientation_error = eo;
     p_op_tick = X.p;
@@ -638,7 +648,8 @@ int run(const RunArgs& args) {
   {
     forward_kinematics(model, data, sim.state().q);
     const Transform X = scene.operational_point(data);
-    pose_errors(scene.goal.X_WG, X, scene.goal.axes, rec.final_position_error, rec.final_orientation_error);
+    pose_errors(scene.goal.X_WG, X, scene.goal.axes, R_WT_goal, rec.final_position_error,
+                rec.final_orientation_error);
     rec.goal_reached = rec.final_position_error <= scene.goal.position_tolerance &&
                        rec.final_orientation_error <= scene.goal.orientation_tolerance;
   }
@@ -646,7 +657,7 @@ int run(const RunArgs& args) {
 
   std::filesystem::create_directories(out);
   nlohmann::json metrics = run_metrics(rec, scene);
-  add_extra_metrics(metrics, scene, sim.state().q, multi_controller.get());
+  add_extra_metrics(metrics, scene, sim.state().q, R_WT_goal, multi_controller.get());
   {
     std::ofstream f(out + "/metrics.json");
     f << metrics.dump(2) << "\n";

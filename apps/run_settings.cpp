@@ -98,6 +98,17 @@ Eigen::VectorXd acceleration_limits(const RunSettings& settings, int dof) {
   return Eigen::VectorXd::Constant(dof, kDefaultMaxAcceleration);
 }
 
+reactive::NullSpaceObjective null_space_objective(const RunSettings& settings) {
+  reactive::NullSpaceObjective o;
+  o.manipulability = settings.manipulability_weight;
+  o.joint_limits = settings.joint_limit_weight;
+  o.condition_number = settings.condition_number_weight;
+  o.condition_measure = settings.condition_measure == "kappa" ? reactive::ConditionMeasure::Kappa
+                                                              : reactive::ConditionMeasure::Rho;
+  o.gravity_torque = settings.gravity_torque_weight;
+  return o;
+}
+
 RunSettings settings_from_scene(const Scene& scene) {
   RunSettings s;
   // The plan: section first; control.planner / plan_* say the same and may not contradict it.
@@ -117,10 +128,11 @@ RunSettings settings_from_scene(const Scene& scene) {
                {"strategy", "controller", "avoidance", "priority", "dt", "time_limit", "max_speed",
                 "max_angular_speed", "kp_position", "kp_orientation", "kp_joint", "influence_distance",
                 "unity_gain_distance", "safety_distance", "avoidance_speed", "velocity_scale",
-                "manipulability_weight", "joint_limit_weight", "posture_gain", "planner", "plan_time",
-                "plan_margin", "plan_velocity_scale", "max_deceleration", "max_acceleration", "dynamic",
+                "manipulability_weight", "joint_limit_weight", "condition_number_weight", "condition_measure",
+                "gravity_torque_weight", "posture_gain", "planner", "plan_time", "plan_margin",
+                "plan_velocity_scale", "max_deceleration", "max_acceleration", "dynamic",
                 // read by multi_task_settings (apps/extra_tasks.hpp)
-                "tasks", "tracking_priority", "scheme"});
+                "tasks", "tracking_priority", "scheme", "path", "task_frame"});
   auto choice = [&](const char* key, std::string& out, std::initializer_list<const char*> allowed) {
     const YAML::Node n = YamlReader::optional(c, key);
     if (!n) return;
@@ -172,6 +184,9 @@ RunSettings settings_from_scene(const Scene& scene) {
   }
   non_negative("manipulability_weight", s.manipulability_weight);
   non_negative("joint_limit_weight", s.joint_limit_weight);
+  non_negative("condition_number_weight", s.condition_number_weight);
+  choice("condition_measure", s.condition_measure, {"rho", "kappa"});
+  non_negative("gravity_torque_weight", s.gravity_torque_weight);
   non_negative("posture_gain", s.posture_gain);
   for (const char* key : {"planner", "plan_time", "plan_margin", "plan_velocity_scale"}) {
     const bool in_plan = (std::string(key) == "planner" && plan.planner) ||
@@ -185,6 +200,21 @@ RunSettings settings_from_scene(const Scene& scene) {
   positive("plan_time", s.plan_time);
   non_negative("plan_margin", s.plan_margin);
   positive("plan_velocity_scale", s.plan_velocity_scale);
+  if (const YAML::Node path = YamlReader::optional(c, "path")) {
+    r.expect_map(path, ctx + ".path", {"arc"});
+    const YAML::Node arc = r.required(path, "arc", ctx + ".path");
+    r.expect_map(arc, ctx + ".path.arc", {"center", "axis"});
+    s.arc_center = r.vector3(r.required(arc, "center", ctx + ".path.arc"), ctx + ".path.arc.center");
+    const YAML::Node axis = r.required(arc, "axis", ctx + ".path.arc");
+    s.arc_axis = r.vector3(axis, ctx + ".path.arc.axis");
+    if (!(s.arc_axis->norm() > 1e-9)) r.fail(axis, ctx + ".path.arc.axis", "is zero (expected a direction)");
+    if (s.strategy != "local")
+      r.fail(path, ctx + ".path",
+             fmt::format("is the local reference's (the strategy here is '{}')", s.strategy));
+  }
+  choice("task_frame", s.task_frame, {"world", "path"});
+  if (s.task_frame == "path" && !s.arc_center)
+    r.fail(YamlReader::optional(c, "task_frame"), ctx + ".task_frame", "'path' needs control.path.arc");
   if (const YAML::Node n = YamlReader::optional(c, "dynamic"))
     read_dynamic(r, n, ctx + ".dynamic", s.dynamic);
   if (s.unity_gain_distance >= s.influence_distance) {
@@ -199,55 +229,65 @@ RunSettings settings_from_scene(const Scene& scene) {
 
 nlohmann::json to_json(const RunSettings& s) {
   const DynamicSettings& d = s.dynamic;
-  return {{"strategy", s.strategy},
-          {"controller", s.controller},
-          {"avoidance", s.avoidance},
-          {"priority", s.priority},
-          {"seed", s.seed},
-          {"dt", s.dt},
-          {"time_limit", s.time_limit},
-          {"settle_time_limit", s.settle_time_limit},
-          {"max_speed", s.max_speed},
-          {"max_angular_speed", s.max_angular_speed},
-          {"kp_position", s.kp_position},
-          {"kp_orientation", s.kp_orientation},
-          {"kp_joint", s.kp_joint},
-          {"influence_distance", s.influence_distance},
-          {"unity_gain_distance", s.unity_gain_distance},
-          {"safety_distance", s.safety_distance},
-          {"nominal_avoidance_speed", s.nominal_avoidance_speed},
-          {"max_deceleration", s.max_deceleration},
-          {"max_acceleration", s.max_acceleration.size() ? std::vector<double>(s.max_acceleration.data(),
-                                                                               s.max_acceleration.data() +
-                                                                                   s.max_acceleration.size())
-                                                         : std::vector<double>{}},
-          {"velocity_scale", s.velocity_scale},
-          {"manipulability_weight", s.manipulability_weight},
-          {"joint_limit_weight", s.joint_limit_weight},
-          {"posture_gain", s.posture_gain},
-          {"plan_objective", s.plan_objective},
-          {"plan_margin", s.plan_margin},
-          {"plan_velocity_scale", s.plan_velocity_scale},
-          {"planner", s.planner},
-          {"plan_time", s.plan_time},
-          {"dynamic",
-           {{"kp_position", d.kp_position},
-            {"kv_position", d.kv_position},
-            {"kp_orientation", d.kp_orientation},
-            {"kv_orientation", d.kv_orientation},
-            {"ki_position", d.ki_position},
-            {"ki_orientation", d.ki_orientation},
-            {"null_damping", d.null_damping},
-            {"null_stiffness", d.null_stiffness},
-            {"posture_stiffness", d.posture_stiffness},
-            {"virtual_force", d.virtual_force},
-            {"max_force", d.max_force},
-            {"impedance_stiffness", d.impedance_stiffness},
-            {"impedance_damping", d.impedance_damping},
-            {"impedance_max_acceleration", d.impedance_max_acceleration},
-            {"torque_scale", d.torque_scale},
-            {"brake_bandwidth", d.brake_bandwidth},
-            {"model_error", d.model_error}}}};
+  return {
+      {"strategy", s.strategy},
+      {"controller", s.controller},
+      {"avoidance", s.avoidance},
+      {"priority", s.priority},
+      {"seed", s.seed},
+      {"dt", s.dt},
+      {"time_limit", s.time_limit},
+      {"settle_time_limit", s.settle_time_limit},
+      {"max_speed", s.max_speed},
+      {"max_angular_speed", s.max_angular_speed},
+      {"kp_position", s.kp_position},
+      {"kp_orientation", s.kp_orientation},
+      {"kp_joint", s.kp_joint},
+      {"influence_distance", s.influence_distance},
+      {"unity_gain_distance", s.unity_gain_distance},
+      {"safety_distance", s.safety_distance},
+      {"nominal_avoidance_speed", s.nominal_avoidance_speed},
+      {"max_deceleration", s.max_deceleration},
+      {"max_acceleration", s.max_acceleration.size()
+                               ? std::vector<double>(s.max_acceleration.data(),
+                                                     s.max_acceleration.data() + s.max_acceleration.size())
+                               : std::vector<double>{}},
+      {"velocity_scale", s.velocity_scale},
+      {"manipulability_weight", s.manipulability_weight},
+      {"joint_limit_weight", s.joint_limit_weight},
+      {"condition_number_weight", s.condition_number_weight},
+      {"condition_measure", s.condition_measure},
+      {"gravity_torque_weight", s.gravity_torque_weight},
+      {"task_frame", s.task_frame},
+      {"path", s.arc_center
+                   ? nlohmann::json{{"arc",
+                                     {{"center", {s.arc_center->x(), s.arc_center->y(), s.arc_center->z()}},
+                                      {"axis", {s.arc_axis->x(), s.arc_axis->y(), s.arc_axis->z()}}}}}
+                   : nlohmann::json("line")},
+      {"posture_gain", s.posture_gain},
+      {"plan_objective", s.plan_objective},
+      {"plan_margin", s.plan_margin},
+      {"plan_velocity_scale", s.plan_velocity_scale},
+      {"planner", s.planner},
+      {"plan_time", s.plan_time},
+      {"dynamic",
+       {{"kp_position", d.kp_position},
+        {"kv_position", d.kv_position},
+        {"kp_orientation", d.kp_orientation},
+        {"kv_orientation", d.kv_orientation},
+        {"ki_position", d.ki_position},
+        {"ki_orientation", d.ki_orientation},
+        {"null_damping", d.null_damping},
+        {"null_stiffness", d.null_stiffness},
+        {"posture_stiffness", d.posture_stiffness},
+        {"virtual_force", d.virtual_force},
+        {"max_force", d.max_force},
+        {"impedance_stiffness", d.impedance_stiffness},
+        {"impedance_damping", d.impedance_damping},
+        {"impedance_max_acceleration", d.impedance_max_acceleration},
+        {"torque_scale", d.torque_scale},
+        {"brake_bandwidth", d.brake_bandwidth},
+        {"model_error", d.model_error}}}};
 }
 
 nlohmann::json to_json(const SensingSettings& s) {

@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "nullspace/reactive/objective.hpp"
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/sensing.hpp"
 
@@ -63,8 +64,16 @@ struct RunSettings {
   // or one per joint; default kDefaultMaxAcceleration for every joint.
   Eigen::VectorXd max_acceleration;
   double velocity_scale = 0.8;         // fraction of the URDF velocity limits the controller may use
-  double manipulability_weight = 0.0;  // null-space objective weights (local)
+  double manipulability_weight = 0.0;  // null-space objective weights (reactive/objective.hpp)
   double joint_limit_weight = 0.5;
+  double condition_number_weight = 0.0;
+  std::string condition_measure = "rho";  // rho = √(σmax/σmin) (the lecture's) | kappa = σmax/σmin
+  double gravity_torque_weight = 0.0;
+  // The local reference's path: a straight line (default) or, with `control.path.arc`, an arc
+  // about an axis (apps/reference.hpp, ArcReference); `task_frame: path` takes the goal's axes in
+  // the frame that travels with it (x radial, y tangent, z along the axis) instead of the world's.
+  std::optional<Eigen::Vector3d> arc_center, arc_axis;
+  std::string task_frame = "world";       // world | path
   double posture_gain = 10.0;             // hybrid: null-space pull toward the plan's joints, 1/s
   std::string plan_objective = "length";  // length | clearance (plan.objective)
   double plan_margin = 0.02;              // m beyond the safety distance that the plan keeps
@@ -82,6 +91,9 @@ inline constexpr double kDefaultMaxAcceleration = 25.0;
 
 /// a_max per joint of the settings for a robot of `dof` joints (the default where none is set).
 Eigen::VectorXd acceleration_limits(const RunSettings& settings, int dof);
+
+/// The null-space objective's weights of the settings (gain 1, cap 1 rad/s, no posture term).
+reactive::NullSpaceObjective null_space_objective(const RunSettings& settings);
 
 /// The avoidance methods of a controller ("kinematic", "dynamic"), its default first, "none" last.
 const std::vector<std::string>& avoidance_methods(const std::string& controller);

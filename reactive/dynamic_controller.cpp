@@ -58,7 +58,7 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
       obstacles_(model, std::max(1, options.max_pairs)),
       forces_(model.dof(), std::max(1, options.max_pairs)),
       inv_(6, model.dof()),
-      measures_(model, 6),
+      objective_(model, options.null_space),
       llt_(model.dof()) {
   const int n = model.dof();
   const int m = pose_.rows();
@@ -72,11 +72,6 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
   if (!(options.max_deceleration > 0.0) || !(options.brake_bandwidth > 0.0)) {
     throw std::invalid_argument("DynamicController: max_deceleration and brake_bandwidth must be positive");
   }
-  const Eigen::VectorXd& qp = options.null_space.preferred_posture;
-  if (qp.size() != 0 && qp.size() != n) {
-    throw std::invalid_argument(
-        "DynamicController: preferred_posture has the wrong size (expected the robot's dof)");
-  }
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
   out_.tau = zero;
   out_.tau_bias = zero;
@@ -88,7 +83,6 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
   out_.xdd_c = Eigen::VectorXd::Zero(m);
   H_ = Eigen::MatrixXd::Identity(n, n);
   gram_ = Eigen::MatrixXd::Identity(n, n);
-  grad_ = zero;
   qdd_ = zero;
   qdd_n_ = zero;
   x_ = zero;
@@ -128,20 +122,6 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
   qdd_lo_ = Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
   qdd_hi_ = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
   qdd_part_ = zero;
-  q_pref_ = qp;
-  if (q_pref_.size() == 0) {
-    q_pref_ = zero;
-    for (int i = 0; i < n; ++i) {
-      const double lo = model.lower_limits()[i];
-      const double hi = model.upper_limits()[i];
-      q_pref_[i] = std::isfinite(lo) && std::isfinite(hi) ? 0.5 * (lo + hi) : 0.0;
-    }
-  }
-  Wg_ = Eigen::MatrixXd::Zero(n, n);
-  for (int i = 0; i < n; ++i) {
-    const double e = model.effort_limits()[i];
-    Wg_(i, i) = std::isfinite(e) && e > 0.0 ? 1.0 / (e * e) : 1.0;
-  }
 }
 
 bool DynamicController::valid(const RobotState& state, const PoseReference& reference, const Vector6d& A_WD,
@@ -273,21 +253,7 @@ void DynamicController::project_null_torque(const Eigen::Ref<const Eigen::Vector
 void DynamicController::self_motion(const Eigen::VectorXd& q) {
   const SelfMotionOptions& o = options_.null_space;
   Eigen::VectorXd& phi = out_.phi_dot;
-  phi.setZero();
-  if (o.manipulability != 0.0) {
-    measures_.manipulability(pose_.jacobian_world(), pose_.row_map(), grad_);
-    phi += o.manipulability * grad_;
-  }
-  if (o.joint_limits != 0.0) {
-    joint_limit_measure(model_, q, grad_);
-    phi -= o.joint_limits * grad_;
-  }
-  if (o.gravity_torque != 0.0) {
-    measures_.gravity_torque_norm(model_, data_, q, Wg_, grad_);
-    phi -= o.gravity_torque * grad_;
-  }
-  if (o.posture != 0.0) phi -= o.posture * (q - q_pref_);
-  phi *= o.gain;
+  objective_.gradient(data_, q, pose_.jacobian_world(), pose_.row_map(), phi);
   // Orthogonal projection on null(J) = span(Z): P = Z (ZᵀZ)⁻¹ Zᵀ. The gradient projected by P is
   // an ascent (descent) direction within the null space; projected by the oblique N̄ it need not be.
   const auto Z = inv_.null_basis();

@@ -61,7 +61,7 @@
 #include "nullspace/models/types.hpp"
 #include "nullspace/reactive/activation.hpp"
 #include "nullspace/reactive/generalized_inverse.hpp"
-#include "nullspace/reactive/measures.hpp"
+#include "nullspace/reactive/objective.hpp"
 #include "nullspace/reactive/tasks.hpp"
 #include "nullspace/reactive/virtual_forces.hpp"
 
@@ -81,18 +81,11 @@ enum class DynamicAvoidance { None, VirtualForce, Impedance };
 
 const char* to_string(DynamicAvoidance avoidance);
 
-/// The null-space term: φ̇ = gain · (w_m ∇w − w_l ∇H_lim − w_g ∇(gᵀWg) − w_p (q − q_p)), capped at
-/// max_speed (∞-norm), and q̈_n = damping · (φ̇ − q̇) projected by N̄.
-struct SelfMotionOptions {
+/// The null-space term: φ̇ = the objective's q̇_n (reactive/objective.hpp) projected on null(J),
+/// capped at max_speed (∞-norm), and q̈_n = damping · (φ̇ − q̇) + stiffness · N̄(φ − q), by N̄.
+struct SelfMotionOptions : NullSpaceObjective {
   double damping = 10.0;    // K_n, 1/s
   double stiffness = 25.0;  // K_s, 1/s² (0: the lecture's pure velocity damping)
-  double gain = 1.0;
-  double manipulability = 0.0;        // w_m: maximise √det(J Jᵀ) of the task
-  double joint_limits = 0.0;          // w_l: minimise the joint-limit measure
-  double gravity_torque = 0.0;        // w_g: minimise gᵀWg, W = diag(1/τ_max²) (1 for unlimited joints)
-  double posture = 0.0;               // w_p: towards q_p
-  Eigen::VectorXd preferred_posture;  // q_p (dim dof); empty: the middle of the joint ranges
-  double max_speed = 1.0;             // cap of φ̇, rad/s (m/s)
 };
 
 struct DynamicControllerOptions {
@@ -209,13 +202,13 @@ class DynamicController {
   ObstacleTasks obstacles_;
   CriticalPointForces forces_;
   GeneralizedInverse inv_;
-  Measures measures_;
+  ObjectiveGradient objective_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
   DynamicOutput out_;
-  Eigen::MatrixXd H_, Wg_, gram_;
+  Eigen::MatrixXd H_, gram_;
   Eigen::VectorXd amax_, vmax_, qdd_lo_, qdd_hi_;
   mutable Eigen::VectorXd qdd_part_;
-  Eigen::VectorXd tau_max_, q_pref_, grad_, qdd_, qdd_n_, x_, zero_, base_, q_hold_, q_last_, qd_last_;
+  Eigen::VectorXd tau_max_, qdd_, qdd_n_, x_, zero_, base_, q_hold_, q_last_, qd_last_;
   Eigen::VectorXd rhs_, kp_, kv_, ki_, integral_, phi_, delta_;
   mutable Eigen::VectorXd w_, z_;  // scratch of project_null_torque
   bool have_hold_ = false, have_last_ = false, solved_ = false, have_phi_ = false;

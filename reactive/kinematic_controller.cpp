@@ -41,36 +41,16 @@ KinematicController::KinematicController(const RobotModel& model, const Kinemati
       com_(model, options.com_axes, options.com_gain),
       posture_(model, options.posture_gain),
       strategy_(model.dof(), 6, std::max(1, options.max_pairs), 3 + model.dof()),
-      measures_(model, 6),
+      objective_(model, options.objective),
       limits_(model, options.velocity_scale, options.dt, options.max_deceleration, options.max_acceleration) {
   const int n = model.dof();
   if (options.max_pairs < 1) throw std::invalid_argument("KinematicController: max_pairs must be at least 1");
-  if (options.objective.preferred_posture.size() != 0 && options.objective.preferred_posture.size() != n) {
-    throw std::invalid_argument(
-        "KinematicController: preferred_posture has the wrong size (expected the robot's dof)");
-  }
   out_.qd = Eigen::VectorXd::Zero(n);
   out_.qd_task = Eigen::VectorXd::Zero(n);
   out_.qd_null = Eigen::VectorXd::Zero(n);
   qd_n_ = Eigen::VectorXd::Zero(n);
-  grad_ = Eigen::VectorXd::Zero(n);
-  grad2_ = Eigen::VectorXd::Zero(n);
   posture_ref_ = Eigen::VectorXd::Zero(n);
   posture_qd_ref_ = Eigen::VectorXd::Zero(n);
-  q_pref_ = options.objective.preferred_posture;
-  if (q_pref_.size() == 0) {
-    q_pref_ = Eigen::VectorXd::Zero(n);
-    for (int i = 0; i < n; ++i) {
-      const double lo = model.lower_limits()[i];
-      const double hi = model.upper_limits()[i];
-      q_pref_[i] = std::isfinite(lo) && std::isfinite(hi) ? 0.5 * (lo + hi) : 0.0;
-    }
-  }
-  Wg_ = Eigen::MatrixXd::Zero(n, n);
-  for (int i = 0; i < n; ++i) {
-    const double e = model.effort_limits()[i];
-    Wg_(i, i) = std::isfinite(e) && e > 0.0 ? 1.0 / (e * e) : 1.0;
-  }
 }
 
 void KinematicController::decelerate(const RobotState& state) {
@@ -83,27 +63,7 @@ void KinematicController::decelerate(const RobotState& state) {
 
 void KinematicController::objective(const Eigen::VectorXd& q) {
   const NullSpaceObjective& o = options_.objective;
-  qd_n_.setZero();
-  if (o.manipulability != 0.0) {
-    measures_.manipulability_cholesky(pose_.jacobian_world(), pose_.row_map(), grad_);
-    qd_n_ += o.manipulability * grad_;
-  }
-  if (o.condition_number != 0.0) {
-    const double kappa = measures_.condition_number(pose_.jacobian_world(), pose_.row_map(), grad_);
-    if (std::isfinite(kappa)) qd_n_ -= o.condition_number * grad_;
-  }
-  if (o.gravity_torque != 0.0) {
-    measures_.gravity_torque_norm(model_, data_, q, Wg_, grad_);
-    qd_n_ -= o.gravity_torque * grad_;
-  }
-  if (o.joint_limits != 0.0) {
-    joint_limit_measure(model_, q, grad_);
-    qd_n_ -= o.joint_limits * grad_;
-  }
-  if (o.posture != 0.0) {
-    qd_n_ -= o.posture * (q - q_pref_);
-  }
-  qd_n_ *= o.gain;
+  objective_.gradient(data_, q, pose_.jacobian_world(), pose_.row_map(), qd_n_);
   const double peak = qd_n_.cwiseAbs().maxCoeff();
   if (peak > o.max_speed && peak > 0.0) qd_n_ *= o.max_speed / peak;
   if (!qd_n_.allFinite()) qd_n_.setZero();

@@ -30,7 +30,7 @@
 #include "nullspace/models/robot_data.hpp"
 #include "nullspace/models/robot_model.hpp"
 #include "nullspace/models/types.hpp"
-#include "nullspace/reactive/measures.hpp"
+#include "nullspace/reactive/objective.hpp"
 #include "nullspace/reactive/task_solver.hpp"
 #include "nullspace/reactive/tasks.hpp"
 #include "nullspace/reactive/velocity_limits.hpp"
@@ -46,18 +46,6 @@ enum class ControlStatus {
 };
 
 const char* to_string(ControlStatus status);
-
-/// q̇_n = gain · (w_m ∇w − w_κ ∇κ − w_g ∇(gᵀWg) − w_l ∇H − w_p ∇P), capped at max_speed (∞-norm).
-struct NullSpaceObjective {
-  double gain = 1.0;
-  double manipulability = 0.0;        // w_m: maximise √det(J Jᵀ) of the tracking task
-  double condition_number = 0.0;      // w_κ: minimise σ_max/σ_min of the tracking task
-  double gravity_torque = 0.0;        // w_g: minimise gᵀWg, W = diag(1/τ_max²) (1 for unlimited joints)
-  double joint_limits = 0.0;          // w_l: minimise the joint-limit measure
-  double posture = 0.0;               // w_p: minimise ½‖q − q_p‖²
-  Eigen::VectorXd preferred_posture;  // q_p (dim dof); empty: the middle of the joint ranges
-  double max_speed = 1.0;             // rad/s (m/s for prismatic joints)
-};
 
 struct KinematicControllerOptions {
   PoseTaskOptions pose;
@@ -150,11 +138,10 @@ class KinematicController {
   ComTask com_;
   PostureTask posture_;
   VelocityStrategy strategy_;
-  Measures measures_;
+  ObjectiveGradient objective_;
   JointVelocityLimits limits_;
   ControlOutput out_;
-  Eigen::VectorXd qd_n_, grad_, grad2_, q_pref_, posture_ref_, posture_qd_ref_;
-  Eigen::MatrixXd Wg_;
+  Eigen::VectorXd qd_n_, posture_ref_, posture_qd_ref_;
   Eigen::Vector3d com_ref_ = Eigen::Vector3d::Zero();
   bool have_com_ref_ = false, have_posture_ref_ = false;
   bool latched_ = false;

@@ -9,13 +9,22 @@
 #include <sstream>
 #include <string>
 
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+
+#include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/spatial.hpp"
 #include "run_command.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {
 namespace {
 
-std::string scene_file(const std::string& name) { return test::source_path("world/scenes/" + name + ".yaml"); }
+std::string scene_file(const std::string& name) {
+  return test::source_path("world/scenes/" + name + ".yaml");
+}
 
 /// A copy of a shipped scene with its URDF path made absolute and every `from` replaced by
 /// `to`; returns its path.
@@ -37,10 +46,13 @@ std::string variant(const std::string& name, const std::string& file,
   return path;
 }
 
+std::string run_dir(const std::string& scene_path, const std::string& args) {
+  return testing::TempDir() + "/lecture-" + std::to_string(std::hash<std::string>{}(scene_path + "|" + args));
+}
+
 /// `nullspace run SCENE ARGS -o DIR`; checks the exit status (unless negative), returns metrics.json.
 nlohmann::json run(const std::string& scene_path, const std::string& args, int expected_status) {
-  const std::string dir =
-      testing::TempDir() + "/lecture-" + std::to_string(std::hash<std::string>{}(scene_path + "|" + args));
+  const std::string dir = run_dir(scene_path, args);
   std::filesystem::remove_all(dir);
   const auto r = test::run_nullspace("run '" + scene_path + "' " + args + " -o '" + dir + "'");
   if (expected_status >= 0) {
@@ -49,6 +61,21 @@ nlohmann::json run(const std::string& scene_path, const std::string& args, int e
   std::ifstream in(dir + "/metrics.json");
   EXPECT_TRUE(in.good()) << "no metrics.json in " << dir << "\n" << r.err;
   return in.good() ? nlohmann::json::parse(in) : nlohmann::json::object();
+}
+
+/// The joints of the last row of that run's timeseries.csv (columns q_<joint>, in joint order
+/// after the time).
+Eigen::VectorXd final_joints(const std::string& scene_path, const std::string& args, int dof) {
+  std::ifstream in(run_dir(scene_path, args) + "/timeseries.csv");
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  std::stringstream v(last);
+  std::string field;
+  std::getline(v, field, ',');  // t
+  Eigen::VectorXd q(dof);
+  for (int i = 0; i < dof && std::getline(v, field, ','); ++i) q[i] = std::stod(field);
+  return q;
 }
 
 double num(const nlohmann::json& m, const char* key) {
@@ -75,9 +102,8 @@ const nlohmann::json& task(const nlohmann::json& m, const std::string& kind) {
 // levels, and the final manipulability is higher with the objective than without it.
 TEST(Lecture, Planar4rManipulabilityKinematicAndDynamic) {
   const std::string with = scene_file("lecture_planar4r_manipulability");
-  const std::string without =
-      variant("lecture_planar4r_manipulability", "planar4r-no-objective.yaml",
-              {{"manipulability_weight: 1", "manipulability_weight: 0"}});
+  const std::string without = variant("lecture_planar4r_manipulability", "planar4r-no-objective.yaml",
+                                      {{"manipulability_weight: 1", "manipulability_weight: 0"}});
   for (const std::string controller : {"kinematic", "dynamic"}) {
     SCOPED_TRACE(controller);
     const auto a = run(with, "--controller " + controller, 0);
@@ -87,22 +113,57 @@ TEST(Lecture, Planar4rManipulabilityKinematicAndDynamic) {
       EXPECT_LE(num(*m, "final_position_error_m"), 0.005);
     }
     const double w_with = num(a, "final_manipulability"), w_without = num(b, "final_manipulability");
-    EXPECT_GT(w_with, num(a, "start_manipulability") * 1.3) << "the objective raises it well above the start's";
+    EXPECT_GT(w_with, num(a, "start_manipulability") * 1.3)
+        << "the objective raises it well above the start's";
     EXPECT_GT(w_with, w_without + 0.2);
   }
 }
 
-// The LWR ring on a hoop: the controlled components reach the goal, the free rotation about
-// the hoop (ry) is used by the null space; with all six controlled it stays put.
-TEST(Lecture, LwrHoopFreeRotationDrifts) {
-  const auto m = run(scene_file("lecture_lwr_hoop"), "", 0);
+// The LWR ring on a circular hoop whose tangent turns by 99°: with the task frame travelling
+// along the arc (control.task_frame: path) the five controlled components reach the goal in the
+// hoop's frame and the null space has the free rotation about the tangent. With the same five
+// components taken in the world's axes the run also "succeeds", by its own measure, but the
+// ring ends turned about the hoop's radial axis, a component that matters (it would jam the ring):
+// measured here from the final joints, in the hoop's frame at the goal built independently.
+// With all six controlled nothing is free.
+TEST(Lecture, LwrHoopTaskFrameTravelsWithTheTangent) {
+  const std::string path_scene = scene_file("lecture_lwr_hoop");
+  const auto m = run(path_scene, "", 0);
   EXPECT_TRUE(m["success"].get<bool>());
   EXPECT_FALSE(m["collided"].get<bool>());
   EXPECT_LE(num(m, "final_position_error_m"), 0.005);
   EXPECT_LE(num(m, "final_orientation_error_rad"), 0.02);
   ASSERT_TRUE(m["free_axes_change"].is_object()) << m.dump();
   EXPECT_EQ(m["free_axes_change"]["axes"], "ry");
-  EXPECT_GT(m["free_axes_change"]["orientation_rad"].get<double>(), 0.1);
+
+  const std::string world_scene = variant("lecture_lwr_hoop", "hoop-world-frame.yaml",
+                                          {{"\n  task_frame: path\n", "\n  task_frame: world\n"}});
+  const auto w = run(world_scene, "", 0);
+  EXPECT_TRUE(w["success"].get<bool>()) << "judged in its own (world) axes";
+
+  // The hoop's frame at the goal: x radial from the hoop's axis (centre (0.758, 0), vertical),
+  // y the tangent the ring travels along (clockwise seen from above), z up.
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
+  const Eigen::Vector3d goal(0.5578, 0.2359, 0.3535), centre(0.758, 0.0, 0.3535);
+  const Eigen::Vector3d x = (goal - centre).normalized();
+  const Eigen::Vector3d y = -Eigen::Vector3d::UnitZ().cross(x);
+  Eigen::Matrix3d R_WT;
+  R_WT << x, y, x.cross(y);
+  const Eigen::Matrix3d R_goal =
+      Transform::from_xyz_rpy(Eigen::Vector3d::Zero(), Eigen::Vector3d(3.14159265, 0.0, 1.00742)).R;
+  auto controlled_rotation_error = [&](const std::string& scene_path) {
+    RobotData data(model);
+    forward_kinematics(model, data, final_joints(scene_path, "", model.dof()));
+    const Eigen::Vector3d e =
+        R_WT.transpose() * rotation_error(R_goal, frame_pose(model, data, model.default_tip_frame()).R);
+    return std::hypot(e.x(), e.z());  // rx and rz of the hoop's frame
+  };
+  const double along = controlled_rotation_error(path_scene), world = controlled_rotation_error(world_scene);
+  std::printf(
+      "hoop: rx, rz error in the hoop's frame at the goal: %.2e rad (path frame), %.2e rad (world frame)\n",
+      along, world);
+  EXPECT_LT(along, 1e-3);
+  EXPECT_GT(world, 0.03) << "the world's axes stop matching the hoop";
 
   const auto all = run(variant("lecture_lwr_hoop", "hoop-six-axes.yaml",
                                {{"axes: [x, y, z, rx, rz]", "axes: [x, y, z, rx, ry, rz]"}}),
@@ -132,8 +193,8 @@ TEST(Lecture, PriorityTrackingFirstObstacleFirstBlended) {
   EXPECT_LT(e_low, e_high);
   EXPECT_LT(c_low, c_blend);
   EXPECT_LT(c_blend, c_high);
-  EXPECT_LT(e_low, 0.01);   // tracking first: the tip stays on its line
-  EXPECT_GT(c_low, 0.01);   // ... above the safety distance
+  EXPECT_LT(e_low, 0.01);  // tracking first: the tip stays on its line
+  EXPECT_GT(c_low, 0.01);  // ... above the safety distance
 }
 
 // Stability and tracking on the dual-arm tree robot: with the COM task first, the tip reaches
@@ -148,11 +209,11 @@ TEST(Lecture, DualArmComHeldWhileTheTipTracks) {
   EXPECT_TRUE(com["reached"].get<bool>());
   EXPECT_LT(com_shift_xy(m), 0.01);
 
-  const auto free = run(variant("lecture_dual_arm_com", "dual-arm-no-com.yaml",
-                                {{"  tracking_priority: 1\n", ""},
-                                 {"  tasks:\n    - {kind: com, axes: [x, y], priority: 0, gain: 5, tolerance: 0.01}",
-                                  ""}}),
-                        "", 0);
+  const auto free =
+      run(variant("lecture_dual_arm_com", "dual-arm-no-com.yaml",
+                  {{"  tracking_priority: 1\n", ""},
+                   {"  tasks:\n    - {kind: com, axes: [x, y], priority: 0, gain: 5, tolerance: 0.01}", ""}}),
+          "", 0);
   EXPECT_FALSE(free.contains("tasks"));
   EXPECT_GT(com_shift_xy(free), 2.0 * com_shift_xy(m) + 0.01);
 }
@@ -241,7 +302,8 @@ TEST(Lecture, BadExtraTasksAreOneLineAndExit2) {
   int k = 0;
   for (const Case& c : cases) {
     SCOPED_TRACE(c.message);
-    const std::string path = variant("lecture_multi_arm", "bad-tasks-" + std::to_string(k++) + ".yaml", c.edit);
+    const std::string path =
+        variant("lecture_multi_arm", "bad-tasks-" + std::to_string(k++) + ".yaml", c.edit);
     const std::string dir = testing::TempDir() + "/lecture-bad";
     std::filesystem::remove_all(dir);
     const auto r = test::run_nullspace("run '" + path + "' " + c.args + " -o '" + dir + "'");

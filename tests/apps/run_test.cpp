@@ -6,11 +6,18 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <tuple>
 
+#include <fmt/format.h>
+#include <Eigen/SVD>
+
+#include "nullspace/models/dynamics.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "nullspace/models/robot_model.hpp"
 #include "run_command.hpp"
 #include "test_util.hpp"
@@ -469,6 +476,122 @@ TEST(RunLimits, BothLevelsKeepAnAccelerationLimitThatBinds) {
     EXPECT_NEAR(column, ratio, 1e-5);
     if (m["controller"] == "kinematic" && !m["collided"].get<bool>()) EXPECT_LE(measured, 1.0 + 1e-3);
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The null-space objectives set from a scene (docs/commands.md, "Null-space objective"), in closed
+// loop: the LWR moves its tip 8 cm (position only: 4 redundant DOF) with and without one
+// objective. The measure ends better with it than without, by both the run's metrics and a
+// second route (the measure recomputed from the final joints of timeseries.csv), and the task is
+// undisturbed: the tip follows the same path at the same times.
+
+struct ObjectiveRun {
+  nlohmann::json metrics;
+  std::vector<std::map<std::string, std::string>> rows;
+};
+
+ObjectiveRun run_with_objective(const std::string& controller, const std::string& objective) {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
+  Eigen::VectorXd q0(7);
+  q0 << 0.3, 1.0, -0.2, -0.4, 0.4, 0.8, 0.1;  // a stretched elbow: κ 8.3, far from its best
+  RobotData data(model);
+  forward_kinematics(model, data, q0);
+  const Eigen::Vector3d p0 = frame_pose(model, data, model.default_tip_frame()).p;
+  const Eigen::Vector3d p1 = p0 + Eigen::Vector3d(0.05, -0.04, 0.05);
+  const std::string name = controller + "-" + std::to_string(std::hash<std::string>{}(objective));
+  const std::string path = testing::TempDir() + "/objective-" + name + ".yaml";
+  std::ofstream(path) << fmt::format(
+      "name: objective\nrobot:\n  urdf: '{}'\n  start: [0.3, 1.0, -0.2, -0.4, 0.4, 0.8, 0.1]\n"
+      "goal:\n  pose: {{xyz: [{:.9f}, {:.9f}, {:.9f}]}}\n  axes: [x, y, z]\n  tolerance: {{position: "
+      "0.002}}\n"
+      "control:\n  strategy: local\n  controller: {}\n  joint_limit_weight: 0\n{}"
+      "world:\n  bounds: {{min: [-1, -1, -0.5], max: [1, 1, 1.5]}}\n",
+      test::source_path("models/urdf/lwr4.urdf"), p1.x(), p1.y(), p1.z(), controller, objective);
+  const std::string dir = testing::TempDir() + "/run-objective-" + name;
+  std::filesystem::remove_all(dir);
+  const auto r = test::run_nullspace("run '" + path + "' -o '" + dir + "'");
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+  std::ifstream in(dir + "/metrics.json");
+  ObjectiveRun run;
+  if (in.good()) run.metrics = nlohmann::json::parse(in);
+  run.rows = csv_rows(dir + "/timeseries.csv");
+  return run;
+}
+
+/// The final joints of a run, from timeseries.csv.
+Eigen::VectorXd final_joints(const ObjectiveRun& run, const RobotModel& model) {
+  Eigen::VectorXd q(model.dof());
+  for (int i = 0; i < model.dof(); ++i) q[i] = std::stod(run.rows.back().at("q_" + model.joints()[i].name));
+  return q;
+}
+
+/// The largest distance between the tips of two runs at the same times (over the shorter run).
+double tip_path_difference(const ObjectiveRun& a, const ObjectiveRun& b) {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < std::min(a.rows.size(), b.rows.size()); ++k) {
+    double d2 = 0.0;
+    for (const char* axis : {"x", "y", "z"}) {
+      const double d = std::stod(a.rows[k].at(axis)) - std::stod(b.rows[k].at(axis));
+      d2 += d * d;
+    }
+    worst = std::max(worst, std::sqrt(d2));
+  }
+  return worst;
+}
+
+TEST(RunObjectives, ConditionNumberAndGravityTorqueFromTheSceneImproveTheirMeasureOnly) {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
+  RobotData data(model);
+  Matrix6Xd J(6, model.dof());
+  auto kappa_at = [&](const Eigen::VectorXd& q) {
+    forward_kinematics(model, data, q);
+    frame_jacobian(model, data, model.default_tip_frame(), J);
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(J.topRows(3));
+    return svd.singularValues()[0] / svd.singularValues()[2];
+  };
+  auto gravity_at = [&](const Eigen::VectorXd& q) {
+    const Eigen::VectorXd g = gravity_torque(model, data, q);
+    return (g.array() / model.effort_limits().array()).square().sum();  // gᵀWg, W = diag(1/τ_max²)
+  };
+  for (const std::string controller : {"kinematic", "dynamic"}) {
+    const ObjectiveRun none = run_with_objective(controller, "");
+    ASSERT_TRUE(none.metrics.value("success", false)) << controller;
+    struct Case {
+      std::string yaml, metric;
+      std::function<double(const Eigen::VectorXd&)> measure;
+    };
+    for (const Case& c : {Case{"  condition_number_weight: 10\n", "final_condition_number", kappa_at},
+                          Case{"  condition_number_weight: 10\n  condition_measure: kappa\n",
+                               "final_condition_number", kappa_at},
+                          Case{"  gravity_torque_weight: 20\n", "final_gravity_torque_norm", gravity_at}}) {
+      SCOPED_TRACE(controller + ", " + c.yaml);
+      const ObjectiveRun with = run_with_objective(controller, c.yaml);
+      ASSERT_TRUE(with.metrics.value("success", false)) << with.metrics.dump();
+      const double before = none.metrics[c.metric].get<double>();
+      const double after = with.metrics[c.metric].get<double>();
+      const double recomputed = c.measure(final_joints(with, model));
+      std::printf(
+          "%s, %s: %s %.4f without the objective, %.4f with it (recomputed %.4f); tip paths %.2e m apart\n",
+          controller.c_str(), c.yaml.substr(2, c.yaml.find(':') - 2).c_str(), c.metric.c_str(), before, after,
+          recomputed, tip_path_difference(none, with));
+      EXPECT_NEAR(recomputed, after, 1e-6 * after) << "metric against the final joints";
+      EXPECT_NEAR(c.measure(final_joints(none, model)), before, 1e-6 * before);
+      // Measured: κ 6.96 → 6.29 (kinematic), 9.24 → 6.13 (dynamic); gᵀWg 0.074 → 0.064, 0.078 → 0.062.
+      EXPECT_LT(after, 0.95 * before) << "the objective must improve its measure";
+      EXPECT_LT(tip_path_difference(none, with), 2e-3) << "the null-space motion must leave the task alone";
+      EXPECT_LT(with.metrics["final_position_error_m"].get<double>(), 0.002);
+    }
+  }
+}
+
+TEST(RunObjectives, BadObjectiveSettingsAreOneLineAndExit2) {
+  for (const auto& [file, control, key] :
+       {std::tuple{"objective-neg.yaml", "control:\n  condition_number_weight: -1\n",
+                   "condition_number_weight"},
+        std::tuple{"objective-measure.yaml", "control:\n  condition_measure: sigma\n", "condition_measure"},
+        std::tuple{"objective-list.yaml", "control:\n  gravity_torque_weight: [1]\n",
+                   "gravity_torque_weight"}})
+    expect_refused(scene_with_control("surprise", file, control), "", key);
 }
 
 TEST(RunLimits, BadAccelerationLimitsAreOneLineAndExit2) {

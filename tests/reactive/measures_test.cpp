@@ -11,6 +11,7 @@
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/reactive/measures.hpp"
+#include "nullspace/reactive/objective.hpp"
 #include "reactive_test_util.hpp"
 
 namespace nullspace::reactive {
@@ -164,6 +165,41 @@ TEST_P(MeasuresTest, ConditionNumberGradientMatchesFiniteDifferences) {
       }
       EXPECT_LT((grad - fd).cwiseAbs().maxCoeff() / std::max(1.0, fd.cwiseAbs().maxCoeff()), 1e-5)
           << grad.transpose() << "\nfd " << fd.transpose();
+    }
+  }
+}
+
+// The lecture's condition number ρ = √(σmax/σmin), its gradient (1/2ρ)(σmin∇σmax − σmax∇σmin)/σmin²
+// against finite differences of ρ itself, and the named alternative κ through the same entry point.
+TEST_P(MeasuresTest, LectureConditionNumberRhoAndItsGradient) {
+  const int n = model_->dof();
+  Measures measures(*model_, 6);
+  std::mt19937 rng(35);
+  Eigen::VectorXd grad(n), grad_k(n), none(0);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd q = test::random_configuration(*model_, rng);
+    for (const Eigen::MatrixXd& T : row_maps(*model_, rng)) {
+      const Eigen::MatrixXd Jt = T * tip_jacobian(q);
+      Eigen::JacobiSVD<Eigen::MatrixXd> ref(Jt);
+      const auto s = ref.singularValues();
+      const double rho = condition_measure(measures, ConditionMeasure::Rho, tip_jacobian(q), T, grad);
+      EXPECT_NEAR(rho, std::sqrt(s[0] / s[s.size() - 1]), 1e-8 * rho);
+      const double kappa = condition_measure(measures, ConditionMeasure::Kappa, tip_jacobian(q), T, grad_k);
+      EXPECT_NEAR(kappa, s[0] / s[s.size() - 1], 1e-8 * kappa);
+      if (kappa > 1e4) continue;  // too close to a singularity for finite differences
+      Eigen::VectorXd fd(n);
+      for (int k = 0; k < n; ++k) {
+        Eigen::VectorXd qp = q, qm = q;
+        qp[k] += kStep;
+        qm[k] -= kStep;
+        fd[k] = (condition_measure(measures, ConditionMeasure::Rho, tip_jacobian(qp), T, none) -
+                 condition_measure(measures, ConditionMeasure::Rho, tip_jacobian(qm), T, none)) /
+                (2 * kStep);
+      }
+      EXPECT_LT((grad - fd).cwiseAbs().maxCoeff() / std::max(1.0, fd.cwiseAbs().maxCoeff()), 1e-5)
+          << grad.transpose() << "\nfd " << fd.transpose();
+      // Same direction as ∇κ, shorter by 2ρ.
+      EXPECT_LT((2.0 * rho * grad - grad_k).norm(), 1e-9 * (1.0 + grad_k.norm()));
     }
   }
 }

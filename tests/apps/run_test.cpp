@@ -594,6 +594,27 @@ TEST(RunObjectives, BadObjectiveSettingsAreOneLineAndExit2) {
     expect_refused(scene_with_control("surprise", file, control), "", key);
 }
 
+TEST(RunPath, BadPathSettingsAreOneLineAndExit2) {
+  const std::string arc = "  path:\n    arc: {center: [0.3, 0, 0.5], axis: [0, 0, 1]}\n";
+  for (const auto& [file, control, key] :
+       {std::tuple{"path-hybrid.yaml", "control:\n  strategy: hybrid\n" + arc, "control.path"},
+        std::tuple{"path-axis.yaml",
+                   std::string("control:\n  path:\n    arc: {center: [0, 0, 0], axis: [0, 0, 0]}\n"),
+                   "control.path.arc.axis"},
+        std::tuple{"path-key.yaml", std::string("control:\n  path:\n    circle: {}\n"), "control.path"},
+        std::tuple{"path-frame.yaml", std::string("control:\n  task_frame: path\n"), "control.task_frame"},
+        std::tuple{"path-frame-value.yaml", "control:\n  strategy: local\n  task_frame: tool\n" + arc,
+                   "control.task_frame"},
+        // The Panda's operational point at the start of `surprise` is (0.4736, 0.3989, 0.3442): on this axis.
+        std::tuple{"path-on-axis.yaml",
+                   std::string("control:\n  strategy: local\n  path:\n    arc: {center: [0.4736006894962866, "
+                               "0.39890835774202493, 0], axis: [0, 0, 1]}\n"),
+                   "control.path.arc"}})
+    expect_refused(scene_with_control("surprise", file, control), "", key);
+  expect_refused(scene_with_control("surprise", "path-flag.yaml", "control:\n  strategy: local\n" + arc),
+                 "--strategy global", "control.path");
+}
+
 TEST(RunLimits, BadAccelerationLimitsAreOneLineAndExit2) {
   expect_refused(
       scene_with_control("surprise", "surprise-amax-neg.yaml", "control:\n  max_acceleration: -1\n"), "",

@@ -282,17 +282,6 @@ int run(const RunArgs& args) {
                                  s.strategy, scene.path));
   }
   const MultiTaskSettings multi = multi_task_settings(scene, s);  // control.tasks (validated)
-  if (s.arc_center) {
-    RobotData start(scene.model);
-    forward_kinematics(scene.model, start, scene.robot.start);
-    try {
-      ArcReference(scene.operational_point(start), scene.goal.X_WG, *s.arc_center, *s.arc_axis, s.max_speed,
-                   s.max_angular_speed);
-    } catch (const std::invalid_argument& e) {
-      throw InputError(fmt::format(
-          "{}: control.path.{} (expected the start's operational point off the axis)", scene.path, e.what()));
-    }
-  }
   const RobotModel& model = scene.model;
   const int n = model.dof();
   const std::string out = args.out.empty() ? fmt::format("out/run-{}-{}", scene.name, s.strategy) : args.out;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/planner.hpp"
 #include "nullspace/world/yaml_reader.hpp"
 
@@ -208,6 +209,12 @@ RunSettings settings_from_scene(const Scene& scene) {
     const YAML::Node axis = r.required(arc, "axis", ctx + ".path.arc");
     s.arc_axis = r.vector3(axis, ctx + ".path.arc.axis");
     if (!(s.arc_axis->norm() > 1e-9)) r.fail(axis, ctx + ".path.arc.axis", "is zero (expected a direction)");
+    RobotData data(scene.model);
+    forward_kinematics(scene.model, data, scene.robot.start);
+    const Eigen::Vector3d a = s.arc_axis->normalized(), r0 = scene.operational_point(data).p - *s.arc_center;
+    if (!((r0 - a * a.dot(r0)).norm() > 1e-6))
+      r.fail(arc, ctx + ".path.arc",
+             "the start's operational point lies on the axis (expected it off the axis)");
     if (s.strategy != "local")
       r.fail(path, ctx + ".path",
              fmt::format("is the local reference's (the strategy here is '{}')", s.strategy));

@@ -151,6 +151,7 @@ MultiTaskSettings multi_task_settings(const Scene& scene, const RunSettings& set
   const YAML::Node tasks = YamlReader::optional(c, "tasks");
   const YAML::Node tp = YamlReader::optional(c, "tracking_priority");
   const YAML::Node scheme = YamlReader::optional(c, "scheme");
+  const YAML::Node ap = YamlReader::optional(c, "avoidance_priority");
   if (tasks) {
     if (!tasks.IsSequence() || tasks.size() == 0) {
       r.fail(tasks, "control.tasks",
@@ -163,6 +164,10 @@ MultiTaskSettings multi_task_settings(const Scene& scene, const RunSettings& set
   if (tp) {
     if (!tasks) r.fail(tp, "control.tracking_priority", "only used with control.tasks");
     m.tracking_priority = priority_value(r, tp, "control.tracking_priority");
+  }
+  if (ap) {
+    if (!tasks) r.fail(ap, "control.avoidance_priority", "only used with control.tasks");
+    m.avoidance_priority = priority_value(r, ap, "control.avoidance_priority");
   }
   if (scheme) {
     if (!tasks) r.fail(scheme, "control.scheme", "only used with control.tasks");
@@ -265,10 +270,14 @@ MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& 
     entries_.push_back(std::move(e));
   }
   // The stack's order: by priority; the tracking task first among equals (they share a level),
-  // the obstacles half a step below it (priority lower) or above it (higher).
+  // the obstacles at their own priority or half a step below the tracking task (priority lower)
+  // or above it (higher).
   const double tp = multi_.tracking_priority;
   order_.emplace_back(tp, kTrackingItem);
-  order_.emplace_back(s.priority == "higher" ? tp - 0.5 : tp + 0.5, kObstacleItem);
+  order_.emplace_back(multi_.avoidance_priority ? *multi_.avoidance_priority
+                      : s.priority == "higher"  ? tp - 0.5
+                                                : tp + 0.5,
+                      kObstacleItem);
   for (std::size_t i = 0; i < entries_.size(); ++i)
     order_.emplace_back(entries_[i]->spec->priority, static_cast<int>(i));
   std::stable_sort(order_.begin(), order_.end(),
@@ -344,8 +353,8 @@ const Eigen::VectorXd& MultiTaskController::update(const RobotState& state,
   }
   if (q_ref) plan_posture_.update(state.q, *q_ref);
 
-  // The stack in priority order; equal priorities share a level. Obstacles sit just below the
-  // tracking task (priority lower) or just above it (higher); the plan's posture comes last.
+  // The stack in priority order (order_, built in the constructor); equal priorities share a
+  // level; the plan's posture comes last.
   stack_.clear();
   const bool extended_priority = multi_.scheme == reactive::Scheme::ExtendedPriorityDls;
   int level = 0;
@@ -485,6 +494,8 @@ nlohmann::json to_json(const MultiTaskSettings& multi) {
   }
   return {{"tasks", tasks},
           {"tracking_priority", multi.tracking_priority},
+          {"avoidance_priority",
+           multi.avoidance_priority ? nlohmann::json(*multi.avoidance_priority) : nlohmann::json(nullptr)},
           {"scheme", scheme_name(multi.scheme)}};
 }
 
@@ -500,6 +511,7 @@ nlohmann::json priority_json(const RunSettings& s, const MultiTaskSettings& mult
   }
   if (s.strategy == "global") return p;  // joint tracking alone
   if (avoids) p["avoidance"] = s.priority;
+  if (avoids && multi.avoidance_priority) p["avoidance"] = *multi.avoidance_priority;
   if (multi.active()) {
     p["scheme"] = scheme_name(multi.scheme);
     p["tracking"] = multi.tracking_priority;

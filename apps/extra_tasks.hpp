@@ -10,6 +10,7 @@
 #include <array>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -55,6 +56,9 @@ struct ExtraTaskSpec {
 struct MultiTaskSettings {
   std::vector<ExtraTaskSpec> tasks;
   int tracking_priority = 1;
+  // control.avoidance_priority: the obstacle avoidance's own priority; unset: half a step below
+  // the tracking task (control.priority lower) or above it (higher).
+  std::optional<int> avoidance_priority;
   reactive::Scheme scheme = reactive::Scheme::Augmented;
   bool active() const { return !tasks.empty(); }
 };

@@ -133,7 +133,7 @@ RunSettings settings_from_scene(const Scene& scene) {
                 "gravity_torque_weight", "posture_gain", "planner", "plan_time", "plan_margin",
                 "plan_velocity_scale", "max_deceleration", "max_acceleration", "dynamic",
                 // read by multi_task_settings (apps/extra_tasks.hpp)
-                "tasks", "tracking_priority", "scheme", "path", "task_frame"});
+                "tasks", "tracking_priority", "avoidance_priority", "scheme", "path", "task_frame"});
   auto choice = [&](const char* key, std::string& out, std::initializer_list<const char*> allowed) {
     const YAML::Node n = YamlReader::optional(c, key);
     if (!n) return;

@@ -246,6 +246,36 @@ TEST(Lecture, DualArmComPriorityDecidesTheConflict) {
 
 // Multi-arm: the two targets cannot both be reached; neither is, the errors stay bounded and
 // the COM task (highest priority) holds.
+// Stability and obstacle avoidance: a ball comes at the right forearm (without avoidance the
+// arm stops protectively 10 mm from it). Stability first (COM task 0, avoidance 1): the COM does
+// not move while the arm gets out of the way within what the COM task leaves. Obstacle first
+// (avoidance 0, COM 1): the arm yields the same way and the COM gives, by millimetres. Both keep
+// clear of the ball, and the hand, last, returns to its place once the ball has gone.
+TEST(Lecture, DualArmStabilityAndObstaclePriorities) {
+  const std::string s = scene_file("lecture_dual_arm_com_obstacle");
+  const auto none = run(s, "--avoidance none", 3);
+  EXPECT_TRUE(none["protective_stop"].get<bool>()) << "the ball must threaten the arm";
+  const auto stability = run(s, "", 0);
+  const auto obstacle = run(variant("lecture_dual_arm_com_obstacle", "dual-arm-obstacle-first.yaml",
+                                    {{"priority: 0, gain: 5", "priority: 1, gain: 5"},
+                                     {"avoidance_priority: 1", "avoidance_priority: 0"}}),
+                            "", 0);
+  for (const auto* m : {&stability, &obstacle}) {
+    EXPECT_TRUE((*m)["success"].get<bool>()) << m->dump();
+    EXPECT_FALSE((*m)["collided"].get<bool>());
+    EXPECT_FALSE((*m)["protective_stop"].get<bool>());
+    EXPECT_GT(num(*m, "min_clearance_m"), 0.04);
+  }
+  EXPECT_EQ(stability["priority"]["avoidance"], 1);
+  EXPECT_EQ(obstacle["priority"]["avoidance"], 0);
+  const double held = task(stability, "com")["max_error_m"].get<double>();
+  const double gave = task(obstacle, "com")["max_error_m"].get<double>();
+  std::printf("stability and obstacle: COM max error %.2e m (stability first), %.2e m (obstacle first)\n",
+              held, gave);
+  EXPECT_LT(held, 1e-4) << "stability first: the COM holds";
+  EXPECT_GT(gave, 1e-3) << "obstacle first: the COM gives way";
+}
+
 TEST(Lecture, MultiArmBothTargetsOutOfReachStabilityKept) {
   const auto m = run(scene_file("lecture_multi_arm"), "", 3);
   EXPECT_FALSE(m["success"].get<bool>());
@@ -298,6 +328,7 @@ TEST(Lecture, BadExtraTasksAreOneLineAndExit2) {
       {{{"tip: right_tip", "tip: left_tip"}}, "", "the goal's own tip"},
       {{}, "--controller dynamic", "kinematic controller"},
       {{}, "--strategy global", "local or hybrid"},
+      {{{"  tasks:", "  avoidance_priority: 1.5\n  tasks:"}}, "", "control.avoidance_priority"},
   };
   int k = 0;
   for (const Case& c : cases) {

@@ -14,10 +14,13 @@
 namespace nullspace {
 namespace {
 
-// The smallest clearance over a dense sampling of the straight motion a → b.
+// The smallest clearance over a dense sampling of the straight motion a → b: every 0.5 mm of
+// travel (2 mm under the sanitizers, where this sampling took 4.6 minutes; a coarser sampling
+// only makes the checks below weaker, never wrong: the sampled minimum is at least the true one).
 double dense_min(test::SphereChecker& checker, const MotionBound& bound, const Eigen::VectorXd& a,
                  const Eigen::VectorXd& b, double upto = 1.0) {
-  const int k = std::max(2, static_cast<int>(std::ceil(bound.distance(a, b) / 5e-4)));  // 0.5 mm of travel
+  constexpr double kTravel = test::kSanitized ? 2e-3 : 5e-4;
+  const int k = std::max(2, static_cast<int>(std::ceil(bound.distance(a, b) / kTravel)));
   Eigen::VectorXd q(a.size());
   double best = 1e9;
   for (int i = 0; i <= k; ++i) {

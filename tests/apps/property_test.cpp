@@ -29,7 +29,7 @@
 //    appends it to NULLSPACE_PROPERTY_REPORT). Today's controllers violate several properties on
 //    many problems (issue 13), so this suite FAILS until they are fixed; the table is its report.
 //  - apps_property_test (label e2e, CI): one problem for each robot (planar 4R crossing, LWR
-//    surprise, Panda crossing), asserting only what holds today on that slice: see kSliceAsserts
+//    surprise, Panda crossing), asserting only what holds today on that slice: see slice_asserts
 //    below, which says what is left out and why. The tables are printed all the same.
 //
 // Environment: NULLSPACE_PROPERTY_PER_CELL (problems per robot × family), NULLSPACE_PROPERTY_FIRST_SEED
@@ -80,21 +80,18 @@ enum Property {
 constexpr const char* kPropertyNames[kNumProperties] = {"finite",  "limits",    "velocity",   "acceleration",
                                                         "contact", "explained", "global hits"};
 
-// What the CI slice asserts: the properties that hold on it today (finite, explained, global
-// hits). Not asserted there yet, each violated on the slice by today's controllers (issue 13,
-// being fixed elsewhere):
-//  - limits: local (every method) on the Panda crossing problem and hybrid impedance leave the
-//    joint limits;
-//  - velocity: the dynamic controller limits torques, not joint velocities (docs/commands.md),
-//    and virtual forces and impedances drive joints past their URDF velocity limits; kinematic
-//    runs exceed them too once in contact;
-//  - contact: hybrid exact and redefined touch the planar 4R's crossing ball, hybrid
-//    virtual-force the LWR's surprise ball.
-// The long suite asserts all of them.
-constexpr bool kSliceAsserts[kNumProperties] = {
-    /*finite=*/true,     /*limits=*/false,   /*velocity=*/false, /*acceleration=*/false,
-    /*contact=*/false,   /*explained=*/true,
-    /*global hits=*/true};
+// What the CI slice asserts: every property on the LWR and the Panda problems, which keep them
+// all today; on the planar 4R crossing problem the properties that hold there (finite, limits,
+// explained, global hits). Not asserted there yet (issue 13):
+//  - velocity: at a protective stop the arm, stretched horizontally, falls under gravity faster
+//    than its 50 N·m drives can hold (hybrid exact and approximate, the dynamic runs);
+//  - acceleration, contact: hybrid virtual-force and impedance touch the crossing ball, and
+//    their expected q̈ leaves a_max as the ball pushes.
+// The long suite asserts all of them everywhere.
+bool slice_asserts(const std::string& robot, int property) {
+  if (robot != "planar4r") return true;
+  return property == kFinite || property == kLimits || property == kExplained || property == kGlobalHits;
+}
 
 struct Method {
   std::string strategy, controller, avoidance;
@@ -380,7 +377,7 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
     const RunOutcome& o = outcomes[k];
     for (int q = 0; q < kNumProperties; ++q) {
       if (o.violated[q] && applies(ms[k % ms.size()], static_cast<Property>(q)) &&
-          (kLong || kSliceAsserts[q])) {
+          (kLong || slice_asserts(cell.robot, q))) {
         ADD_FAILURE() << problems[k / ms.size()].scene.name << ", " << ms[k % ms.size()].label() << ": "
                       << o.detail;
         break;

@@ -237,6 +237,7 @@ MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& 
       solver_(scene.model.dof(), 6 + 3 * 16 + scene.model.dof() +
                                      static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
       objective_(scene.model, null_space_objective(s)),
+      activation_(activation_params(s)),
       limits_(scene.model, s.velocity_scale, s.dt, s.max_deceleration,
               acceleration_limits(s, scene.model.dof())) {
   const int n = model_.dof();
@@ -320,11 +321,7 @@ const Eigen::VectorXd& MultiTaskController::update(const RobotState& state,
   tracking_.update(model_, data_, tracking);
   const reactive::AvoidanceMethod method = method_of(settings_.avoidance);
   const bool avoid = method != reactive::AvoidanceMethod::None;
-  reactive::ActivationParams activation;
-  activation.influence_distance = settings_.influence_distance;
-  activation.unity_gain_distance = settings_.unity_gain_distance;
-  activation.nominal_speed = settings_.nominal_avoidance_speed;
-  obstacles_.update(model_, data_, pairs, activation);
+  obstacles_.update(model_, data_, pairs, activation_, obstacle_activation_);
   report.active_pairs = obstacles_.active();
   for (auto& e : entries_) {
     if (e->pose) {

@@ -91,6 +91,12 @@ class MultiTaskController {
     double rate = 1.0;
   };
   /// One tick. The extra pose tasks follow the reference clock, as the tracking reference does.
+  /// Per obstacle (by index): its activation instead of the settings' (the hybrid strategy's
+  /// known static obstacles, as KinematicControllerOptions::obstacle_activation). Call before
+  /// the first update (it copies; update never allocates).
+  void set_obstacle_activation(std::vector<reactive::ActivationParams> per_obstacle) {
+    obstacle_activation_ = std::move(per_obstacle);
+  }
   const Eigen::VectorXd& update(const RobotState& state, const reactive::PoseReference& tracking, Clock clock,
                                 std::span<const ProximityPair> pairs, const Eigen::VectorXd* q_ref,
                                 Report& report);
@@ -121,6 +127,8 @@ class MultiTaskController {
   reactive::TaskStack stack_;
   reactive::TaskSolver solver_;
   reactive::ObjectiveGradient objective_;
+  reactive::ActivationParams activation_;  // the settings' (activation_params)
+  std::vector<reactive::ActivationParams> obstacle_activation_;
   reactive::JointVelocityLimits limits_;
   Eigen::VectorXd qd_, qd_task_, qd_null_, qd_n_;
   bool latched_ = false;

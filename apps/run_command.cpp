@@ -373,6 +373,26 @@ int run(const RunArgs& args) {
   TaskReference& ref = reference ? *reference : *plan_reference;
   const double time_limit = s.time_limit > 0 ? s.time_limit : ref.duration() + s.settle_time_limit;
 
+  // Hybrid: the plan keeps the known static obstacles at plan_clearance, so their pairs are
+  // admitted only closer than that (the loop below) and their activation ramps from 0 there (to 1
+  // halfway down to the safety distance), as every pair's does from d_o, instead of entering at
+  // λ ≈ 1 (and the default d_m's speed or force) once closer. Both levels use it.
+  auto planned_obstacle_activation = [&](const reactive::ActivationParams& base) {
+    std::vector<reactive::ActivationParams> per_obstacle;
+    if (!(plan_clearance > 0.0)) return per_obstacle;
+    reactive::ActivationParams planned = base;
+    planned.influence_distance = plan_clearance;
+    planned.unity_gain_distance = plan_clearance > s.safety_distance
+                                      ? 0.5 * (plan_clearance + s.safety_distance)
+                                      : 0.5 * plan_clearance;
+    per_obstacle.assign(scene.world.obstacles.size(), base);
+    for (std::size_t i = 0; i < scene.world.obstacles.size(); ++i) {
+      const Obstacle& o = scene.world.obstacles[i];
+      if (o.known && !o.moving()) per_obstacle[i] = planned;
+    }
+    return per_obstacle;
+  };
+
   // The controller.
   reactive::AxesMask axes;
   axes.fill(false);
@@ -399,8 +419,8 @@ int run(const RunArgs& args) {
     // With a plan, the plan's joints hold the self-motion (DynamicLoop), not the controller's φ.
     o.null_space.stiffness = plan_reference ? 0.0 : d.null_stiffness;
     o.avoidance = dynamic_avoidance(s.avoidance);
-    o.activation.influence_distance = s.influence_distance;
-    o.activation.unity_gain_distance = s.unity_gain_distance;
+    o.activation = activation_params(s);
+    if (s.strategy == "hybrid") o.obstacle_activation = planned_obstacle_activation(o.activation);
     o.virtual_force.nominal_force = d.virtual_force;
     o.virtual_force.max_force = d.max_force;
     o.impedance.stiffness = d.impedance_stiffness;
@@ -417,6 +437,9 @@ int run(const RunArgs& args) {
                                                plan_reference ? d.posture_stiffness : 0.0);
   } else if (multi.active()) {
     multi_controller = std::make_unique<MultiTaskController>(scene, s, multi);
+    if (s.strategy == "hybrid") {
+      multi_controller->set_obstacle_activation(planned_obstacle_activation(activation_params(s)));
+    }
     controller = std::make_unique<MultiTaskLoop>(*multi_controller);
   } else if (s.strategy == "global") {
     controller = std::make_unique<JointTracker>(model, s.kp_joint, s);
@@ -429,9 +452,7 @@ int run(const RunArgs& args) {
     ko.pose.kp_orientation = s.kp_orientation;
     ko.avoidance.method = avoidance_method(s.avoidance);
     ko.avoidance.priority = avoidance_priority(s.priority);
-    ko.avoidance.activation.influence_distance = s.influence_distance;
-    ko.avoidance.activation.unity_gain_distance = s.unity_gain_distance;
-    ko.avoidance.activation.nominal_speed = s.nominal_avoidance_speed;
+    ko.avoidance.activation = activation_params(s);
     ko.dt = s.dt;
     ko.safety_distance = s.safety_distance;
     ko.velocity_scale = s.velocity_scale;
@@ -441,21 +462,7 @@ int run(const RunArgs& args) {
     if (s.strategy == "hybrid") {
       ko.posture_task = true;
       ko.posture_gain = s.posture_gain;
-      // The plan keeps the known static obstacles at plan_clearance: their λ ramps from 0 there
-      // (to 1 halfway down to the safety distance), as every pair's does from d_o, instead of the
-      // pair entering at λ = 1 (and v(d) of the default d_m) once it is closer than that.
-      if (plan_clearance > 0.0) {
-        reactive::ActivationParams planned = ko.avoidance.activation;
-        planned.influence_distance = plan_clearance;
-        planned.unity_gain_distance = plan_clearance > s.safety_distance
-                                          ? 0.5 * (plan_clearance + s.safety_distance)
-                                          : 0.5 * plan_clearance;
-        ko.obstacle_activation.assign(scene.world.obstacles.size(), ko.avoidance.activation);
-        for (std::size_t i = 0; i < scene.world.obstacles.size(); ++i) {
-          const Obstacle& o = scene.world.obstacles[i];
-          if (o.known && !o.moving()) ko.obstacle_activation[i] = planned;
-        }
-      }
+      ko.obstacle_activation = planned_obstacle_activation(ko.avoidance.activation);
     }
     controller = std::make_unique<KinematicLoop>(model, ko);
   }
@@ -537,9 +544,8 @@ int run(const RunArgs& args) {
       // Hybrid: the plan already keeps the known static obstacles at plan_clearance; the online
       // avoidance takes them up only where the robot has come closer than that (it left the
       // plan's shape, e.g. avoiding an unknown one). Unknown and moving obstacles always count.
-      // The kinematic controller ramps the known static pairs' λ from 0 at plan_clearance
-      // (KinematicControllerOptions::obstacle_activation), so a pair admitted here enters at λ = 0;
-      // the dynamic and multi-task controllers still take it at their own λ(d) (about 1 here).
+      // Every controller ramps the known static pairs' λ from 0 at plan_clearance
+      // (obstacle_activation), so a pair admitted here enters at λ = 0.
       // Pairs left out here are also left out of the protective stop's check, as before.
       if (hybrid) {
         std::erase_if(pairs, [&](const ProximityPair& pr) {

@@ -99,6 +99,14 @@ Eigen::VectorXd acceleration_limits(const RunSettings& settings, int dof) {
   return Eigen::VectorXd::Constant(dof, kDefaultMaxAcceleration);
 }
 
+reactive::ActivationParams activation_params(const RunSettings& settings) {
+  reactive::ActivationParams a;
+  a.influence_distance = settings.influence_distance;
+  a.unity_gain_distance = settings.unity_gain_distance;
+  a.nominal_speed = settings.nominal_avoidance_speed;
+  return a;
+}
+
 reactive::NullSpaceObjective null_space_objective(const RunSettings& settings) {
   reactive::NullSpaceObjective o;
   o.manipulability = settings.manipulability_weight;

@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "nullspace/reactive/activation.hpp"
 #include "nullspace/reactive/objective.hpp"
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/sensing.hpp"
@@ -91,6 +92,9 @@ inline constexpr double kDefaultMaxAcceleration = 25.0;
 
 /// a_max per joint of the settings for a robot of `dof` joints (the default where none is set).
 Eigen::VectorXd acceleration_limits(const RunSettings& settings, int dof);
+
+/// The activation of the avoidance (d_o, d_m, the nominal speed) of the settings.
+reactive::ActivationParams activation_params(const RunSettings& settings);
 
 /// The null-space objective's weights of the settings (gain 1, cap 1 rad/s, no posture term).
 reactive::NullSpaceObjective null_space_objective(const RunSettings& settings);

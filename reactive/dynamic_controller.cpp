@@ -396,7 +396,7 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   out_.tau_task.noalias() = H_ * qdd_;
 
   // Obstacles: the critical points and their forces.
-  obstacles_.update(model_, data_, pairs, options_.activation);
+  obstacles_.update(model_, data_, pairs, options_.activation, options_.obstacle_activation);
   out_.active_pairs = obstacles_.active();
   out_.dropped_pairs = obstacles_.dropped();
   out_.min_distance = obstacles_.min_distance();
@@ -406,11 +406,11 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
       out_.tau_avoid.setZero();
       break;
     case DynamicAvoidance::VirtualForce:
-      forces_.virtual_forces(obstacles_, options_.activation, options_.virtual_force);
+      forces_.virtual_forces(obstacles_, options_.virtual_force);
       project_null_torque(forces_.torque(), out_.tau_avoid);
       break;
     case DynamicAvoidance::Impedance:
-      forces_.impedance(obstacles_, qd, llt_, options_.activation, options_.impedance);
+      forces_.impedance(obstacles_, qd, llt_, options_.impedance);
       out_.tau_avoid = forces_.torque();
       break;
   }

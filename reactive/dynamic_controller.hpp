@@ -54,6 +54,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <span>
+#include <vector>
 
 #include "nullspace/models/robot_data.hpp"
 #include "nullspace/models/robot_model.hpp"
@@ -104,6 +105,10 @@ struct DynamicControllerOptions {
   SelfMotionOptions null_space;
   DynamicAvoidance avoidance = DynamicAvoidance::VirtualForce;
   ActivationParams activation;  // d_o, d_m (the speeds are not used at this level)
+  /// Per obstacle (by ProximityPair::obstacle): that obstacle's d_o and d_m instead of
+  /// `activation`, as KinematicControllerOptions::obstacle_activation (the hybrid strategy's known
+  /// static obstacles, whose forces then ramp from 0 at the plan's clearance).
+  std::vector<ActivationParams> obstacle_activation;
   VirtualForceParams virtual_force;
   ImpedanceParams impedance;
   int max_pairs = 16;              // proximity pairs used per tick (the closest ones)

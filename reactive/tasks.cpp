@@ -149,6 +149,7 @@ int ObstacleTasks::update(const RobotModel& model, const RobotData& data,
     const ActivationParams& ap = pr.obstacle >= 0 && pr.obstacle < static_cast<int>(per_obstacle.size())
                                      ? per_obstacle[pr.obstacle]
                                      : params;
+    pt.shape = ap;
     pt.activation = activation(pr.distance, ap);
     // A moving obstacle: the point must also outrun the obstacle's approach along the normal
     // (ḋ = n_oᵀ(J_o q̇ − v_obstacle)), so that the distance grows at v(d).

@@ -133,6 +133,7 @@ struct ObstaclePoint {
   double obstacle_rate = 0.0;                         // n_oᵀ v_obstacle, m/s: ḋ = J_do q̇ − this
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // from the obstacle to the robot
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();      // the robot's critical point
+  ActivationParams shape;                             // d_o, d_m and speeds this pair was evaluated with
 };
 
 /// The obstacle tasks, one per proximity pair.

@@ -34,15 +34,13 @@ void CriticalPointForces::clear() {
   tau_.setZero();
 }
 
-void CriticalPointForces::virtual_forces(const ObstacleTasks& points,
-                                         const ActivationParams& activation_params,
-                                         const VirtualForceParams& params) {
+void CriticalPointForces::virtual_forces(const ObstacleTasks& points, const VirtualForceParams& params) {
   clear();
   count_ = std::min(points.size(), static_cast<int>(f_.size()));
   for (int i = 0; i < count_; ++i) {
     const ObstaclePoint& pt = points.point(i);
     rate_[i] = 0.0;
-    f_[i] = pt.activation > 0.0 ? virtual_force_magnitude(pt.distance, activation_params, params) : 0.0;
+    f_[i] = pt.activation > 0.0 ? virtual_force_magnitude(pt.distance, pt.shape, params) : 0.0;
     if (f_[i] == 0.0) continue;
     tau_.noalias() += f_[i] * points.normal_jacobian(i).transpose();
     max_force_ = std::max(max_force_, f_[i]);
@@ -50,9 +48,7 @@ void CriticalPointForces::virtual_forces(const ObstacleTasks& points,
 }
 
 void CriticalPointForces::impedance(const ObstacleTasks& points, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                                    const Eigen::LLT<Eigen::MatrixXd>& H_llt,
-                                    const ActivationParams& activation_params,
-                                    const ImpedanceParams& params) {
+                                    const Eigen::LLT<Eigen::MatrixXd>& H_llt, const ImpedanceParams& params) {
   clear();
   count_ = std::min(points.size(), static_cast<int>(f_.size()));
   for (int i = 0; i < count_; ++i) {
@@ -61,7 +57,7 @@ void CriticalPointForces::impedance(const ObstacleTasks& points, const Eigen::Re
     rate_[i] = Jd.dot(qd) - pt.obstacle_rate;  // ḋ
     f_[i] = 0.0;
     if (!(pt.activation > 0.0)) continue;
-    const double a = impedance_acceleration(pt.distance, rate_[i], activation_params, params);
+    const double a = impedance_acceleration(pt.distance, rate_[i], pt.shape, params);
     if (a <= 0.0) continue;
     x_ = Jd.transpose();
     H_llt.solveInPlace(x_);

@@ -49,14 +49,14 @@ class CriticalPointForces {
  public:
   CriticalPointForces(int dof, int max_pairs);
 
-  /// Virtual forces from the evaluated pairs of `points` (ObstacleTasks::update done).
-  void virtual_forces(const ObstacleTasks& points, const ActivationParams& activation,
-                      const VirtualForceParams& params);
+  /// Virtual forces from the evaluated pairs of `points` (ObstacleTasks::update done), each
+  /// shaped by the activation its pair was evaluated with (ObstaclePoint::shape: the default one
+  /// or its obstacle's own).
+  void virtual_forces(const ObstacleTasks& points, const VirtualForceParams& params);
   /// Impedance forces: qd the joint velocity (dim dof), H_llt the Cholesky factor of the mass
   /// matrix of the same state (for the apparent masses). Points whose J_d is zero get no force.
   void impedance(const ObstacleTasks& points, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                 const Eigen::LLT<Eigen::MatrixXd>& H_llt, const ActivationParams& activation,
-                 const ImpedanceParams& params);
+                 const Eigen::LLT<Eigen::MatrixXd>& H_llt, const ImpedanceParams& params);
   /// No forces.
   void clear();
 

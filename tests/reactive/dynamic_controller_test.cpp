@@ -571,6 +571,51 @@ TEST(VirtualForces, MagnitudeIsZeroBeyondTheInfluenceDistanceMonotoneAndSmooth) 
   EXPECT_LT(slope(0.05), -100.0) << "it must push harder as the distance shrinks";
 }
 
+// An obstacle with an activation of its own (DynamicControllerOptions::obstacle_activation: the
+// hybrid strategy's known static obstacles, d_o = the plan's clearance): its pair's force and
+// torque ramp from 0 at that d_o, continuously, where the default shaping would already push with
+// nearly f_nom; another obstacle at the same distance keeps the default shaping.
+TEST(VirtualForces, AnObstacleOfItsOwnActivationRampsFromZeroThere) {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
+  DynamicControllerOptions o;
+  o.pose.frame = test::tip_frame_of(model);
+  o.safety_distance = 0.0;
+  o.avoidance = DynamicAvoidance::VirtualForce;
+  ActivationParams planned = o.activation;
+  planned.influence_distance = 0.03;  // the plan's clearance
+  planned.unity_gain_distance = 0.02;
+  o.obstacle_activation = {planned, o.activation};  // obstacle 0 known and static, 1 not
+  DynamicController controller(model, o);
+  std::mt19937 rng(23);
+  RobotState state;
+  state.q = test::random_configuration(model, rng, 0.5);
+  state.qd = Eigen::VectorXd::Zero(model.dof());
+  auto pair = random_pairs(model, state.q, 1, rng);
+  PoseReference ref;
+  RobotData data(model);
+  forward_kinematics(model, data, state.q);
+  ref.X_WD = frame_pose(model, data, o.pose.frame);
+  auto force_at = [&](double d, int obstacle) {
+    ProximityPair p = pair[0];
+    p.obstacle = obstacle;
+    p.distance = d;
+    p.p_obstacle = p.p_robot - d * p.normal;
+    const std::vector<ProximityPair> pairs{p};
+    controller.update(state, ref, pairs);
+    return controller.forces().force(0);
+  };
+  EXPECT_EQ(force_at(0.0301, 0), 0.0) << "beyond its own d_o";
+  EXPECT_GT(force_at(0.0301, 1), 0.9 * o.virtual_force.nominal_force) << "the default shaping pushes there";
+  double previous = 0.0, worst_jump = 0.0;
+  for (double d = 0.031; d > 0.021; d -= 1e-5) {
+    const double f = force_at(d, 0);
+    worst_jump = std::max(worst_jump, std::abs(f - previous));
+    previous = f;
+  }
+  EXPECT_LT(worst_jump, 0.05) << "N per 10 µm: continuous";
+  EXPECT_NEAR(force_at(0.02, 0), o.virtual_force.nominal_force, 1e-9) << "f_nom at its own d_m";
+}
+
 TEST(VirtualForces, ImpedanceGivesTheApparentMassTimesTheDesiredAcceleration) {
   const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
   const int n = model.dof();
@@ -588,7 +633,7 @@ TEST(VirtualForces, ImpedanceGivesTheApparentMassTimesTheDesiredAcceleration) {
     points.update(model, data, pairs, a);
     const Eigen::MatrixXd H = mass_matrix(model, data, q);
     Eigen::LLT<Eigen::MatrixXd> llt(H);
-    forces.impedance(points, qd, llt, a, ip);
+    forces.impedance(points, qd, llt, ip);
     Eigen::VectorXd tau = Eigen::VectorXd::Zero(n);
     for (int i = 0; i < points.size(); ++i) {
       const Eigen::RowVectorXd Jd = points.normal_jacobian(i);

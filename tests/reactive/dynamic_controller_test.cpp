@@ -80,6 +80,14 @@ std::vector<ProximityPair> random_pairs(const RobotModel& model, const Eigen::Ve
   return pairs;
 }
 
+/// Bullet in torque mode without joint limits: one step shows the acceleration of a command.
+SimulationOptions single_step_options() {
+  SimulationOptions so;
+  so.mode = CommandMode::Torque;
+  so.joint_limits = false;
+  return so;
+}
+
 class DynamicArm : public ::testing::TestWithParam<Arm> {
  protected:
   void SetUp() override {
@@ -177,9 +185,7 @@ TEST_P(DynamicArm, NullSpaceAndVirtualForceTorquesDoNotAccelerateTheTaskInBullet
   const int n = model.dof();
   options_.avoidance = DynamicAvoidance::VirtualForce;
   DynamicController controller(model, options_);
-  SimulationOptions so;
-  so.mode = CommandMode::Torque;
-  so.joint_limits = false;
+  const SimulationOptions so = single_step_options();
   Simulation sim(model, {}, so);
   std::mt19937 rng(12);
   for (int trial = 0; trial < 10; ++trial) {
@@ -216,9 +222,7 @@ TEST_P(DynamicArm, TheCommandRealisesTheTaskAccelerationInBullet) {
   const int n = model.dof();
   options_.torque_scale = 1e6;  // no limit active: the command is the whole law
   DynamicController controller(model, options_);
-  SimulationOptions so;
-  so.mode = CommandMode::Torque;
-  so.joint_limits = false;
+  const SimulationOptions so = single_step_options();
   Simulation sim(model, {}, so);
   RobotData data(model);
   std::mt19937 rng(13);
@@ -269,9 +273,7 @@ TEST_P(DynamicArm, ImpedanceGivesTheLecturesTaskSpaceDynamics) {
   options_.torque_scale = 1e6;  // no limit active: the command is the whole law
   options_.avoidance = DynamicAvoidance::Impedance;
   DynamicController controller(model, options_);
-  SimulationOptions so;
-  so.mode = CommandMode::Torque;
-  so.joint_limits = false;
+  const SimulationOptions so = single_step_options();
   Simulation sim(model, {}, so);
   RobotData data(model);
   Matrix6Xd J6(6, n), Jp(6, n);

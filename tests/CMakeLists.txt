@@ -31,6 +31,12 @@ function(nullspace_add_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE nullspace_test_support ${ARG_LIBS})
+  # The test programs' own code at -O1 (the libraries they test keep the build type's -O3): a
+  # third less compile time for the Eigen- and gtest-heavy test files, and the same results (no
+  # fast-math, no FMA contraction on the x86-64 baseline). The sanitizer tree keeps its -O2.
+  if(NOT NULLSPACE_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Release")
+    target_compile_options(${name} PRIVATE -O1)
+  endif()
   if(ARG_DEFINES)
     target_compile_definitions(${name} PRIVATE ${ARG_DEFINES})
   endif()

@@ -450,11 +450,14 @@ TEST(RunLimits, BothLevelsKeepAnAccelerationLimitThatBinds) {
     EXPECT_GT(m["limited_steps"].get<int>(), 0);
     EXPECT_EQ(m["replans"], 0);
     const bool kept = m["limits_exceeded"].empty();
-    if (m["success"].get<bool>()) EXPECT_TRUE(kept);
-    if (!kept)
+    if (m["success"].get<bool>()) {
+      EXPECT_TRUE(kept);
+    }
+    if (!kept) {
       EXPECT_EQ(m["end_reason"], m["collided"].get<bool>()          ? "collision"
                                  : m["protective_stop"].get<bool>() ? "protective stop"
                                                                     : "limit exceeded");
+    }
     const auto rows = csv_rows(dir + "/timeseries.csv");
     ASSERT_FALSE(rows.empty());
     double column = 0.0, measured = 0.0;
@@ -474,7 +477,9 @@ TEST(RunLimits, BothLevelsKeepAnAccelerationLimitThatBinds) {
       t_prev = t;
     }
     EXPECT_NEAR(column, ratio, 1e-5);
-    if (m["controller"] == "kinematic" && !m["collided"].get<bool>()) EXPECT_LE(measured, 1.0 + 1e-3);
+    if (m["controller"] == "kinematic" && !m["collided"].get<bool>()) {
+      EXPECT_LE(measured, 1.0 + 1e-3);
+    }
   }
 }
 

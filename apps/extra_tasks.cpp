@@ -64,13 +64,6 @@ reactive::AxesMask mask_of(const std::vector<int>& axes) {
   return m;
 }
 
-reactive::AvoidanceMethod method_of(const std::string& name) {
-  if (name == "exact") return reactive::AvoidanceMethod::Exact;
-  if (name == "redefined") return reactive::AvoidanceMethod::Redefined;
-  if (name == "approximate") return reactive::AvoidanceMethod::Approximate;
-  return reactive::AvoidanceMethod::None;
-}
-
 ExtraTaskSpec read_task(const YamlReader& r, const YAML::Node& t, const std::string& ctx,
                         const Scene& scene) {
   ExtraTaskSpec spec;
@@ -319,7 +312,7 @@ const Eigen::VectorXd& MultiTaskController::update(const RobotState& state,
 
   forward_kinematics(model_, data_, state.q);
   tracking_.update(model_, data_, tracking);
-  const reactive::AvoidanceMethod method = method_of(settings_.avoidance);
+  const reactive::AvoidanceMethod method = avoidance_method(settings_.avoidance);
   const bool avoid = method != reactive::AvoidanceMethod::None;
   obstacles_.update(model_, data_, pairs, activation_, obstacle_activation_);
   report.active_pairs = obstacles_.active();
@@ -518,7 +511,7 @@ nlohmann::json priority_json(const RunSettings& s, const MultiTaskSettings& mult
                                                  : s.priority == "blended"
                                                      ? reactive::AvoidancePriority::Blended
                                                      : reactive::AvoidancePriority::Lower;
-    p["scheme"] = scheme_name(reactive::default_scheme(method_of(s.avoidance), priority));
+    p["scheme"] = scheme_name(reactive::default_scheme(avoidance_method(s.avoidance), priority));
   }
   return p;
 }

@@ -44,13 +44,6 @@ struct RunArgs {
 
 using Clock = std::chrono::steady_clock;
 
-reactive::AvoidanceMethod avoidance_method(const std::string& name) {
-  if (name == "exact") return reactive::AvoidanceMethod::Exact;
-  if (name == "redefined") return reactive::AvoidanceMethod::Redefined;
-  if (name == "approximate") return reactive::AvoidanceMethod::Approximate;
-  return reactive::AvoidanceMethod::None;
-}
-
 reactive::DynamicAvoidance dynamic_avoidance(const std::string& name) {
   if (name == "virtual-force") return reactive::DynamicAvoidance::VirtualForce;
   if (name == "impedance") return reactive::DynamicAvoidance::Impedance;

@@ -99,6 +99,13 @@ Eigen::VectorXd acceleration_limits(const RunSettings& settings, int dof) {
   return Eigen::VectorXd::Constant(dof, kDefaultMaxAcceleration);
 }
 
+reactive::AvoidanceMethod avoidance_method(const std::string& name) {
+  if (name == "exact") return reactive::AvoidanceMethod::Exact;
+  if (name == "redefined") return reactive::AvoidanceMethod::Redefined;
+  if (name == "approximate") return reactive::AvoidanceMethod::Approximate;
+  return reactive::AvoidanceMethod::None;
+}
+
 reactive::ActivationParams activation_params(const RunSettings& settings) {
   reactive::ActivationParams a;
   a.influence_distance = settings.influence_distance;

@@ -11,6 +11,7 @@
 
 #include "nullspace/reactive/activation.hpp"
 #include "nullspace/reactive/objective.hpp"
+#include "nullspace/reactive/velocity_strategy.hpp"
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/sensing.hpp"
 
@@ -92,6 +93,9 @@ inline constexpr double kDefaultMaxAcceleration = 25.0;
 
 /// a_max per joint of the settings for a robot of `dof` joints (the default where none is set).
 Eigen::VectorXd acceleration_limits(const RunSettings& settings, int dof);
+
+/// The kinematic avoidance method of a `control.avoidance` name (None for another name).
+reactive::AvoidanceMethod avoidance_method(const std::string& name);
 
 /// The activation of the avoidance (d_o, d_m, the nominal speed) of the settings.
 reactive::ActivationParams activation_params(const RunSettings& settings);

@@ -448,6 +448,8 @@ int run(const RunArgs& args) {
     ko.avoidance.activation = activation_params(s);
     ko.dt = s.dt;
     ko.safety_distance = s.safety_distance;
+    ko.yield = s.yield;
+    ko.yield_margin = s.yield_margin;
     ko.velocity_scale = s.velocity_scale;
     ko.max_deceleration = s.max_deceleration;
     ko.max_acceleration = acceleration_limits(s, model.dof());

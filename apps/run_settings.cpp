@@ -143,7 +143,7 @@ RunSettings settings_from_scene(const Scene& scene) {
   r.expect_map(c, ctx,
                {"strategy", "controller", "avoidance", "priority", "dt", "time_limit", "max_speed",
                 "max_angular_speed", "kp_position", "kp_orientation", "kp_joint", "influence_distance",
-                "unity_gain_distance", "safety_distance", "avoidance_speed", "velocity_scale",
+                "unity_gain_distance", "safety_distance", "yield", "yield_margin", "avoidance_speed", "velocity_scale",
                 "manipulability_weight", "joint_limit_weight", "condition_number_weight", "condition_measure",
                 "gravity_torque_weight", "posture_gain", "planner", "plan_time", "plan_margin",
                 "plan_velocity_scale", "max_deceleration", "max_acceleration", "dynamic",
@@ -184,6 +184,8 @@ RunSettings settings_from_scene(const Scene& scene) {
   positive("influence_distance", s.influence_distance);
   positive("unity_gain_distance", s.unity_gain_distance);
   non_negative("safety_distance", s.safety_distance);
+  if (const YAML::Node n = YamlReader::optional(c, "yield")) s.yield = r.boolean(n, ctx + ".yield");
+  non_negative("yield_margin", s.yield_margin);
   positive("avoidance_speed", s.nominal_avoidance_speed);
   positive("velocity_scale", s.velocity_scale);
   positive("max_deceleration", s.max_deceleration);
@@ -268,6 +270,8 @@ nlohmann::json to_json(const RunSettings& s) {
       {"influence_distance", s.influence_distance},
       {"unity_gain_distance", s.unity_gain_distance},
       {"safety_distance", s.safety_distance},
+      {"yield", s.yield},
+      {"yield_margin", s.yield_margin},
       {"nominal_avoidance_speed", s.nominal_avoidance_speed},
       {"max_deceleration", s.max_deceleration},
       {"max_acceleration", s.max_acceleration.size()

@@ -58,6 +58,11 @@ struct RunSettings {
   double influence_distance = 0.15;       // m, d_o
   double unity_gain_distance = 0.07;      // m, d_m
   double safety_distance = 0.01;          // m
+  // The kinematic level's yield before a protective stop (reactive/kinematic_controller.hpp):
+  // avoidance above tracking, blended in as the look-ahead distance falls from
+  // safety_distance + yield_margin to safety_distance; `control.yield: false` stops instead.
+  bool yield = true;
+  double yield_margin = 0.01;  // m
   double nominal_avoidance_speed = 0.15;  // m/s
   double max_deceleration = 15.0;         // rad/s², the controller's braking for a protective stop
   // a_max per joint, rad/s² (m/s² for a prismatic joint): every command keeps the joint

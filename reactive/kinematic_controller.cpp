@@ -49,6 +49,8 @@ KinematicController::KinematicController(const RobotModel& model, const Kinemati
   out_.qd_task = Eigen::VectorXd::Zero(n);
   out_.qd_null = Eigen::VectorXd::Zero(n);
   qd_n_ = Eigen::VectorXd::Zero(n);
+  lower_task_ = Eigen::VectorXd::Zero(n);
+  lower_null_ = Eigen::VectorXd::Zero(n);
   posture_ref_ = Eigen::VectorXd::Zero(n);
   posture_qd_ref_ = Eigen::VectorXd::Zero(n);
 }
@@ -74,6 +76,7 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   out_.active_pairs = 0;
   out_.dropped_pairs = 0;
   out_.avoidance_velocity_error = 0.0;
+  out_.yield = 0.0;
   limits_.set_bounds(state.q);
   if (!valid_state(model_, state, false) || !valid_reference(reference) || !valid_pairs(model_, pairs)) {
     decelerate(state);
@@ -126,20 +129,59 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   out_.task_scale = fit.task_scale;
   out_.null_scale = fit.null_scale;
 
-  // Safety: the protective stop's look-ahead (JointVelocityLimits::breach).
-  const int breach = limits_.breach(obstacles_, out_.qd, options_.safety_distance);
-  const bool infeasible = breach >= 0;
   if (avoid) {
     for (int i = 0; i < obstacles_.size(); ++i) {
       const ObstaclePoint& pt = obstacles_.point(i);
       if (pt.activation < 1.0) continue;
-      // The method's own error, before limit scaling: n_oᵀ J_o (q̇_task + q̇_null) − v.
+      // The method's own error, before limit scaling and any yield: n_oᵀ J_o (q̇_task + q̇_null) − v.
       const double achieved =
           obstacles_.normal_jacobian(i).dot(out_.qd_task) + obstacles_.normal_jacobian(i).dot(out_.qd_null);
       out_.avoidance_velocity_error = std::max(out_.avoidance_velocity_error, std::abs(achieved - pt.speed));
     }
   }
-  if (infeasible) {
+
+  // Safety: the protective stop's look-ahead (JointVelocityLimits::look_ahead), and before it
+  // the yield: avoidance above tracking, blended in as the look-ahead distance closes on the
+  // safety distance.
+  const double d_safe = options_.safety_distance;
+  int breach = -1;
+  double ahead = limits_.look_ahead(obstacles_, out_.qd, &breach);
+  const double d_yield = d_safe + options_.yield_margin;
+  JointVelocityLimits::Fit final_fit = fit;
+  double mu = 0.0;
+  if (avoid && options_.yield && options_.avoidance.priority != AvoidancePriority::Higher) {
+    // μ rises with the look-ahead's shortfall and is released at most at dt / yield_release per
+    // tick (no chatter between the two orders as the yield itself opens the distance again).
+    // The yield's look-ahead is a whole stop long: turning an approach into a retreat within the
+    // acceleration limits takes about as long as stopping, and must be under way before the
+    // protective stop's look-ahead (half a stop) reaches the safety distance.
+    const double shortfall = d_yield - limits_.look_ahead(obstacles_, out_.qd, nullptr, 1.0);
+    const double target =
+        shortfall <= 0.0 ? 0.0 : (options_.yield_margin > 0.0 ? std::min(1.0, shortfall / options_.yield_margin) : 1.0);
+    mu = std::max(target, yield_ - options_.dt / options_.yield_release);
+    mu = std::clamp(mu, 0.0, 1.0);
+  }
+  yield_ = mu;
+  if (mu > 0.0) {
+    lower_task_ = out_.qd_task;
+    lower_null_ = out_.qd_null;
+    avoidance.priority = AvoidancePriority::Higher;
+    strategy_.build(pose_, obstacles_, avoidance, extra, options_.scheme ? &*options_.scheme : nullptr);
+    out_.solve = strategy_.solve(qd_n_, out_.qd_task, out_.qd_null, options_.solver);
+    if (!out_.qd_task.allFinite() || !out_.qd_null.allFinite()) {
+      out_.qd_task.setZero();
+      out_.qd_null.setZero();
+    }
+    out_.qd_task = (1.0 - mu) * lower_task_ + mu * out_.qd_task;
+    out_.qd_null = (1.0 - mu) * lower_null_ + mu * out_.qd_null;
+    final_fit = limits_.fit(out_.qd_task, out_.qd_null, out_.qd);
+    out_.task_scale = final_fit.task_scale;
+    out_.null_scale = final_fit.null_scale;
+    out_.yield = mu;
+    ahead = limits_.look_ahead(obstacles_, out_.qd, &breach);
+  }
+  if (ahead >= d_safe) breach = -1;
+  if (breach >= 0) {
     latched_ = true;
     stop_pair_ = obstacles_.point(breach).source;
     decelerate(state);
@@ -147,7 +189,7 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
     return out_;
   }
   limits_.accept(out_.qd);
-  out_.status = fit.limited ? ControlStatus::Limited : ControlStatus::Ok;
+  out_.status = final_fit.limited || out_.yield > 0.0 ? ControlStatus::Limited : ControlStatus::Ok;
   return out_;
 }
 

@@ -18,7 +18,16 @@
 //     it there within one period plus half the time a stop takes from this command
 //     (‖q̇‖∞ / a_max; a braking-distance estimate), the avoidance is infeasible: the controller
 //     latches ProtectiveStop and decelerates every joint to rest within its deceleration limit
-//     (and the position limits).
+//     (and the position limits). Before that, the tracking task yields (options.yield): once the
+//     distance d̂ the command leads to over one period and a whole stop (turning an approach
+//     into a retreat takes about as long as stopping) falls below d_s + yield_margin, the same tasks are
+//     solved once more with the avoidance above tracking (the task keeps only what the
+//     avoidance's null space leaves it: for a moving obstacle standing still is no escape), and
+//     the two solutions are blended, q̇ = (1 − μ) q̇_lower + μ q̇_higher, μ = (d_s + m − d̂)/m in
+//     [0, 1], before the same fit and look-ahead. μ is continuous in d̂, so the command stays a
+//     continuous function of the distances; it is released no faster than over yield_release
+//     (else the yield, which opens the distance again, would hand back at once and chatter).
+//     ControlOutput::yield reports μ.
 // Everything is sized in the constructor; update() never allocates and never throws.
 #pragma once
 
@@ -70,6 +79,10 @@ struct KinematicControllerOptions {
   bool com_task = false;  // a COM task below tracking and avoidance
   std::array<bool, 3> com_axes = {true, true, false};
   double com_gain = 5.0;
+  /// Yield before stopping: avoidance above tracking, blended in over yield_margin (see 5.).
+  bool yield = true;
+  double yield_margin = 0.01;  // m, above safety_distance
+  double yield_release = 0.2;  // s: μ falls from 1 to 0 in no less than this
   bool posture_task = false;  // a joint posture task at the lowest priority
   double posture_gain = 1.0;
 };
@@ -87,6 +100,9 @@ struct ControlOutput {
   // max |n_oᵀ J_o (q̇_task + q̇_null) − v| over pairs with λ = 1, before limit scaling: how far
   // the method misses the avoidance velocity it asks for (the approximate one's coupling), m/s.
   double avoidance_velocity_error = 0.0;
+  /// μ ∈ [0, 1]: how far the tracking task yielded to the avoidance this tick (see 5.; status
+  /// Limited when above 0).
+  double yield = 0.0;
   SolveReport solve;
 };
 
@@ -111,7 +127,7 @@ class KinematicController {
   }
 
   /// Clears a latched protective stop.
-  void reset() { latched_ = false, stop_pair_ = -1; }
+  void reset() { latched_ = false, stop_pair_ = -1, yield_ = 0.0; }
   bool protective_stop_latched() const { return latched_; }
   /// While latched: the pair that latched the stop, as an index into the `pairs` of that
   /// update() (the one that breached worst, JointVelocityLimits::breach); −1 otherwise.
@@ -141,11 +157,12 @@ class KinematicController {
   ObjectiveGradient objective_;
   JointVelocityLimits limits_;
   ControlOutput out_;
-  Eigen::VectorXd qd_n_, posture_ref_, posture_qd_ref_;
+  Eigen::VectorXd qd_n_, lower_task_, lower_null_, posture_ref_, posture_qd_ref_;
   Eigen::Vector3d com_ref_ = Eigen::Vector3d::Zero();
   bool have_com_ref_ = false, have_posture_ref_ = false;
   bool latched_ = false;
   int stop_pair_ = -1;
+  double yield_ = 0.0;  // μ of the last tick
 };
 
 }  // namespace nullspace::reactive

@@ -128,24 +128,31 @@ void JointVelocityLimits::decelerate(const RobotState& state, Eigen::VectorXd& q
   last_ = qd;
 }
 
-int JointVelocityLimits::breach(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd,
-                                double safety_distance) const {
+double JointVelocityLimits::look_ahead(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd, int* worst,
+                                       double stop_fraction) const {
   const double t_stop = qd.cwiseAbs().maxCoeff() / max_deceleration_;
-  const double horizon = dt_ + 0.5 * t_stop;
-  int worst = -1;
-  double worst_distance = safety_distance;
+  const double horizon = dt_ + stop_fraction * t_stop;
+  int index = -1;
+  double smallest = std::numeric_limits<double>::infinity();
   for (int i = 0; i < obstacles.size(); ++i) {
     const ObstaclePoint& pt = obstacles.point(i);
     const double ddot = obstacles.normal_jacobian(i).dot(qd);
     const double ahead =
         pt.distance + dt_ * std::min(0.0, ddot - pt.obstacle_rate) + (horizon - dt_) * std::min(0.0, ddot);
     const double d = std::min(pt.distance, ahead);
-    if (d < worst_distance) {
-      worst = i;
-      worst_distance = d;
+    if (d < smallest) {
+      index = i;
+      smallest = d;
     }
   }
-  return worst;
+  if (worst != nullptr) *worst = index;
+  return smallest;
+}
+
+int JointVelocityLimits::breach(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd,
+                                double safety_distance) const {
+  int worst = -1;
+  return look_ahead(obstacles, qd, &worst) < safety_distance ? worst : -1;
 }
 
 }  // namespace nullspace::reactive

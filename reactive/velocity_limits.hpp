@@ -78,6 +78,12 @@ class JointVelocityLimits {
   /// The critical point (index into obstacles) that breaches worst: of those breaches() counts,
   /// the one with the smallest distance now or ahead; −1 when none does.
   int breach(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd, double safety_distance) const;
+  /// The smallest distance of any critical point now or ahead under qd (as breach() predicts
+  /// it, over one period plus stop_fraction of a stop, ½ for breach(); +inf without points), and
+  /// in `worst` (if given) that point's index (−1 without points). A continuous function of qd
+  /// and the distances.
+  double look_ahead(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd, int* worst = nullptr,
+                    double stop_fraction = 0.5) const;
 
   const Eigen::VectorXd& lower() const { return lo_; }
   const Eigen::VectorXd& upper() const { return hi_; }

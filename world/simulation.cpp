@@ -78,6 +78,11 @@ struct Simulation::Impl {
   Eigen::VectorXd command;
   Eigen::VectorXd tau;
   Eigen::VectorXd dqd;  // velocity mode: (q̇_cmd − q̇)/dt
+  // Velocity mode, saturated drives (drive_torques): the non-inertial torque c, the joints at
+  // their effort (±1, 0 free), and the saturated block's system, all sized once.
+  Eigen::VectorXd drive_c, drive_rhs, drive_qdd;
+  Eigen::VectorXi drive_sat;
+  Eigen::MatrixXd drive_A;
   RobotData data;
   GroundTruth truth;
   std::vector<Closest> scratch;  // per (body, obstacle)
@@ -108,6 +113,89 @@ struct Simulation::Impl {
   long scan_k = 0;
   mutable std::vector<ProximityPair> perceived;
 
+  // The joint drives' inner loop in velocity mode: the torque that reaches the commanded
+  // velocity in one step, τ = H q̈* + c with q̈* = (q̇_cmd − q̇)/dt and c = h + g + d q̇, within
+  // each joint's effort:
+  //  1. where that needs more than some joint's effort, the loop accelerates along q̈* as fast
+  //     as the efforts allow, q̈ = κ q̈* with the largest κ ∈ [0, 1] that keeps every joint whose
+  //     c_i alone is within its effort there (the joints stay coordinated; saturating τ_i alone
+  //     would leave the other joints' torques computed for an acceleration the saturated joint
+  //     does not make, and the coupling of H would fling them);
+  //  2. a joint that still exceeds its effort (c_i alone beyond it: gravity it cannot hold) gets
+  //     exactly ±effort and moves as the dynamics make it, the others keep q̈_F = κ q̈*_F: with
+  //     S the saturated joints and F the free ones,
+  //       H_SS q̈_S = τ_S − c_S − H_SF q̈_F,   τ_F = H_FF q̈_F + H_FS q̈_S + c_F,
+  //     repeated while a free joint's torque leaves its effort (at most n passes).
+  // No allocation.
+  void drive_torques() {
+    const int n = model.dof();
+    const Eigen::MatrixXd& H = mass_matrix(model, data, state.q);
+    dqd = (command - state.qd) / options.dt;
+    drive_c = bias_torque(model, data, state.q, state.qd);
+    if (options.gravity) drive_c += gravity_torque(model, data, state.q);
+    for (int i = 0; i < n; ++i) drive_c[i] += model.joints()[i].damping * state.qd[i];
+    drive_qdd.noalias() = H * dqd;  // the torque of q̈*, scratch
+    double kappa = 1.0;
+    for (int i = 0; i < n; ++i) {
+      const double effort = model.joints()[i].effort;
+      const double t1 = drive_qdd[i];
+      if (std::abs(drive_c[i]) >= effort || std::abs(drive_c[i] + t1) <= effort) continue;
+      kappa = std::min(kappa, (std::copysign(effort, t1) - drive_c[i]) / t1);
+    }
+    dqd *= std::clamp(kappa, 0.0, 1.0);
+    drive_sat.setZero();
+    drive_qdd = dqd;
+    for (int pass = 0; pass <= n; ++pass) {
+      tau.noalias() = H * drive_qdd;
+      tau += drive_c;
+      bool added = false;
+      for (int i = 0; i < n; ++i) {
+        const double effort = model.joints()[i].effort;
+        if (drive_sat[i] == 0 && std::abs(tau[i]) > effort) {
+          drive_sat[i] = tau[i] > 0.0 ? 1 : -1;
+          added = true;
+        }
+      }
+      if (!added) break;
+      // The saturated joints' accelerations: gather H_SS and its right side, solve by Cholesky
+      // in place (H is symmetric positive definite, so is every principal block).
+      int k = 0;
+      for (int i = 0; i < n; ++i) {
+        if (drive_sat[i] == 0) continue;
+        double r = drive_sat[i] * model.joints()[i].effort - drive_c[i];
+        int kk = 0;
+        for (int j = 0; j < n; ++j) {
+          if (drive_sat[j] == 0) {
+            r -= H(i, j) * dqd[j];
+          } else {
+            drive_A(k, kk++) = H(i, j);
+          }
+        }
+        drive_rhs[k++] = r;
+      }
+      for (int a = 0; a < k; ++a) {  // A = L Lᵀ, L in the lower triangle
+        for (int b = 0; b <= a; ++b) {
+          double v = drive_A(a, b);
+          for (int c = 0; c < b; ++c) v -= drive_A(a, c) * drive_A(b, c);
+          drive_A(a, b) = a == b ? std::sqrt(std::max(v, 1e-300)) : v / drive_A(b, b);
+        }
+      }
+      for (int a = 0; a < k; ++a) {  // L y = r
+        for (int c = 0; c < a; ++c) drive_rhs[a] -= drive_A(a, c) * drive_rhs[c];
+        drive_rhs[a] /= drive_A(a, a);
+      }
+      for (int a = k - 1; a >= 0; --a) {  // Lᵀ x = y
+        for (int c = a + 1; c < k; ++c) drive_rhs[a] -= drive_A(c, a) * drive_rhs[c];
+        drive_rhs[a] /= drive_A(a, a);
+      }
+      for (int i = 0, a = 0; i < n; ++i) drive_qdd[i] = drive_sat[i] == 0 ? dqd[i] : drive_rhs[a++];
+    }
+    for (int i = 0; i < n; ++i) {
+      const double effort = model.joints()[i].effort;
+      tau[i] = std::clamp(tau[i], -effort, effort);
+    }
+  }
+
   Impl(const RobotModel& m, std::vector<Obstacle> obs, const SimulationOptions& opt)
       : model(m), obstacles(std::move(obs)), options(opt), data(m) {
     world.setGravity(options.gravity ? to_bt(model.gravity()) : btVector3(0, 0, 0));
@@ -126,6 +214,11 @@ struct Simulation::Impl {
     command = Eigen::VectorXd::Zero(n);
     tau = Eigen::VectorXd::Zero(n);
     dqd = Eigen::VectorXd::Zero(n);
+    drive_c = Eigen::VectorXd::Zero(n);
+    drive_rhs = Eigen::VectorXd::Zero(n);
+    drive_qdd = Eigen::VectorXd::Zero(n);
+    drive_sat = Eigen::VectorXi::Zero(n);
+    drive_A = Eigen::MatrixXd::Zero(n, n);
     truth.distance.assign(static_cast<std::size_t>(model.num_bodies()) * obstacles.size(), 1e9);
     scratch.resize(truth.distance.size());
     truth.contacts.reserve(64);
@@ -634,17 +727,7 @@ void Simulation::step() {
   btMultiBody& body = m.robot->multibody();
   const int n = m.model.dof();
   if (m.options.mode == CommandMode::Velocity) {
-    // The joint drives' inner loop: the torque that reaches the commanded velocity in one step,
-    // τ = H (q̇_cmd − q̇)/dt + h + g + d q̇, saturated at each joint's effort limit.
-    const Eigen::MatrixXd& H = mass_matrix(m.model, m.data, m.state.q);
-    m.dqd = (m.command - m.state.qd) / m.options.dt;  // into scratch: no per-step allocation
-    m.tau.noalias() = H * m.dqd;
-    m.tau += bias_torque(m.model, m.data, m.state.q, m.state.qd);
-    if (m.options.gravity) m.tau += gravity_torque(m.model, m.data, m.state.q);
-    for (int i = 0; i < n; ++i) {
-      const double effort = m.model.joints()[i].effort;
-      m.tau[i] = std::clamp(m.tau[i] + m.model.joints()[i].damping * m.state.qd[i], -effort, effort);
-    }
+    m.drive_torques();
   } else {
     m.tau = m.command;
   }

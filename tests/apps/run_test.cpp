@@ -264,11 +264,25 @@ TEST(RunCommandWhy, CollisionNamesTheFirstAndTheDeepestContact) {
   EXPECT_EQ(top.find("class=\"marker-stop\""), std::string::npos);
 }
 
-void expect_stop_named(const std::string& scene_name, const std::string& args) {
+/// A shipped scene written to the test's folder with `control_yaml` (a control: section) added and
+/// its URDF path made absolute: a variant of the shipped scene.
+std::string scene_variant(const std::string& name, const std::string& control_yaml) {
+  std::string text = test::read_file(test::source_path("world/scenes/" + name + ".yaml"));
+  const std::string rel = "../../models/urdf/";
+  const auto at = text.find(rel);
+  if (at != std::string::npos) text.replace(at, rel.size(), test::source_path("models/urdf/"));
+  const std::string file = testing::TempDir() + "/" + name + "-variant.yaml";
+  std::ofstream(file) << text << control_yaml;
+  return file;
+}
+
+void expect_stop_named(const std::string& scene_name, const std::string& args,
+                       const std::string& scene_file = "") {
   SCOPED_TRACE(scene_name + " " + args);
   const std::string dir = run_dir(scene_name, args);
   std::filesystem::remove_all(dir);
-  const auto r = test::run_nullspace("run " + scene(scene_name) + " " + args + " -o '" + dir + "'");
+  const std::string file = scene_file.empty() ? scene(scene_name) : "'" + scene_file + "'";
+  const auto r = test::run_nullspace("run " + file + " " + args + " -o '" + dir + "'");
   ASSERT_EQ(r.status, 3) << r.err;
   std::ifstream in(dir + "/metrics.json");
   const auto m = nlohmann::json::parse(in);
@@ -303,8 +317,22 @@ void expect_stop_named(const std::string& scene_name, const std::string& args) {
 }
 
 TEST(RunCommandWhy, ProtectiveStopNamesThePairThatLatchedIt) {
-  expect_stop_named("trap", "--strategy local --avoidance exact");  // kinematic controller
+  // Kinematic controller: without the yield (it would hold the arm off the U instead, below).
+  expect_stop_named("trap", "--strategy local --avoidance exact", scene_variant("trap", "control:\n  yield: false\n"));
   expect_stop_named("trap", "--strategy local --controller dynamic --avoidance virtual-force");  // dynamic
+}
+
+// The kinematic controller's yield (the default): in the trap the straight line runs into the U's
+// bottom; the tracking task yields to the avoidance, so the arm stays off the U without a stop
+// and stalls there until the time limit, which says so.
+TEST(RunCommandWhy, InTheTrapTheYieldHoldsTheArmOffTheObstacleAndTheTimeLimitSaysItStalled) {
+  const auto m = run("trap", "--strategy local --avoidance exact", 3);
+  EXPECT_EQ(m["end_reason"], "time limit") << m.dump();
+  EXPECT_FALSE(m["protective_stop"].get<bool>());
+  EXPECT_FALSE(m["collided"].get<bool>());
+  EXPECT_GE(m["min_clearance_m"].get<double>(), 0.01) << "the safety distance";
+  EXPECT_TRUE(m["end_detail"]["time_limit"]["stalled"].get<bool>()) << m["end_detail"].dump();
+  EXPECT_TRUE(m["limits_exceeded"].empty()) << m["limits_exceeded"].dump();
 }
 
 TEST(RunCommandWhy, SuccessSaysGoalReachedAndNamesWhatTellsRunsApart) {

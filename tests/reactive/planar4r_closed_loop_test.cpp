@@ -213,53 +213,105 @@ TEST_F(Planar4RObstacle, ApproximateSolutionCouplingAtTheSameStates) {
   EXPECT_GT(rms_a, 1e-2);
 }
 
-// An obstacle the arm cannot pass while its tip follows the path: the avoidance is infeasible,
-// the controller latches the protective stop before contact and brings the arm to rest within
-// its deceleration limit.
-TEST_F(Planar4RObstacle, InfeasibleAvoidanceEndsInAProtectiveStop) {
-  obstacles_ = {{Eigen::Vector3d(0.9, 0.0, 0.6), 0.03}};
-  KinematicControllerOptions o = avoiding(AvoidanceMethod::Redefined);
-  o.safety_distance = 0.02;
-  o.max_deceleration = 20.0;
-  KinematicController c(*model_, o);
-  const auto obs = obstacles_;
-  const int tip = tip_;
-  const RobotModel& model = *model_;
-  RobotData data(model);
-  RobotState state;
-  state.q = q0_;
-  state.qd = Eigen::VectorXd::Zero(4);
-  std::vector<ProximityPair> prs;
-  int stop_tick = -1;
-  double clearance = INFINITY;
-  Eigen::VectorXd prev = state.qd;
-  for (int k = 0; k < 4000; ++k) {
-    forward_kinematics(model, data, state.q);
-    test::link_proximity(model, data, tip, 0.04, obs, prs);
-    for (const auto& pr : prs) clearance = std::min(clearance, pr.distance);
-    const ControlOutput& out =
-        c.update(state, test::straight_line(p0_, p1_, Eigen::Matrix3d::Identity(), kMotion, k * 1e-3), prs);
-    if (out.status == ControlStatus::ProtectiveStop) {
-      if (stop_tick < 0) stop_tick = k;
-      // Decelerating within the limit, never speeding up, never past a joint limit.
-      EXPECT_LE((out.qd - prev).cwiseAbs().maxCoeff(), o.max_deceleration * o.dt + 1e-12);
-      EXPECT_LE(out.qd.cwiseAbs().maxCoeff(), prev.cwiseAbs().maxCoeff() + 1e-12);
-    } else {
-      EXPECT_LT(stop_tick, 0) << "the protective stop is latched";
+// An obstacle the arm cannot pass while its tip follows the path: the avoidance below tracking
+// is infeasible.
+//  - Without the yield (the lecture's controller as it stands), the controller latches the
+//    protective stop before contact and brings the arm to rest within its deceleration limit.
+//  - With it (the default), the tracking task yields: the avoidance takes the higher priority,
+//    blended in over the yield margin, so the arm keeps the safety distance without a stop and
+//    the tip leaves the path instead; with the acceleration limit `run` sets, the command never
+//    jumps.
+class Planar4RBlocked : public Planar4RObstacle {
+ protected:
+  struct Outcome {
+    int stop_tick = -1;
+    double clearance = INFINITY;     // over the run
+    double max_tip_error = 0.0;      // from the path, m
+    double max_step = 0.0;           // max |Δq̇| per tick before any stop, rad/s
+    double max_yield = 0.0;          // μ
+    Eigen::VectorXd last_qd;
+  };
+  Outcome drive(KinematicController& c, const KinematicControllerOptions& o) {
+    const auto obs = obstacles_;
+    const RobotModel& model = *model_;
+    RobotData data(model);
+    RobotState state;
+    state.q = q0_;
+    state.qd = Eigen::VectorXd::Zero(4);
+    std::vector<ProximityPair> prs;
+    Outcome r;
+    Eigen::VectorXd prev = state.qd;
+    for (int k = 0; k < 4000; ++k) {
+      forward_kinematics(model, data, state.q);
+      test::link_proximity(model, data, tip_, 0.04, obs, prs);
+      for (const auto& pr : prs) r.clearance = std::min(r.clearance, pr.distance);
+      const PoseReference ref = test::straight_line(p0_, p1_, Eigen::Matrix3d::Identity(), kMotion, k * 1e-3);
+      r.max_tip_error = std::max(r.max_tip_error, (frame_pose(model, data, tip_).p - ref.X_WD.p).norm());
+      const ControlOutput& out = c.update(state, ref, prs);
+      r.max_yield = std::max(r.max_yield, out.yield);
+      if (out.status == ControlStatus::ProtectiveStop) {
+        if (r.stop_tick < 0) r.stop_tick = k;
+        // Decelerating within the limit, never speeding up, never past a joint limit.
+        EXPECT_LE((out.qd - prev).cwiseAbs().maxCoeff(), o.max_deceleration * o.dt + 1e-12);
+        EXPECT_LE(out.qd.cwiseAbs().maxCoeff(), prev.cwiseAbs().maxCoeff() + 1e-12);
+      } else {
+        EXPECT_LT(r.stop_tick, 0) << "the protective stop is latched";
+        if (k > 0) r.max_step = std::max(r.max_step, (out.qd - prev).cwiseAbs().maxCoeff());
+      }
+      prev = out.qd;
+      state.qd = out.qd;
+      state.q += o.dt * out.qd;
+      EXPECT_TRUE((state.q.array() <= model.upper_limits().array() + 1e-12).all());
     }
-    prev = out.qd;
-    state.qd = out.qd;
-    state.q += o.dt * out.qd;
-    EXPECT_TRUE((state.q.array() <= model.upper_limits().array() + 1e-12).all());
+    r.last_qd = prev;
+    return r;
   }
-  ASSERT_GE(stop_tick, 0) << "the infeasible avoidance must stop the robot";
+  KinematicControllerOptions blocked() {
+    obstacles_ = {{Eigen::Vector3d(0.9, 0.0, 0.6), 0.03}};
+    KinematicControllerOptions o = avoiding(AvoidanceMethod::Redefined);
+    o.safety_distance = 0.02;
+    o.max_deceleration = 20.0;
+    return o;
+  }
+};
+
+TEST_F(Planar4RBlocked, WithoutTheYieldInfeasibleAvoidanceEndsInAProtectiveStop) {
+  KinematicControllerOptions o = blocked();
+  o.yield = false;
+  KinematicController c(*model_, o);
+  const Outcome r = drive(c, o);
+  ASSERT_GE(r.stop_tick, 0) << "the infeasible avoidance must stop the robot";
   EXPECT_TRUE(c.protective_stop_latched());
-  EXPECT_EQ(prev.norm(), 0.0) << "at rest";
-  EXPECT_GT(clearance, 0.0) << "stopped before contact";
+  EXPECT_EQ(r.last_qd.norm(), 0.0) << "at rest";
+  EXPECT_GT(r.clearance, 0.0) << "stopped before contact";
+  EXPECT_EQ(r.max_yield, 0.0);
   std::printf("[ planar4r ] infeasible avoidance: protective stop at t = %.3f s, min clearance %.4f m\n",
-              stop_tick * 1e-3, clearance);
+              r.stop_tick * 1e-3, r.clearance);
   c.reset();
   EXPECT_FALSE(c.protective_stop_latched());
+}
+
+TEST_F(Planar4RBlocked, TheTrackingTaskYieldsInsteadAndTheArmKeepsTheSafetyDistance) {
+  KinematicControllerOptions o = blocked();
+  ASSERT_TRUE(o.yield) << "the default";
+  o.max_acceleration = Eigen::VectorXd::Constant(4, 25.0);  // as `run` sets it
+  KinematicController c(*model_, o);
+  const Outcome r = drive(c, o);
+  // The same motion without the yield, for its step sizes before the stop.
+  KinematicControllerOptions plain = o;
+  plain.yield = false;
+  KinematicController p(*model_, plain);
+  const Outcome q = drive(p, plain);
+  std::printf(
+      "[ planar4r ] yield: min clearance %.4f m (safety %.3f), max tip error %.4f m, max mu %.2f, max "
+      "|dqd| per tick %.4f rad/s (without the yield, before its stop: %.4f)\n",
+      r.clearance, o.safety_distance, r.max_tip_error, r.max_yield, r.max_step, q.max_step);
+  EXPECT_LT(r.stop_tick, 0) << "no protective stop";
+  EXPECT_GE(r.clearance, o.safety_distance);
+  EXPECT_GT(r.max_yield, 0.5) << "the task yielded";
+  EXPECT_GT(r.max_tip_error, 0.01) << "the tip left the path (it cannot pass the obstacle on it)";
+  // No jump: every change within the acceleration limit.
+  EXPECT_LE(r.max_step, 25.0 * o.dt + 1e-12);
 }
 
 }  // namespace

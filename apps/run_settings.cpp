@@ -143,10 +143,10 @@ RunSettings settings_from_scene(const Scene& scene) {
   r.expect_map(c, ctx,
                {"strategy", "controller", "avoidance", "priority", "dt", "time_limit", "max_speed",
                 "max_angular_speed", "kp_position", "kp_orientation", "kp_joint", "influence_distance",
-                "unity_gain_distance", "safety_distance", "yield", "yield_margin", "avoidance_speed", "velocity_scale",
-                "manipulability_weight", "joint_limit_weight", "condition_number_weight", "condition_measure",
-                "gravity_torque_weight", "posture_gain", "planner", "plan_time", "plan_margin",
-                "plan_velocity_scale", "max_deceleration", "max_acceleration", "dynamic",
+                "unity_gain_distance", "safety_distance", "yield", "yield_margin", "avoidance_speed",
+                "velocity_scale", "manipulability_weight", "joint_limit_weight", "condition_number_weight",
+                "condition_measure", "gravity_torque_weight", "posture_gain", "planner", "plan_time",
+                "plan_margin", "plan_velocity_scale", "max_deceleration", "max_acceleration", "dynamic",
                 // read by multi_task_settings (apps/extra_tasks.hpp)
                 "tasks", "tracking_priority", "avoidance_priority", "scheme", "path", "task_frame"});
   auto choice = [&](const char* key, std::string& out, std::initializer_list<const char*> allowed) {

@@ -47,22 +47,22 @@ struct RunSettings {
   std::string avoidance;
   std::string priority = "lower";  // avoidance priority: lower | higher | blended
   std::uint32_t seed = 1;
-  double dt = 1e-3;                       // control and simulation period, s
-  double time_limit = 0.0;                // s; 0: reference duration + settle_time_limit
-  double settle_time_limit = 10.0;        // s after the reference ends
-  double max_speed = 0.25;                // m/s, operational point (local reference)
-  double max_angular_speed = 0.6;         // rad/s
-  double kp_position = 5.0;               // 1/s
-  double kp_orientation = 5.0;            // 1/s
-  double kp_joint = 5.0;                  // 1/s, joint-space tracking (global)
-  double influence_distance = 0.15;       // m, d_o
-  double unity_gain_distance = 0.07;      // m, d_m
-  double safety_distance = 0.01;          // m
+  double dt = 1e-3;                   // control and simulation period, s
+  double time_limit = 0.0;            // s; 0: reference duration + settle_time_limit
+  double settle_time_limit = 10.0;    // s after the reference ends
+  double max_speed = 0.25;            // m/s, operational point (local reference)
+  double max_angular_speed = 0.6;     // rad/s
+  double kp_position = 5.0;           // 1/s
+  double kp_orientation = 5.0;        // 1/s
+  double kp_joint = 5.0;              // 1/s, joint-space tracking (global)
+  double influence_distance = 0.15;   // m, d_o
+  double unity_gain_distance = 0.07;  // m, d_m
+  double safety_distance = 0.01;      // m
   // The kinematic level's yield before a protective stop (reactive/kinematic_controller.hpp):
   // avoidance above tracking, blended in as the look-ahead distance falls from
   // safety_distance + yield_margin to safety_distance; `control.yield: false` stops instead.
   bool yield = true;
-  double yield_margin = 0.01;  // m
+  double yield_margin = 0.01;             // m
   double nominal_avoidance_speed = 0.15;  // m/s
   double max_deceleration = 15.0;         // rad/s², the controller's braking for a protective stop
   // a_max per joint, rad/s² (m/s² for a prismatic joint): every command keeps the joint

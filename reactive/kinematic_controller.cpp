@@ -157,7 +157,9 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
     // protective stop's look-ahead (half a stop) reaches the safety distance.
     const double shortfall = d_yield - limits_.look_ahead(obstacles_, out_.qd, nullptr, 1.0);
     const double target =
-        shortfall <= 0.0 ? 0.0 : (options_.yield_margin > 0.0 ? std::min(1.0, shortfall / options_.yield_margin) : 1.0);
+        shortfall <= 0.0
+            ? 0.0
+            : (options_.yield_margin > 0.0 ? std::min(1.0, shortfall / options_.yield_margin) : 1.0);
     mu = std::max(target, yield_ - options_.dt / options_.yield_release);
     mu = std::clamp(mu, 0.0, 1.0);
   }

@@ -83,7 +83,7 @@ struct KinematicControllerOptions {
   bool yield = true;
   double yield_margin = 0.01;  // m, above safety_distance
   double yield_release = 0.2;  // s: μ falls from 1 to 0 in no less than this
-  bool posture_task = false;  // a joint posture task at the lowest priority
+  bool posture_task = false;   // a joint posture task at the lowest priority
   double posture_gain = 1.0;
 };
 

@@ -6,9 +6,9 @@
 #include <BulletCollision/NarrowPhaseCollision/btVoronoiSimplexSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 
+#include <octomap/OcTree.h>
 #include <algorithm>
 #include <map>
-#include <octomap/OcTree.h>
 #include <random>
 
 #include "nullspace/models/dynamics.hpp"
@@ -25,16 +25,18 @@ using detail::to_bt;
 // A convex piece for distance queries: a robot collision shape or an obstacle element.
 struct Piece {
   btConvexShape* shape = nullptr;
-  btTransform local;      // in the link frame (robot) or the obstacle frame (obstacle)
-  double bound = 0.0;     // bounding-sphere radius about local's origin
-  int owner = -1;         // robot body, or obstacle index
-  int model_shape = -1;   // robot: RobotModel collision shape index
-  btTransform world;      // updated before queries
+  btTransform local;     // in the link frame (robot) or the obstacle frame (obstacle)
+  double bound = 0.0;    // bounding-sphere radius about local's origin
+  int owner = -1;        // robot body, or obstacle index
+  int model_shape = -1;  // robot: RobotModel collision shape index
+  btTransform world;     // updated before queries
   // Robot capsules: half the distance between the sphere centres and the radius (for the
   // segment lower bound); other shapes: 0 and the bounding radius.
   double half_length = 0.0;
   double radius = 0.0;
-  btVector3 seg_a = btVector3(0, 0, 0), seg_b = btVector3(0, 0, 0);  // world: the capsule's segment (a point for other shapes), updated with world
+  btVector3 seg_a = btVector3(0, 0, 0),
+            seg_b = btVector3(
+                0, 0, 0);  // world: the capsule's segment (a point for other shapes), updated with world
 };
 
 // The dynamics world without the multibody's predicted transforms: Bullet predicts the
@@ -43,7 +45,9 @@ struct Piece {
 // (the obstacles are static or kinematic; the robot steps with its integrated transforms).
 struct World : btMultiBodyDynamicsWorld {
   using btMultiBodyDynamicsWorld::btMultiBodyDynamicsWorld;
-  void predictUnconstraintMotion(btScalar dt) override { btDiscreteDynamicsWorld::predictUnconstraintMotion(dt); }
+  void predictUnconstraintMotion(btScalar dt) override {
+    btDiscreteDynamicsWorld::predictUnconstraintMotion(dt);
+  }
 };
 
 struct Closest {
@@ -103,7 +107,7 @@ struct Simulation::Impl {
   std::vector<double> carried;
   std::vector<btTransform> robot_prev, obstacle_prev;  // piece world transforms at the last update
   std::vector<double> robot_motion, obstacle_motion;
-  bool coherent = false;       // the previous update's transforms and bounds apply
+  bool coherent = false;                   // the previous update's transforms and bounds apply
   int min_piece_a = -1, min_piece_b = -1;  // the closest pair at the last update
 
   // Octomap sensing (null in exact mode): the depth sensor, when its next scan is due
@@ -236,8 +240,9 @@ struct Simulation::Impl {
       for (const Piece& p : robot_pieces) max_bound = std::max(max_bound, p.bound);
       const double v = options.sensing.voxel;
       const double max_distance = options.influence_distance + max_bound + 2.0 * 0.8660254037844386 * v + v;
-      sensor = std::make_unique<detail::DepthSensor>(options.sensing, max_distance, static_cast<int>(obstacles.size()),
-                                                     detail::kRobotGroup, detail::kObstacleGroup);
+      sensor = std::make_unique<detail::DepthSensor>(options.sensing, max_distance,
+                                                     static_cast<int>(obstacles.size()), detail::kRobotGroup,
+                                                     detail::kObstacleGroup);
       perceived.resize(static_cast<std::size_t>(model.num_bodies()));
     }
   }
@@ -265,8 +270,9 @@ struct Simulation::Impl {
       const double r = options.voxel_size;
       std::map<std::tuple<long, long, long>, bool> seen;
       for (const Eigen::Vector3d& p : *o.points) {
-        const auto key = std::make_tuple(std::lround(std::floor(p.x() / r)), std::lround(std::floor(p.y() / r)),
-                                         std::lround(std::floor(p.z() / r)));
+        const auto key =
+            std::make_tuple(std::lround(std::floor(p.x() / r)), std::lround(std::floor(p.y() / r)),
+                            std::lround(std::floor(p.z() / r)));
         if (seen.emplace(key, true).second) {
           cubes.emplace_back(Eigen::Vector3d((std::get<0>(key) + 0.5) * r, (std::get<1>(key) + 0.5) * r,
                                              (std::get<2>(key) + 0.5) * r),
@@ -283,7 +289,8 @@ struct Simulation::Impl {
     for (std::size_t i = 0; i < cubes.size();) {
       std::size_t j = i + 1;
       const double h = cubes[i].second;
-      while (j < cubes.size() && cubes[j].second == h && std::abs(cubes[j].first.y() - cubes[i].first.y()) < 1e-9 &&
+      while (j < cubes.size() && cubes[j].second == h &&
+             std::abs(cubes[j].first.y() - cubes[i].first.y()) < 1e-9 &&
              std::abs(cubes[j].first.z() - cubes[i].first.z()) < 1e-9 &&
              std::abs(cubes[j].first.x() - cubes[j - 1].first.x() - 2 * h) < 1e-9 * std::max(1.0, h)) {
         ++j;
@@ -301,7 +308,8 @@ struct Simulation::Impl {
     for (int i = 0; i < static_cast<int>(obstacles.size()); ++i) {
       const Obstacle& o = obstacles[i];
       auto add_piece = [&](btCollisionShape* s, const btTransform& local, double bound) {
-        obstacle_pieces.push_back(Piece{static_cast<btConvexShape*>(s), local, bound, i, -1, btTransform::getIdentity()});
+        obstacle_pieces.push_back(
+            Piece{static_cast<btConvexShape*>(s), local, bound, i, -1, btTransform::getIdentity()});
       };
       btCollisionShape* shape = nullptr;
       switch (o.shape) {
@@ -366,7 +374,8 @@ struct Simulation::Impl {
         if (cs.type == CollisionShape::Type::Capsule) bound = cs.radius + 0.5 * cs.length;
         if (cs.type == CollisionShape::Type::Box) bound = cs.half_extents.norm();
         robot_pieces.push_back(Piece{static_cast<btConvexShape*>(compound->getChildShape(k)),
-                                     compound->getChildTransform(k), bound, b, ids[k], btTransform::getIdentity()});
+                                     compound->getChildTransform(k), bound, b, ids[k],
+                                     btTransform::getIdentity()});
         Piece& p = robot_pieces.back();
         p.radius = bound;
         if (cs.type == CollisionShape::Type::Capsule) {
@@ -570,9 +579,9 @@ struct Simulation::Impl {
     // bounding spheres, the capsule segment, or the bound carried from the last update —
     // reaches the influence distance; the carried bound counts only with a tolerance above
     // GJK's error, so every pair skipped here would have given a distance at or beyond it.
-    double best = 1e9;         // smallest exact distance so far
+    double best = 1e9;  // smallest exact distance so far
     int best_body = -1, best_obstacle = -1;
-    order.clear();             // pairs not computed exactly for the influence distance, by lower bound
+    order.clear();  // pairs not computed exactly for the influence distance, by lower bound
     for (int ia = 0; ia < static_cast<int>(robot_pieces.size()); ++ia) {
       const Piece& a = robot_pieces[ia];
       const double ma = robot_motion[ia];
@@ -677,20 +686,35 @@ struct Simulation::Impl {
   }
 };
 
-Simulation::Simulation(const RobotModel& model, std::vector<Obstacle> obstacles, const SimulationOptions& options)
+Simulation::Simulation(const RobotModel& model, std::vector<Obstacle> obstacles,
+                       const SimulationOptions& options)
     : impl_(std::make_unique<Impl>(model, std::move(obstacles), options)) {
   reset(impl_->state.q, impl_->state.qd, 0.0);
 }
 
 Simulation::~Simulation() = default;
 
-const RobotModel& Simulation::model() const { return impl_->model; }
-const std::vector<Obstacle>& Simulation::obstacles() const { return impl_->obstacles; }
-const SimulationOptions& Simulation::options() const { return impl_->options; }
-double Simulation::time() const { return impl_->t; }
-const RobotState& Simulation::state() const { return impl_->state; }
-const GroundTruth& Simulation::ground_truth() const { return impl_->truth; }
-Transform Simulation::obstacle_pose(int i) const { return from_bt(impl_->obstacle_bodies[i]->getWorldTransform()); }
+const RobotModel& Simulation::model() const {
+  return impl_->model;
+}
+const std::vector<Obstacle>& Simulation::obstacles() const {
+  return impl_->obstacles;
+}
+const SimulationOptions& Simulation::options() const {
+  return impl_->options;
+}
+double Simulation::time() const {
+  return impl_->t;
+}
+const RobotState& Simulation::state() const {
+  return impl_->state;
+}
+const GroundTruth& Simulation::ground_truth() const {
+  return impl_->truth;
+}
+Transform Simulation::obstacle_pose(int i) const {
+  return from_bt(impl_->obstacle_bodies[i]->getWorldTransform());
+}
 
 void Simulation::reset(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, double t) {
   Impl& m = *impl_;
@@ -743,7 +767,9 @@ void Simulation::step() {
   if (m.sensor) m.maybe_scan();
 }
 
-int Simulation::sensor_scans() const { return impl_->sensor ? impl_->sensor->scans() : 0; }
+int Simulation::sensor_scans() const {
+  return impl_->sensor ? impl_->sensor->scans() : 0;
+}
 
 const octomap::OcTree* Simulation::perceived_octree() const {
   return impl_->sensor ? &impl_->sensor->octree() : nullptr;

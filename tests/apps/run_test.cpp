@@ -115,13 +115,6 @@ TEST(RunCommand, SurpriseGlobalCollidesHybridAvoids) {
   EXPECT_LE(hybrid["final_position_error_m"].get<double>(), 0.01);
 }
 
-TEST(RunCommand, TrapLocalStopsWithoutColliding) {
-  const auto local = run("trap", "--strategy local --avoidance exact", 3);
-  EXPECT_FALSE(local["collided"].get<bool>());
-  EXPECT_FALSE(local["success"].get<bool>());
-  EXPECT_GT(local["final_position_error_m"].get<double>(), 0.1);
-}
-
 void expect_clean_success(const nlohmann::json& m) {
   EXPECT_TRUE(m["success"].get<bool>()) << m.dump();
   EXPECT_FALSE(m["collided"].get<bool>());
@@ -131,8 +124,8 @@ void expect_clean_success(const nlohmann::json& m) {
 }
 
 TEST(RunCommand, TrapHybridGoesOverTheU) {
-  // Local stops (above); the plan goes over the U and hybrid follows it, the known U walls
-  // being left to the plan while the robot keeps the plan's clearance.
+  // Local is held off the U short of the goal (RunCommandWhy below); the plan goes over the U and hybrid
+  // follows it, the known U walls being left to the plan while the robot keeps the plan's clearance.
   expect_clean_success(run("trap", "--strategy hybrid --avoidance exact", 0));
 }
 
@@ -264,16 +257,17 @@ TEST(RunCommandWhy, CollisionNamesTheFirstAndTheDeepestContact) {
   EXPECT_EQ(top.find("class=\"marker-stop\""), std::string::npos);
 }
 
-/// A shipped scene written to the test's folder with `control_yaml` (a control: section) added and
-/// its URDF path made absolute: a variant of the shipped scene.
-std::string scene_variant(const std::string& name, const std::string& control_yaml) {
-  std::string text = test::read_file(test::source_path("world/scenes/" + name + ".yaml"));
+/// A copy of a shipped scene (its URDF made absolute) with `control` appended; returns its quoted path.
+std::string scene_with_control(const std::string& name, const std::string& file, const std::string& control) {
+  std::ifstream in(test::source_path("world/scenes/" + name + ".yaml"));
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
   const std::string rel = "../../models/urdf/";
-  const auto at = text.find(rel);
-  if (at != std::string::npos) text.replace(at, rel.size(), test::source_path("models/urdf/"));
-  const std::string file = testing::TempDir() + "/" + name + "-variant.yaml";
-  std::ofstream(file) << text << control_yaml;
-  return file;
+  s.replace(s.find(rel), rel.size(), test::source_path("models/urdf/"));
+  const std::string path = testing::TempDir() + "/" + file;
+  std::ofstream(path) << s << control;
+  return "'" + path + "'";
 }
 
 void expect_stop_named(const std::string& scene_name, const std::string& args,
@@ -281,7 +275,7 @@ void expect_stop_named(const std::string& scene_name, const std::string& args,
   SCOPED_TRACE(scene_name + " " + args);
   const std::string dir = run_dir(scene_name, args);
   std::filesystem::remove_all(dir);
-  const std::string file = scene_file.empty() ? scene(scene_name) : "'" + scene_file + "'";
+  const std::string file = scene_file.empty() ? scene(scene_name) : scene_file;  // quoted
   const auto r = test::run_nullspace("run " + file + " " + args + " -o '" + dir + "'");
   ASSERT_EQ(r.status, 3) << r.err;
   std::ifstream in(dir + "/metrics.json");
@@ -318,7 +312,8 @@ void expect_stop_named(const std::string& scene_name, const std::string& args,
 
 TEST(RunCommandWhy, ProtectiveStopNamesThePairThatLatchedIt) {
   // Kinematic controller: without the yield (it would hold the arm off the U instead, below).
-  expect_stop_named("trap", "--strategy local --avoidance exact", scene_variant("trap", "control:\n  yield: false\n"));
+  expect_stop_named("trap", "--strategy local --avoidance exact",
+                    scene_with_control("trap", "trap-no-yield.yaml", "control:\n  yield: false\n"));
   expect_stop_named("trap", "--strategy local --controller dynamic --avoidance virtual-force");  // dynamic
 }
 
@@ -333,6 +328,7 @@ TEST(RunCommandWhy, InTheTrapTheYieldHoldsTheArmOffTheObstacleAndTheTimeLimitSay
   EXPECT_GE(m["min_clearance_m"].get<double>(), 0.01) << "the safety distance";
   EXPECT_TRUE(m["end_detail"]["time_limit"]["stalled"].get<bool>()) << m["end_detail"].dump();
   EXPECT_TRUE(m["limits_exceeded"].empty()) << m["limits_exceeded"].dump();
+  EXPECT_GT(m["final_position_error_m"].get<double>(), 0.1) << "short of the goal behind the U";
 }
 
 TEST(RunCommandWhy, SuccessSaysGoalReachedAndNamesWhatTellsRunsApart) {
@@ -421,19 +417,6 @@ TEST(RunCommand, BadInputIsOneLineAndExit2) {
 
 // ---------------------------------------------------------------------------------------------
 // The dynamic-level controller (torque mode) in `run` and `compare`.
-
-/// A copy of a shipped scene (its URDF made absolute) with `control` appended; returns its quoted path.
-std::string scene_with_control(const std::string& name, const std::string& file, const std::string& control) {
-  std::ifstream in(test::source_path("world/scenes/" + name + ".yaml"));
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string s = text.str();
-  const std::string rel = "../../models/urdf/";
-  s.replace(s.find(rel), rel.size(), test::source_path("models/urdf/"));
-  const std::string path = testing::TempDir() + "/" + file;
-  std::ofstream(path) << s << control;
-  return "'" + path + "'";
-}
 
 /// The last row of a run's timeseries.csv, by column name.
 std::map<std::string, double> last_row(const std::string& csv) {
@@ -649,6 +632,11 @@ TEST(RunPath, BadPathSettingsAreOneLineAndExit2) {
 }
 
 TEST(RunLimits, BadAccelerationLimitsAreOneLineAndExit2) {
+  expect_refused(scene_with_control("surprise", "surprise-yield.yaml", "control:\n  yield: 3\n"), "",
+                 "yield");
+  expect_refused(
+      scene_with_control("surprise", "surprise-yield-margin.yaml", "control:\n  yield_margin: -0.1\n"), "",
+      "yield_margin");
   expect_refused(
       scene_with_control("surprise", "surprise-amax-neg.yaml", "control:\n  max_acceleration: -1\n"), "",
       "max_acceleration");

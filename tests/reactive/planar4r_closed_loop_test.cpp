@@ -225,10 +225,10 @@ class Planar4RBlocked : public Planar4RObstacle {
  protected:
   struct Outcome {
     int stop_tick = -1;
-    double clearance = INFINITY;     // over the run
-    double max_tip_error = 0.0;      // from the path, m
-    double max_step = 0.0;           // max |Δq̇| per tick before any stop, rad/s
-    double max_yield = 0.0;          // μ
+    double clearance = INFINITY;  // over the run
+    double max_tip_error = 0.0;   // from the path, m
+    double max_step = 0.0;        // max |Δq̇| per tick before any stop, rad/s
+    double max_yield = 0.0;       // μ
     Eigen::VectorXd last_qd;
   };
   Outcome drive(KinematicController& c, const KinematicControllerOptions& o) {

@@ -42,8 +42,8 @@ TEST_P(SimulationDynamicsTest, AccelerationsMatchTheModel) {
     Eigen::VectorXd rhs = tau - bias_torque(model, data, q, qd) - gravity_torque(model, data, q);
     for (int i = 0; i < n; ++i) rhs[i] -= model.joints()[i].damping * qd[i];
     const Eigen::VectorXd qdd_model = H.ldlt().solve(rhs);
-    EXPECT_LT(test::rel_error(qdd_sim, qdd_model), 1e-6) << "sim   " << qdd_sim.transpose() << "\nmodel "
-                                                         << qdd_model.transpose();
+    EXPECT_LT(test::rel_error(qdd_sim, qdd_model), 1e-6)
+        << "sim   " << qdd_sim.transpose() << "\nmodel " << qdd_model.transpose();
   }
 }
 
@@ -113,6 +113,57 @@ double analytic_distance(const RobotModel& model, const RobotData& data, const E
     best = std::min(best, d);
   }
   return best;
+}
+
+// The velocity drives within their efforts. A command beyond what the efforts allow is reached
+// along its own direction (the joints stay coordinated): the velocity change of one step is
+// parallel to the commanded one, and some joint works at its effort.
+TEST_P(SimulationDynamicsTest, AVelocityCommandBeyondTheEffortsIsApproachedAlongItsDirection) {
+  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  SimulationOptions opt;
+  opt.mode = CommandMode::Velocity;
+  opt.joint_limits = false;
+  opt.gravity = false;  // gravity within every effort here: the scaling alone
+  Simulation sim(model, {}, opt);
+  std::mt19937 rng(9);
+  const int n = model.dof();
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd q = test::random_configuration(model, rng, 0.8);
+    const Eigen::VectorXd cmd = test::random_vector(n, rng, 2.0);  // from rest in one 1 ms step
+    sim.reset(q, Eigen::VectorXd::Zero(n));
+    sim.set_command(cmd);
+    sim.step();
+    const Eigen::VectorXd dv = sim.state().qd;
+    ASSERT_GT(dv.norm(), 0.0);
+    EXPECT_GT(dv.dot(cmd) / (dv.norm() * cmd.norm()), 1.0 - 1e-6)
+        << "dv  " << dv.transpose() << "\ncmd " << cmd.transpose();
+    EXPECT_LT(dv.norm(), cmd.norm()) << "beyond the efforts: not reached in one step";
+  }
+}
+
+// A joint that cannot hold its load (the planar 4R stretched out: joint 1 carries 51.5 N·m of
+// gravity against a 50 N·m drive) gives way alone; the others still hold their commanded (zero)
+// velocity, so the arm sags about joint 1 as one rigid body: q̈_1 = (τ_max − g_1)/H_11.
+TEST(Simulation, AJointThatCannotHoldGivesWayAloneTheOthersHold) {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/planar4r.urdf"));
+  SimulationOptions opt;
+  opt.mode = CommandMode::Velocity;
+  opt.joint_limits = false;
+  Simulation sim(model, {}, opt);
+  RobotData data(model);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(4);  // stretched out along +x, gravity along −z
+  const Eigen::VectorXd g = gravity_torque(model, data, q);
+  const double effort = model.joints()[0].effort;
+  ASSERT_GT(std::abs(g[0]), effort) << "the premise: joint 1 cannot hold the arm";
+  for (int i = 1; i < 4; ++i) ASSERT_LT(std::abs(g[i]), model.joints()[i].effort);
+  sim.reset(q, Eigen::VectorXd::Zero(4));
+  sim.set_command(Eigen::VectorXd::Zero(4));
+  sim.step();
+  const Eigen::VectorXd qd = sim.state().qd;
+  const double H11 = mass_matrix(model, data, q)(0, 0);
+  const double expected = opt.dt * (std::copysign(effort, g[0]) - g[0]) / H11;
+  EXPECT_NEAR(qd[0], expected, 1e-3 * std::abs(expected)) << qd.transpose();
+  EXPECT_LT(qd.tail(3).cwiseAbs().maxCoeff(), 1e-6 * std::abs(expected)) << qd.transpose();
 }
 
 TEST(Simulation, ContactIsReportedOnTheStepItTouches) {

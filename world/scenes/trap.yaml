@@ -1,9 +1,9 @@
 # Global versus local: a U-shaped obstacle opens toward the start, with the goal behind it.
 # The straight task-space line of `local` runs into the U's bottom: the avoidance cannot move
-# the end-effector off its line, so the robot stops without colliding. Hybrid follows a plan
-# that goes over the U.
+# the end-effector off its line, so the tracking task yields and the arm is held off the U,
+# stalled short of the goal, without colliding. Hybrid follows a plan that goes over the U.
 name: trap
-description: "A known U-shaped obstacle opens toward the start with the goal behind it: local's straight line runs into the U's bottom and stops without colliding; the plan goes over the U."
+description: "A known U-shaped obstacle opens toward the start with the goal behind it: local's straight line runs into the U's bottom and is held off it, short of the goal, without colliding; the plan goes over the U."
 robot:
   urdf: ../../models/urdf/panda.urdf
   start: [0.7, 0.3, 0, -1.9, 0, 2.2, 0.8]

@@ -421,6 +421,8 @@ int run(const RunArgs& args) {
     o.impedance.max_acceleration = d.impedance_max_acceleration;
     o.dt = s.dt;
     o.safety_distance = s.safety_distance;
+    o.yield = s.yield;
+    o.yield_margin = s.yield_margin;
     o.torque_scale = d.torque_scale;
     o.max_deceleration = s.max_deceleration;
     o.max_acceleration = acceleration_limits(s, model.dof());

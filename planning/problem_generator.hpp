@@ -54,6 +54,11 @@ ProblemFamily problem_family(std::string_view name);
 
 enum class GoalForm { Joints, Pose };
 
+/// surprise, crossing: which links of the chain the unknown ball meets: any (middle links
+/// preferred), or only those of the chain's first, middle or last third (the base, the middle,
+/// the tip; all of them where a third is empty).
+enum class MeetRegion { Any, Base, Middle, Tip };
+
 struct ProblemSpec {
   std::string urdf;  // the robot's URDF file (as a path to read)
   std::string
@@ -86,6 +91,7 @@ struct ProblemSpec {
   double fraction_min = 0.3, fraction_max = 0.7;  // of the plan's duration: when it meets the ball
   double speed_min = 0.02, speed_max = 0.30;      // m/s: crossing
   double crossing_travel = 0.3;  // m: the least a crossing ball travels after the meeting point
+  MeetRegion meet_region = MeetRegion::Any;
   int placement_tries = 20;  // placements of the ball (or the structure, or each clutter box) tried per draw
 
   /// The plan, written into the scene's `plan:` section so that `nullspace run` plans the same.

@@ -120,6 +120,7 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
   }
   amax_ = a.size() ? a : Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
   qdd_lo_ = Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
+  qdd_wanted_ = Eigen::VectorXd::Zero(n);
   qdd_hi_ = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
   qdd_part_ = zero;
 }
@@ -153,6 +154,7 @@ bool DynamicController::keep_joint_limits(const RobotState& state) {
   const int n = model_.dof();
   const double dt = options_.dt;
   out_.limited_joints = 0;
+  qdd_wanted_ = out_.qdd;
   for (int i = 0; i < n; ++i) {
     const double v = state.qd[i];
     // The velocity limit is closed on over kLimitHorizon, not in one period: a joint nearing it
@@ -178,6 +180,7 @@ bool DynamicController::keep_joint_limits(const RobotState& state) {
     }
   }
   if (out_.limited_joints == 0) return false;
+  recover_avoidance(state);
   // τ = H q̈ + b within the torque limits; where a clipped torque moves another joint's q̈ out of
   // its interval again, clip that one and repeat (a few passes settle it where both can hold).
   constexpr int kPasses = 4;
@@ -210,6 +213,51 @@ bool DynamicController::keep_joint_limits(const RobotState& state) {
     }
   }
   return true;
+}
+
+// Saturation in the null space for the avoidance (after Flacco, De Luca & Khatib, IEEE T-RO 31(3)
+// 2015): clipping a joint's q̈ into its interval also removes that joint's share of the normal
+// acceleration the avoidance asked of the critical point that matters most (the one whose
+// distance, extrapolated over a whole stop at its present ḋ, is smallest among the active
+// pairs), and an arm whose joints are at their velocity limits would then run into the obstacle
+// with its avoidance clipped away. What was lost along that normal, J_d (q̈_wanted − q̈), is given
+// back by the joints still inside their intervals, in proportion to their share of J_d (the
+// least-norm change of those joints), clipped again, for at most n passes. The torque limits
+// then apply as to every q̈ of this step (the passes of keep_joint_limits: clipped where they
+// must be, counted as Saturated).
+void DynamicController::recover_avoidance(const RobotState& state) {
+  const int n = model_.dof();
+  int w = -1;
+  double worst = INFINITY;
+  const double t_stop = state.qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
+  for (int i = 0; i < obstacles_.size(); ++i) {
+    const ObstaclePoint& pt = obstacles_.point(i);
+    if (!(pt.activation > 0.0)) continue;
+    const double rate = obstacles_.normal_jacobian(i).dot(state.qd) - pt.obstacle_rate;
+    const double ahead = pt.distance + (options_.dt + t_stop) * std::min(0.0, rate);
+    if (ahead < worst) {
+      worst = ahead;
+      w = i;
+    }
+  }
+  if (w < 0) return;
+  const auto Jd = obstacles_.normal_jacobian(w);
+  const double wanted = Jd.dot(qdd_wanted_);
+  for (int pass = 0; pass < n; ++pass) {
+    const double lost = wanted - Jd.dot(out_.qdd);
+    if (!(lost > 1e-9)) break;  // only an avoidance that was cut back
+    double norm2 = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const bool room = Jd[i] > 0.0 ? out_.qdd[i] < qdd_hi_[i] : out_.qdd[i] > qdd_lo_[i];
+      if (Jd[i] != 0.0 && room) norm2 += Jd[i] * Jd[i];
+    }
+    if (!(norm2 > 1e-18)) break;
+    for (int i = 0; i < n; ++i) {
+      const bool room = Jd[i] > 0.0 ? out_.qdd[i] < qdd_hi_[i] : out_.qdd[i] > qdd_lo_[i];
+      if (Jd[i] == 0.0 || !room) continue;
+      out_.qdd[i] = std::clamp(out_.qdd[i] + Jd[i] / norm2 * lost, qdd_lo_[i], qdd_hi_[i]);
+    }
+  }
 }
 
 double DynamicController::add_torque(const Eigen::Ref<const Eigen::VectorXd>& part) {
@@ -377,6 +425,30 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
     return out_;
   }
 
+  // Obstacles: the critical points and their forces.
+  obstacles_.update(model_, data_, pairs, options_.activation, options_.obstacle_activation);
+  out_.active_pairs = obstacles_.active();
+  out_.dropped_pairs = obstacles_.dropped();
+  out_.min_distance = obstacles_.min_distance();
+  // The yield (options.yield): μ from the distance the current velocity leads to over one period
+  // and a whole stop, d̂ = d + (dt + t_stop) min(0, ḋ − ḋ_obstacle), t_stop = ‖q̇‖∞ / a_b, rising
+  // from 0 at d_s + yield_margin to 1 at d_s, released at most dt / yield_release per tick.
+  double mu = 0.0;
+  if (options_.yield && options_.avoidance != DynamicAvoidance::None) {
+    const double t_stop = qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
+    double ahead = INFINITY;
+    for (int i = 0; i < obstacles_.size(); ++i) {
+      const double rate = obstacles_.normal_jacobian(i).dot(qd) - obstacles_.point(i).obstacle_rate;
+      ahead = std::min(ahead, obstacles_.point(i).distance + (options_.dt + t_stop) * std::min(0.0, rate));
+    }
+    const double shortfall = options_.safety_distance + options_.yield_margin - ahead;
+    const double target = shortfall <= 0.0              ? 0.0
+                          : options_.yield_margin > 0.0 ? std::min(1.0, shortfall / options_.yield_margin)
+                                                        : 1.0;
+    mu = std::clamp(std::max(target, yield_ - options_.dt / options_.yield_release), 0.0, 1.0);
+  }
+  yield_ = mu;
+  out_.yield = mu;
   // Task: ẍ_c = ẍ_d + K_v ė + K_p e in the task frame, and q̈_task = J̄ (ẍ_c − J̇q̇).
   pose_.update(model_, data_, reference);
   const int body = model_.frames()[pose_.frame()].body;
@@ -387,6 +459,15 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   out_.xdd_c.noalias() = T * A_WD;
   rhs_.noalias() = T * V_err;  // ė
   out_.xdd_c += kv_.cwiseProduct(rhs_) + kp_.cwiseProduct(pose_.error()) + ki_.cwiseProduct(integral_);
+  if (mu > 0.0) {
+    // Yielding: the task's acceleration blends towards braking the operational point to rest,
+    // ẍ_c ← (1 − μ) ẍ_c − μ K_v J q̇, so that the arm can give way to the avoidance forces
+    // instead of being driven along its path into the obstacle.
+    Vector6d V;
+    V.noalias() = pose_.jacobian_world() * qd;
+    rhs_.noalias() = T * V;
+    out_.xdd_c = (1.0 - mu) * out_.xdd_c - mu * kv_.cwiseProduct(rhs_);
+  }
   rhs_ = out_.xdd_c;
   rhs_.noalias() -= T * Jdqd;
   inv_.compute(pose_.jacobian(), options_.inverse);
@@ -395,11 +476,6 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   inv_.solve(rhs_, qdd_);
   out_.tau_task.noalias() = H_ * qdd_;
 
-  // Obstacles: the critical points and their forces.
-  obstacles_.update(model_, data_, pairs, options_.activation, options_.obstacle_activation);
-  out_.active_pairs = obstacles_.active();
-  out_.dropped_pairs = obstacles_.dropped();
-  out_.min_distance = obstacles_.min_distance();
   switch (options_.avoidance) {
     case DynamicAvoidance::None:
       forces_.clear();
@@ -408,6 +484,8 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
     case DynamicAvoidance::VirtualForce:
       forces_.virtual_forces(obstacles_, options_.virtual_force);
       project_null_torque(forces_.torque(), out_.tau_avoid);
+      // Yielding: the forces act on the whole arm by μ, not only through the self-motion.
+      if (mu > 0.0) out_.tau_avoid = (1.0 - mu) * out_.tau_avoid + mu * forces_.torque();
       break;
     case DynamicAvoidance::Impedance:
       forces_.impedance(obstacles_, qd, llt_, options_.impedance);

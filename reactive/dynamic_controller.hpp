@@ -121,6 +121,13 @@ struct DynamicControllerOptions {
   /// only the torque limits; `run` always sets it).
   double velocity_scale = 1.0;
   Eigen::VectorXd max_acceleration;
+  /// Yield before a protective stop (the kinematic controller's, at torque level): as the
+  /// distance the velocity leads to over a whole stop closes from safety_distance + yield_margin
+  /// to safety_distance, μ rises from 0 to 1 (released over no less than yield_release); the task
+  /// torque is scaled by 1 − μ and a virtual force acts on the whole arm by μ (unprojected).
+  bool yield = true;
+  double yield_margin = 0.01;      // m
+  double yield_release = 0.2;      // s
   double brake_bandwidth = 20.0;   // ω of braking, rad/s
   bool compensate_damping = true;  // add the URDF viscous damping d q̇ to the bias
 };
@@ -146,6 +153,7 @@ struct DynamicOutput {
   int dropped_pairs = 0;           // beyond max_pairs
   double min_distance = INFINITY;  // over the evaluated pairs, m
   double max_force = 0.0;          // largest |F_o,i|, N
+  double yield = 0.0;              // μ ∈ [0, 1], the task's yield to the avoidance
 };
 
 class DynamicController {
@@ -174,7 +182,7 @@ class DynamicController {
   double add_torque(const Eigen::Ref<const Eigen::VectorXd>& part);
 
   /// Clears a latched protective stop.
-  void reset() { latched_ = false, stop_pair_ = -1; }
+  void reset() { latched_ = false, stop_pair_ = -1, yield_ = 0.0; }
   bool protective_stop_latched() const { return latched_; }
   /// While latched: the pair that latched the stop, as an index into the `pairs` of that
   /// update() (the one whose distance, now or one period ahead, was smallest); −1 otherwise.
@@ -199,6 +207,7 @@ class DynamicController {
   void brake(const RobotState& state, bool q_valid, bool qd_valid);
   double fit(const Eigen::VectorXd& base, const Eigen::Ref<const Eigen::VectorXd>& part) const;
   bool keep_joint_limits(const RobotState& state);
+  void recover_avoidance(const RobotState& state);
 
   const RobotModel& model_;
   DynamicControllerOptions options_;
@@ -211,7 +220,7 @@ class DynamicController {
   Eigen::LLT<Eigen::MatrixXd> llt_;
   DynamicOutput out_;
   Eigen::MatrixXd H_, gram_;
-  Eigen::VectorXd amax_, vmax_, qdd_lo_, qdd_hi_;
+  Eigen::VectorXd amax_, vmax_, qdd_lo_, qdd_hi_, qdd_wanted_;
   mutable Eigen::VectorXd qdd_part_;
   Eigen::VectorXd tau_max_, qdd_, qdd_n_, x_, zero_, base_, q_hold_, q_last_, qd_last_;
   Eigen::VectorXd rhs_, kp_, kv_, ki_, integral_, phi_, delta_;
@@ -219,6 +228,7 @@ class DynamicController {
   bool have_hold_ = false, have_last_ = false, solved_ = false, have_phi_ = false;
   bool latched_ = false;
   int stop_pair_ = -1;
+  double yield_ = 0.0;  // μ of the last tick
 };
 
 }  // namespace nullspace::reactive

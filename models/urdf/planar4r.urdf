@@ -25,7 +25,11 @@
       I = 2/5 m r^2) only so that no moving link has zero mass; it is negligible.
     - planar4r_base is fixed: 5 kg solid cube of side 0.12 m, I = m a^2 / 6.
 
-  Limits (estimates): position +-2.8 rad, velocity 2 rad/s, effort 50 N m on every joint.
+  Limits (estimates): position +-2.8 rad, velocity 2 rad/s; effort 150, 100, 50, 50 N m
+    (joints 1..4). Outstretched horizontally the arm's weight loads the joints with 51.5, 27.0,
+    11.0 and 2.5 N m, so every drive holds the arm with at least 2.9x margin and has torque left
+    to brake and to avoid. (Until this version every joint had 50 N m: joint 1 could not hold the
+    arm outstretched, and at the torque level gravity alone used up its drive.)
 
   Collision (estimates): each link is one <cylinder> of radius 0.04 m along its x axis.
     The loader turns a cylinder into a capsule of the same radius whose segment length equals
@@ -54,7 +58,7 @@
     <parent link="planar4r_base"/>
     <child link="planar4r_link_1"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-2.8" upper="2.8" effort="50" velocity="2.0"/>
+    <limit lower="-2.8" upper="2.8" effort="150" velocity="2.0"/>
   </joint>
 
   <link name="planar4r_link_1">
@@ -76,7 +80,7 @@
     <parent link="planar4r_link_1"/>
     <child link="planar4r_link_2"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-2.8" upper="2.8" effort="50" velocity="2.0"/>
+    <limit lower="-2.8" upper="2.8" effort="100" velocity="2.0"/>
   </joint>
 
   <link name="planar4r_link_2">

@@ -84,7 +84,7 @@ constexpr const char* kPropertyNames[kNumProperties] = {"finite",  "limits",    
 // all today; on the planar 4R crossing problem the properties that hold there (finite, limits,
 // explained, global hits). Not asserted there yet (issue 13):
 //  - velocity: at a protective stop the arm, stretched horizontally, falls under gravity faster
-//    than its 50 N·m drives can hold (hybrid exact and approximate, the dynamic runs);
+//    than its drives can hold (hybrid exact and approximate, the dynamic runs);
 //  - acceleration, contact: hybrid virtual-force and impedance touch the crossing ball, and
 //    their expected q̈ leaves a_max as the ball pushes.
 // The long suite asserts all of them everywhere.
@@ -261,14 +261,39 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
 struct Cell {
   std::string robot;
   ProblemFamily family;
+  // Moving-obstacle cells: where the ball meets the arm, how fast it goes (m/s), and only the
+  // methods that must not touch it (hybrid exact, redefined, virtual-force).
+  MeetRegion region = MeetRegion::Any;
+  double speed_min = 0.02, speed_max = 0.30;
+  bool contact_free_only = false;
 };
 
+const char* region_name(MeetRegion r) {
+  switch (r) {
+    case MeetRegion::Any:
+      return "any";
+    case MeetRegion::Base:
+      return "base";
+    case MeetRegion::Middle:
+      return "middle";
+    case MeetRegion::Tip:
+      return "tip";
+  }
+  return "?";
+}
+
 void PrintTo(const Cell& c, std::ostream* os) {
-  *os << c.robot << " " << to_string(c.family);
+  *os << c.robot << " " << to_string(c.family) << " " << region_name(c.region) << " " << c.speed_min << "–"
+      << c.speed_max << " m/s";
 }
 
 std::string cell_name(const testing::TestParamInfo<Cell>& info) {
-  return info.param.robot + "_" + std::string(to_string(info.param.family));
+  const Cell& c = info.param;
+  std::string name = c.robot + "_" + std::string(to_string(c.family));
+  if (c.region != MeetRegion::Any)
+    name += std::string("_") + region_name(c.region) + "_" + std::to_string(static_cast<int>(100 * c.speed_min)) +
+            "to" + std::to_string(static_cast<int>(100 * c.speed_max)) + "cms";
+  return name;
 }
 
 class PropertyRuns : public testing::TestWithParam<Cell> {};
@@ -279,8 +304,9 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
   const int first_seed = env_int("NULLSPACE_PROPERTY_FIRST_SEED", 1);
   const int jobs = std::max(1, env_int("NULLSPACE_PROPERTY_JOBS", 2));
   const std::string family(to_string(cell.family));
-  const std::string dir =
-      testing::TempDir() + (kLong ? "/property-long-" : "/property-") + cell.robot + "-" + family;
+  const std::string dir = testing::TempDir() + (kLong ? "/property-long-" : "/property-") + cell.robot + "-" +
+                          family + (cell.region == MeetRegion::Any ? "" : std::string("-") + region_name(cell.region)) +
+                          (cell.contact_free_only ? "-" + std::to_string(static_cast<int>(100 * cell.speed_min)) : "");
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
 
@@ -289,6 +315,9 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
   spec.urdf = test::source_path("models/urdf/" + cell.robot + ".urdf");
   spec.scene_dir = dir;
   spec.family = cell.family;
+  spec.meet_region = cell.region;
+  spec.speed_min = cell.speed_min;
+  spec.speed_max = cell.speed_max;
   const std::vector<GeneratedProblem> problems =
       generate_problems(spec, static_cast<std::uint64_t>(first_seed), per_cell);
   int rejected = 0;
@@ -307,7 +336,10 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
   const double generate_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   // Every run, `jobs` at a time.
-  const std::vector<Method>& ms = methods();
+  std::vector<Method> ms;
+  for (const Method& m : methods()) {
+    if (!cell.contact_free_only || m.contact_free()) ms.push_back(m);
+  }
   const std::size_t total = problems.size() * ms.size();
   std::vector<RunOutcome> outcomes(total);
   std::atomic<std::size_t> next{0};
@@ -330,7 +362,13 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   // The table: per method, runs, successes, and the runs that violate each property.
-  std::string table = "\n### " + cell.robot + " × " + family + ": " + std::to_string(problems.size()) +
+  std::string table = "\n### " + cell.robot + " × " + family +
+                      (cell.region == MeetRegion::Any
+                           ? std::string()
+                           : std::string(" near the ") + region_name(cell.region) + " at " +
+                                 std::to_string(static_cast<int>(100 * cell.speed_min)) + "–" +
+                                 std::to_string(static_cast<int>(100 * cell.speed_max)) + " cm/s") +
+                      ": " + std::to_string(problems.size()) +
                       " problems (" + std::to_string(rejected) + " draws rejected";
   for (const auto& [k, v] : reasons) table += "; " + k + ": " + std::to_string(v);
   table += "), generated in " + std::to_string(static_cast<int>(generate_s)) + " s, all runs in " +
@@ -401,6 +439,24 @@ INSTANTIATE_TEST_SUITE_P(Slice, PropertyRuns,
                                          Cell{"panda", ProblemFamily::Crossing}),
                          cell_name);
 #endif
+
+// Item 3 of the reactive-control issue: unknown balls crossing the plan near the base, the middle
+// and the tip of each arm, slow (2–10 cm/s) and fast (10–30 cm/s), one problem each (two in the
+// long suite's NULLSPACE_PROPERTY_PER_CELL default), every property asserted for the three
+// methods that must not touch them.
+std::vector<Cell> moving_cells() {
+  std::vector<Cell> cells;
+  for (const char* robot : {"planar4r", "lwr4", "panda"}) {
+    for (MeetRegion region : {MeetRegion::Base, MeetRegion::Middle, MeetRegion::Tip}) {
+      for (const auto& [lo, hi] : {std::pair{0.02, 0.10}, std::pair{0.10, 0.30}}) {
+        Cell c{robot, ProblemFamily::Crossing, region, lo, hi, true};
+        cells.push_back(c);
+      }
+    }
+  }
+  return cells;
+}
+INSTANTIATE_TEST_SUITE_P(Moving, PropertyRuns, testing::ValuesIn(moving_cells()), cell_name);
 
 }  // namespace
 }  // namespace nullspace

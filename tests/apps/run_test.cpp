@@ -311,24 +311,29 @@ void expect_stop_named(const std::string& scene_name, const std::string& args,
 }
 
 TEST(RunCommandWhy, ProtectiveStopNamesThePairThatLatchedIt) {
-  // Kinematic controller: without the yield (it would hold the arm off the U instead, below).
-  expect_stop_named("trap", "--strategy local --avoidance exact",
-                    scene_with_control("trap", "trap-no-yield.yaml", "control:\n  yield: false\n"));
-  expect_stop_named("trap", "--strategy local --controller dynamic --avoidance virtual-force");  // dynamic
+  // Without the yield (it would hold the arm off the U instead, below).
+  const std::string no_yield = scene_with_control("trap", "trap-no-yield.yaml", "control:\n  yield: false\n");
+  expect_stop_named("trap", "--strategy local --avoidance exact", no_yield);  // kinematic controller
+  expect_stop_named("trap", "--strategy local --controller dynamic --avoidance virtual-force",
+                    no_yield);  // dynamic
 }
 
-// The kinematic controller's yield (the default): in the trap the straight line runs into the U's
-// bottom; the tracking task yields to the avoidance, so the arm stays off the U without a stop
-// and stalls there until the time limit, which says so.
+// The yield (the default, both levels): in the trap the straight line runs into the U's bottom;
+// the tracking task yields to the avoidance, so the arm stays off the U without a stop and stalls
+// there until the time limit, which says so.
 TEST(RunCommandWhy, InTheTrapTheYieldHoldsTheArmOffTheObstacleAndTheTimeLimitSaysItStalled) {
-  const auto m = run("trap", "--strategy local --avoidance exact", 3);
-  EXPECT_EQ(m["end_reason"], "time limit") << m.dump();
-  EXPECT_FALSE(m["protective_stop"].get<bool>());
-  EXPECT_FALSE(m["collided"].get<bool>());
-  EXPECT_GE(m["min_clearance_m"].get<double>(), 0.01) << "the safety distance";
-  EXPECT_TRUE(m["end_detail"]["time_limit"]["stalled"].get<bool>()) << m["end_detail"].dump();
-  EXPECT_TRUE(m["limits_exceeded"].empty()) << m["limits_exceeded"].dump();
-  EXPECT_GT(m["final_position_error_m"].get<double>(), 0.1) << "short of the goal behind the U";
+  for (const std::string args :
+       {"--strategy local --avoidance exact", "--strategy local --controller dynamic"}) {
+    SCOPED_TRACE(args);
+    const auto m = run("trap", args, 3);
+    EXPECT_EQ(m["end_reason"], "time limit") << m.dump();
+    EXPECT_FALSE(m["protective_stop"].get<bool>());
+    EXPECT_FALSE(m["collided"].get<bool>());
+    EXPECT_GE(m["min_clearance_m"].get<double>(), 0.01) << "the safety distance";
+    EXPECT_TRUE(m["end_detail"]["time_limit"]["stalled"].get<bool>()) << m["end_detail"].dump();
+    EXPECT_TRUE(m["limits_exceeded"].empty()) << m["limits_exceeded"].dump();
+    EXPECT_GT(m["final_position_error_m"].get<double>(), 0.1) << "short of the goal behind the U";
+  }
 }
 
 TEST(RunCommandWhy, SuccessSaysGoalReachedAndNamesWhatTellsRunsApart) {
@@ -669,7 +674,10 @@ TEST(RunCommandDynamic, LocalOnSurpriseAvoidsTheBoxWithEveryKey) {
     ASSERT_TRUE(m["max_torque_ratio"].is_number());
     EXPECT_GT(m["max_torque_ratio"].get<double>(), 0.0);
     EXPECT_LE(m["max_torque_ratio"].get<double>(), 1.0 + 1e-9);
-    EXPECT_EQ(m["saturated_steps"].get<int>(), 0);
+    // Where the joint limits cut back the avoidance the controller gives it back through the
+    // other joints, up to the torque limits; the few steps where that meets them are counted
+    // (measured: 30 and 7 of 6183), never more than 1 %.
+    EXPECT_LE(m["saturated_steps"].get<int>(), m["steps"].get<int>() / 100);
     EXPECT_EQ(m["invalid_input_steps"].get<int>(), 0);
     EXPECT_GT(m["control_step_us"]["mean"].get<double>(), 0.0);
   }

@@ -8,6 +8,7 @@
 
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/kinematics.hpp"
+#include "run_command.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {
@@ -141,11 +142,15 @@ TEST_P(SimulationDynamicsTest, AVelocityCommandBeyondTheEffortsIsApproachedAlong
   }
 }
 
-// A joint that cannot hold its load (the planar 4R stretched out: joint 1 carries 51.5 N·m of
-// gravity against a 50 N·m drive) gives way alone; the others still hold their commanded (zero)
-// velocity, so the arm sags about joint 1 as one rigid body: q̈_1 = (τ_max − g_1)/H_11.
+// A joint that cannot hold its load (the planar 4R stretched out with a 50 N·m drive at joint 1,
+// which carries 51.5 N·m of gravity there) gives way alone; the others still hold their commanded
+// (zero) velocity, so the arm sags about joint 1 as one rigid body: q̈_1 = (τ_max − g_1)/H_11.
 TEST(Simulation, AJointThatCannotHoldGivesWayAloneTheOthersHold) {
-  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/planar4r.urdf"));
+  std::string urdf = test::read_file(test::source_path("models/urdf/planar4r.urdf"));
+  const std::string strong = "effort=\"150\"";
+  ASSERT_NE(urdf.find(strong), std::string::npos);
+  urdf.replace(urdf.find(strong), strong.size(), "effort=\"50\"");  // joint 1, the first limit
+  const RobotModel model = RobotModel::from_urdf_string(urdf, "planar4r-weak");
   SimulationOptions opt;
   opt.mode = CommandMode::Velocity;
   opt.joint_limits = false;

@@ -720,7 +720,9 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
   for (int k = 1; k <= m; ++k) weights.push_back(std::min(k, m + 1 - k));  // middle links preferred
   if (spec.meet_region != MeetRegion::Any) {
     // The chosen third of the chain, evenly (body k of m is in third ⌊3k/m⌋).
-    const int third = spec.meet_region == MeetRegion::Base ? 0 : spec.meet_region == MeetRegion::Middle ? 1 : 2;
+    const int third = spec.meet_region == MeetRegion::Base     ? 0
+                      : spec.meet_region == MeetRegion::Middle ? 1
+                                                               : 2;
     bool any = false;
     for (int k = 0; k < m; ++k) any = any || (3 * k) / m == third;
     for (int k = 0; k < m; ++k) weights[k] = !any || (3 * k) / m == third ? 1.0 : 0.0;

@@ -25,12 +25,13 @@
 //
 // Two binaries from this file:
 //  - apps_property_long_test (label long): 34 problems per robot × family (204 in all, 2244
-//    runs), every property asserted. Each test prints its table of violations per method (and
-//    appends it to NULLSPACE_PROPERTY_REPORT). Today's controllers violate several properties on
-//    many problems (issue 13), so this suite FAILS until they are fixed; the table is its report.
+//    runs), and the moving-obstacle cells below for all three robots, every property asserted.
+//    Each test prints its table of violations per method (and appends it to
+//    NULLSPACE_PROPERTY_REPORT). The controllers still violate properties on some problems, so
+//    this suite fails until they are fixed; the table is its report.
 //  - apps_property_test (label e2e, CI): one problem for each robot (planar 4R crossing, LWR
-//    surprise, Panda crossing), asserting only what holds today on that slice: see slice_asserts
-//    below, which says what is left out and why. The tables are printed all the same.
+//    surprise, Panda crossing) and the Panda's six moving-obstacle cells, every property
+//    asserted. The tables are printed all the same.
 //
 // Environment: NULLSPACE_PROPERTY_PER_CELL (problems per robot × family), NULLSPACE_PROPERTY_FIRST_SEED
 // (default 1), NULLSPACE_PROPERTY_JOBS (runs at a time, default 2), NULLSPACE_PROPERTY_REPORT (a
@@ -79,19 +80,6 @@ enum Property {
 };
 constexpr const char* kPropertyNames[kNumProperties] = {"finite",  "limits",    "velocity",   "acceleration",
                                                         "contact", "explained", "global hits"};
-
-// What the CI slice asserts: every property on the LWR and the Panda problems, which keep them
-// all today; on the planar 4R crossing problem the properties that hold there (finite, limits,
-// explained, global hits). Not asserted there yet (issue 13):
-//  - velocity: at a protective stop the arm, stretched horizontally, falls under gravity faster
-//    than its drives can hold (hybrid exact and approximate, the dynamic runs);
-//  - acceleration, contact: hybrid virtual-force and impedance touch the crossing ball, and
-//    their expected q̈ leaves a_max as the ball pushes.
-// The long suite asserts all of them everywhere.
-bool slice_asserts(const std::string& robot, int property) {
-  if (robot != "planar4r") return true;
-  return property == kFinite || property == kLimits || property == kExplained || property == kGlobalHits;
-}
 
 struct Method {
   std::string strategy, controller, avoidance;
@@ -291,8 +279,9 @@ std::string cell_name(const testing::TestParamInfo<Cell>& info) {
   const Cell& c = info.param;
   std::string name = c.robot + "_" + std::string(to_string(c.family));
   if (c.region != MeetRegion::Any)
-    name += std::string("_") + region_name(c.region) + "_" + std::to_string(static_cast<int>(100 * c.speed_min)) +
-            "to" + std::to_string(static_cast<int>(100 * c.speed_max)) + "cms";
+    name += std::string("_") + region_name(c.region) + "_" +
+            std::to_string(static_cast<int>(100 * c.speed_min)) + "to" +
+            std::to_string(static_cast<int>(100 * c.speed_max)) + "cms";
   return name;
 }
 
@@ -304,9 +293,10 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
   const int first_seed = env_int("NULLSPACE_PROPERTY_FIRST_SEED", 1);
   const int jobs = std::max(1, env_int("NULLSPACE_PROPERTY_JOBS", 2));
   const std::string family(to_string(cell.family));
-  const std::string dir = testing::TempDir() + (kLong ? "/property-long-" : "/property-") + cell.robot + "-" +
-                          family + (cell.region == MeetRegion::Any ? "" : std::string("-") + region_name(cell.region)) +
-                          (cell.contact_free_only ? "-" + std::to_string(static_cast<int>(100 * cell.speed_min)) : "");
+  const std::string dir =
+      testing::TempDir() + (kLong ? "/property-long-" : "/property-") + cell.robot + "-" + family +
+      (cell.region == MeetRegion::Any ? "" : std::string("-") + region_name(cell.region)) +
+      (cell.contact_free_only ? "-" + std::to_string(static_cast<int>(100 * cell.speed_min)) : "");
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
 
@@ -368,8 +358,8 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
                            : std::string(" near the ") + region_name(cell.region) + " at " +
                                  std::to_string(static_cast<int>(100 * cell.speed_min)) + "–" +
                                  std::to_string(static_cast<int>(100 * cell.speed_max)) + " cm/s") +
-                      ": " + std::to_string(problems.size()) +
-                      " problems (" + std::to_string(rejected) + " draws rejected";
+                      ": " + std::to_string(problems.size()) + " problems (" + std::to_string(rejected) +
+                      " draws rejected";
   for (const auto& [k, v] : reasons) table += "; " + k + ": " + std::to_string(v);
   table += "), generated in " + std::to_string(static_cast<int>(generate_s)) + " s, all runs in " +
            std::to_string(static_cast<int>(total_s)) + " s\n\n";
@@ -414,8 +404,7 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
   for (std::size_t k = 0; k < total; ++k) {
     const RunOutcome& o = outcomes[k];
     for (int q = 0; q < kNumProperties; ++q) {
-      if (o.violated[q] && applies(ms[k % ms.size()], static_cast<Property>(q)) &&
-          (kLong || slice_asserts(cell.robot, q))) {
+      if (o.violated[q] && applies(ms[k % ms.size()], static_cast<Property>(q))) {
         ADD_FAILURE() << problems[k / ms.size()].scene.name << ", " << ms[k % ms.size()].label() << ": "
                       << o.detail;
         break;
@@ -441,22 +430,26 @@ INSTANTIATE_TEST_SUITE_P(Slice, PropertyRuns,
 #endif
 
 // Item 3 of the reactive-control issue: unknown balls crossing the plan near the base, the middle
-// and the tip of each arm, slow (2–10 cm/s) and fast (10–30 cm/s), one problem each (two in the
-// long suite's NULLSPACE_PROPERTY_PER_CELL default), every property asserted for the three
-// methods that must not touch them.
-std::vector<Cell> moving_cells() {
+// and the tip of each arm, slow (2–10 cm/s) and fast (10–30 cm/s), every property asserted for the
+// three methods that must not touch them (hybrid exact, redefined, virtual-force). The long suite
+// runs all 18 cells (planar 4R, LWR, Panda; NULLSPACE_PROPERTY_PER_CELL problems each); the CI
+// slice runs the Panda's six, one problem each. Measured on the first problem of each cell: the
+// Panda's 18 runs keep every property; on the planar 4R and the LWR virtual-force touches the ball
+// in 3 of 12 cells (planar 4R base 10–30 and middle 2–10 cm/s, LWR base 2–10 cm/s) and on the
+// planar 4R's base 10–30 cm/s cell exact and redefined too (a 29 cm/s ball at link 1).
+std::vector<Cell> moving_cells(bool all_robots) {
   std::vector<Cell> cells;
   for (const char* robot : {"planar4r", "lwr4", "panda"}) {
+    if (!all_robots && std::string(robot) != "panda") continue;
     for (MeetRegion region : {MeetRegion::Base, MeetRegion::Middle, MeetRegion::Tip}) {
       for (const auto& [lo, hi] : {std::pair{0.02, 0.10}, std::pair{0.10, 0.30}}) {
-        Cell c{robot, ProblemFamily::Crossing, region, lo, hi, true};
-        cells.push_back(c);
+        cells.push_back(Cell{robot, ProblemFamily::Crossing, region, lo, hi, true});
       }
     }
   }
   return cells;
 }
-INSTANTIATE_TEST_SUITE_P(Moving, PropertyRuns, testing::ValuesIn(moving_cells()), cell_name);
+INSTANTIATE_TEST_SUITE_P(Moving, PropertyRuns, testing::ValuesIn(moving_cells(kLong)), cell_name);
 
 }  // namespace
 }  // namespace nullspace

@@ -58,6 +58,9 @@ struct Config {
   reactive::AvoidancePriority priority;
   std::optional<reactive::Scheme> scheme;
   bool objective = true;
+  // > 0: the yield blends in at every tick (d_s + yield_margin beyond every pair; the stop never
+  // latches): the tick's cost while the tracking task yields (two solves).
+  double yield_margin = 0.0;
 };
 
 void tick(benchmark::State& state, const Config& cfg) {
@@ -73,6 +76,7 @@ void tick(benchmark::State& state, const Config& cfg) {
     o.objective.joint_limits = 1.0;
   }
   o.safety_distance = -1.0;  // time the full tick: never latch the (short) protective-stop path
+  if (cfg.yield_margin > 0.0) o.yield_margin = cfg.yield_margin;
   reactive::KinematicController c(p.model, o);
   int active = 0;
   int solved = 0;
@@ -156,6 +160,9 @@ const std::vector<Config>& configs() {
       {"exact higher, objective", AvoidanceMethod::Exact, AvoidancePriority::Higher, std::nullopt},
       {"exact blended, objective", AvoidanceMethod::Exact, AvoidancePriority::Blended, std::nullopt},
       {"redefined higher, objective", AvoidanceMethod::Redefined, AvoidancePriority::Higher, std::nullopt},
+      {"exact yielding, objective", AvoidanceMethod::Exact, AvoidancePriority::Lower, std::nullopt, true, 1.5},
+      {"redefined yielding, objective", AvoidanceMethod::Redefined, AvoidancePriority::Lower, std::nullopt, true,
+       1.5},
       {"scheme successive (redefined)", AvoidanceMethod::Redefined, AvoidancePriority::Lower,
        Scheme::Successive},
       {"scheme augmented (redefined)", AvoidanceMethod::Redefined, AvoidancePriority::Lower,

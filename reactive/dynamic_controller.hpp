@@ -26,7 +26,9 @@
 //  1. inputs are checked (sizes, finite values, unit normals, valid bodies); bad input gives
 //     InvalidInput and the braking command (below) from what is still valid, nothing else;
 //  2. a latched protective stop keeps braking (ProtectiveStop) until reset();
-//  3. H (CRBA), h + g (RNEA at q̈ = 0), J, J̇q̇, the tasks and the avoidance forces;
+//  3. H (CRBA), h + g (RNEA at q̈ = 0), the critical points, the yield μ (options.yield: the
+//     task brakes the operational point and the virtual forces act on the whole arm by μ), J,
+//     J̇q̇, the tasks and the avoidance forces;
 //  4. torque limits (URDF effort · torque_scale): the bias h + g is kept, then the avoidance
 //     torque is scaled by the largest α ∈ [0, 1] that fits, then the task torque by s, then the
 //     self-motion torque by β, each keeping its direction: τ = b + α τ_avoid + s τ_task + β τ_null
@@ -39,7 +41,10 @@
 //     (v_bound − q̇)/T, T = 10 ms (so that it eases off instead of stopping its q̈ at once); a joint
 //     outside that interval gets its q̈ clipped into it and τ = H q̈ + b (Limited), then clipped
 //     to the torque limits (Saturated). Where the interval is empty (a velocity already beyond
-//     what a_max can bring back in one period) the bound nearest to it is taken;
+//     what a_max can bring back in one period) the bound nearest to it is taken; what the
+//     clipping took from the normal acceleration of the most threatened critical point is given
+//     back through the joints with room left (recover_avoidance: saturation in the null space
+//     for that row), before the torque limits;
 //  6. safety: if a critical point is closer than the safety distance, or the command would bring
 //     it there within one period (d + dt ḋ + ½dt² d̈ under the model), the controller latches
 //     ProtectiveStop and brakes.

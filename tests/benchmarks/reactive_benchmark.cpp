@@ -8,8 +8,8 @@
 //
 // Each tick is timed on its own over a pool of 256 random states, references and pair sets
 // (fixed seed), by the wall clock and by the thread's CPU clock (tick_timing.hpp). Counters: median, p99 and
-// p99.9 in µs of both. A table at the end repeats them. Budget (docs/benchmarks.md): exact velocity strategy with a
-// null-space objective, median ≤ 15 µs, p99.9 ≤ 60 µs.
+// p99.9 in µs of both. A table at the end repeats them. Budget (docs/benchmarks.md): exact velocity strategy
+// with a null-space objective, median ≤ 15 µs, p99.9 ≤ 60 µs.
 #include <benchmark/benchmark.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -160,9 +160,10 @@ const std::vector<Config>& configs() {
       {"exact higher, objective", AvoidanceMethod::Exact, AvoidancePriority::Higher, std::nullopt},
       {"exact blended, objective", AvoidanceMethod::Exact, AvoidancePriority::Blended, std::nullopt},
       {"redefined higher, objective", AvoidanceMethod::Redefined, AvoidancePriority::Higher, std::nullopt},
-      {"exact yielding, objective", AvoidanceMethod::Exact, AvoidancePriority::Lower, std::nullopt, true, 1.5},
-      {"redefined yielding, objective", AvoidanceMethod::Redefined, AvoidancePriority::Lower, std::nullopt, true,
+      {"exact yielding, objective", AvoidanceMethod::Exact, AvoidancePriority::Lower, std::nullopt, true,
        1.5},
+      {"redefined yielding, objective", AvoidanceMethod::Redefined, AvoidancePriority::Lower, std::nullopt,
+       true, 1.5},
       {"scheme successive (redefined)", AvoidanceMethod::Redefined, AvoidancePriority::Lower,
        Scheme::Successive},
       {"scheme augmented (redefined)", AvoidanceMethod::Redefined, AvoidancePriority::Lower,

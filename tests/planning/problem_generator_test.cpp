@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ostream>
@@ -197,6 +198,44 @@ TEST(ProblemGenerator, FamiliesOfOneSeedShareStartGoalAndKnownObstacles) {
   EXPECT_EQ(s.problem.scene.robot.start, c.problem.scene.robot.start);
   EXPECT_EQ(s.problem.scene.goal.joints, c.problem.scene.goal.joints);
   EXPECT_EQ(s.problem.plan.duration(), c.problem.plan.duration());
+}
+
+// The ball meets a link of the chosen third of the chain (base, middle, tip), at a speed in the
+// chosen range; the chain is the tip's support with collision shapes, parents first.
+TEST(ProblemGenerator, TheBallMeetsTheChosenThirdOfTheChainAtTheChosenSpeed) {
+  const int seeds = test::kSanitized ? 1 : 3;
+  for (const char* robot : {"planar4r", "lwr4", "panda"}) {
+    for (const auto& [region, third] :
+         {std::pair{MeetRegion::Base, 0}, std::pair{MeetRegion::Middle, 1}, std::pair{MeetRegion::Tip, 2}}) {
+      ProblemSpec spec = spec_for({robot, ProblemFamily::Crossing});
+      spec.meet_region = region;
+      spec.speed_min = 0.1;
+      spec.speed_max = 0.2;
+      for (int seed = 1; seed <= seeds; ++seed) {
+        SCOPED_TRACE(std::string(robot) + " third " + std::to_string(third) + " seed " +
+                     std::to_string(seed));
+        const GeneratedProblem g = generate_problem(spec, static_cast<std::uint64_t>(seed));
+        const RobotModel& model = g.scene.model;
+        std::vector<int> support = model.support(model.frames()[g.scene.robot.tip_frame].body);
+        std::sort(support.begin(), support.end());  // parents first
+        std::vector<int> chain;
+        for (int b : support) {
+          bool shaped = false;
+          for (const CollisionShape& sh : model.collision_shapes()) shaped = shaped || sh.body == b;
+          if (shaped) chain.push_back(b);
+        }
+        const int m = static_cast<int>(chain.size());
+        int k = -1;
+        for (int i = 0; i < m; ++i) {
+          if (model.bodies()[chain[i]].name == g.meet_link) k = i;
+        }
+        ASSERT_GE(k, 0) << g.meet_link << " is not on the chain";
+        EXPECT_EQ((3 * k) / m, third) << g.meet_link << ": body " << k << " of " << m;
+        EXPECT_GE(g.speed, spec.speed_min);
+        EXPECT_LE(g.speed, spec.speed_max);
+      }
+    }
+  }
 }
 
 TEST(ProblemGenerator, ATreeWithANamedTip) {

@@ -49,18 +49,18 @@ nullspace_add_test(apps_lecture_test
   LABELS e2e
   CLI)
 
-# Property runs over the generated problems (planning/problem_generator.hpp; issue 13): a slice
-# of one problem for each robot in the default suite (33 runs, 36 s with two at a time), asserting
-# what holds today; all 204 problems (2244 runs, about an hour), every property asserted, under
-# the "long" label (tests/apps/property_test.cpp).
+# Property runs over the generated problems (planning/problem_generator.hpp): a slice of one
+# problem for each robot and the Panda's six moving-obstacle cells in the default suite (51 runs,
+# about 13 s with two at a time); all 204 problems and the 18 moving-obstacle cells under the
+# "long" label; every property asserted (tests/apps/property_test.cpp).
 nullspace_add_test(apps_property_test
   SOURCES property_test.cpp
-  LIBS nullspace::planning nlohmann_json::nlohmann_json
+  LIBS nullspace::planning nullspace_app_support nlohmann_json::nlohmann_json
   LABELS e2e
   CLI)
 nullspace_add_test(apps_property_long_test
   SOURCES property_test.cpp
-  LIBS nullspace::planning nlohmann_json::nlohmann_json
+  LIBS nullspace::planning nullspace_app_support nlohmann_json::nlohmann_json
   LABELS long
   CLI
   DEFINES NULLSPACE_PROPERTY_LONG)

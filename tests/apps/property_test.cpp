@@ -49,10 +49,13 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "apps/run_settings.hpp"
+#include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/problem_generator.hpp"
 #include "run_command.hpp"
 #include "test_util.hpp"
@@ -127,10 +130,64 @@ struct RunOutcome {
   bool violated[kNumProperties] = {};
   bool success = false, collided = false;
   bool touched = false;  // min_clearance_m <= kTouch (with or without a contact counted)
+  bool outrun = false;   // collided, and at the first contact the ball outran the point it hit
   std::string detail;    // what was violated, for the failure message
 };
 
 constexpr double kTouch = 1e-4;  // m
+
+// Whether, at a first contact with the unknown ball, the ball approached the point it hit faster
+// than that point could move away within the velocity limits the controller uses: with n the unit
+// vector from the ball's centre to the point, J the point's Jacobian at the recorded q and v_max
+// the URDF velocity limits × control.velocity_scale, max nᵀṗ = Σ_i |nᵀJ_i| v_max,i < nᵀv_ball.
+// Then nothing the controller commanded at that instant could have kept the distance (an earlier
+// reaction might have; this is a necessary condition of an escape, not a sufficient one).
+bool outrun_at_contact(const GeneratedProblem& g, const nlohmann::json& contact,
+                       const std::string& csv_path) {
+  if (!contact.is_object() || g.unknown_obstacle < 0) return false;
+  const Obstacle& ball = g.scene.world.obstacles[g.unknown_obstacle];
+  if (contact.value("obstacle", std::string()) != ball.name || !ball.moving()) return false;
+  const RobotModel& model = g.scene.model;
+  int body = -1;
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    if (model.bodies()[b].name == contact.value("link", std::string())) body = b;
+  }
+  if (body < 0) return false;
+  const double t = contact["time_s"].get<double>();
+  // q at the contact: the time series row nearest t.
+  std::ifstream in(csv_path);
+  std::string line;
+  std::getline(in, line);
+  Eigen::VectorXd q(model.dof());
+  double best = INFINITY;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    std::getline(row, cell, ',');
+    const double tr = std::stod(cell);
+    if (std::abs(tr - t) >= best) continue;
+    best = std::abs(tr - t);
+    for (int i = 0; i < model.dof(); ++i) {
+      std::getline(row, cell, ',');
+      q[i] = std::stod(cell);
+    }
+  }
+  if (!std::isfinite(best)) return false;
+  RobotData data(model);
+  forward_kinematics(model, data, q);
+  const Eigen::Vector3d p(contact["point_m"][0].get<double>(), contact["point_m"][1].get<double>(),
+                          contact["point_m"][2].get<double>());
+  const Eigen::Vector3d c = ball.pose_at(t).p;
+  if ((p - c).norm() < 1e-9) return false;
+  const Eigen::Vector3d n = (p - c).normalized();
+  Matrix6Xd J(6, model.dof());
+  point_jacobian(model, data, body, p, J);
+  const apps::RunSettings defaults;
+  double escape = 0.0;
+  for (int i = 0; i < model.dof(); ++i)
+    escape += std::abs(n.dot(J.col(i).head<3>())) * model.joints()[i].velocity * defaults.velocity_scale;
+  return escape < n.dot(ball.velocity_at(t));
+}
 
 bool is_finite_number(const nlohmann::json& v) {
   return v.is_number() && std::isfinite(v.get<double>());
@@ -203,9 +260,10 @@ RunOutcome judge(const Method& method, const test::CommandResult& r, const std::
     violate(kAcceleration, "max_joint_acceleration_ratio = " +
                                m.value("max_joint_acceleration_ratio", nlohmann::json()).dump());
   // contact
+  if (collided) o.outrun = outrun_at_contact(g, m["end_detail"]["first_contact"], dir + "/timeseries.csv");
   if (method.contact_free() && collided)
     violate(kContact, "collided (" + m["contact_steps"].dump() + " steps, min clearance " +
-                          m["min_clearance_m"].dump() + ")");
+                          m["min_clearance_m"].dump() + (o.outrun ? "; outrun by the ball" : "") + ")");
   // explained
   const std::string reason = m.value("end_reason", std::string());
   if ((r.status == 0) != success)
@@ -363,17 +421,18 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
   for (const auto& [k, v] : reasons) table += "; " + k + ": " + std::to_string(v);
   table += "), generated in " + std::to_string(static_cast<int>(generate_s)) + " s, all runs in " +
            std::to_string(static_cast<int>(total_s)) + " s\n\n";
-  table += "| method | runs | success | collided | touched only |";
+  table += "| method | runs | success | collided | outrun | touched only |";
   for (int p = 0; p < kNumProperties; ++p) table += std::string(" ") + kPropertyNames[p] + " |";
-  table += "\n|---|---|---|---|---|";
+  table += "\n|---|---|---|---|---|---|";
   for (int p = 0; p < kNumProperties; ++p) table += "---|";
   table += "\n";
   for (std::size_t mi = 0; mi < ms.size(); ++mi) {
-    int success = 0, collided = 0, touched = 0, count[kNumProperties] = {};
+    int success = 0, collided = 0, outrun = 0, touched = 0, count[kNumProperties] = {};
     for (std::size_t p = 0; p < problems.size(); ++p) {
       const RunOutcome& o = outcomes[p * ms.size() + mi];
       success += o.success;
       collided += o.collided;
+      outrun += o.outrun;
       touched += o.touched && !o.collided;
       for (int q = 0; q < kNumProperties; ++q)
         count[q] += o.violated[q] && applies(ms[mi], static_cast<Property>(q));
@@ -383,6 +442,7 @@ TEST_P(PropertyRuns, OverGeneratedProblems) {
     table += " | " + std::to_string(problems.size());
     table += " | " + std::to_string(success);
     table += " | " + std::to_string(collided);
+    table += " | " + std::to_string(outrun);
     table += " | " + std::to_string(touched);
     table += " |";
     for (int q = 0; q < kNumProperties; ++q) {

@@ -225,16 +225,19 @@ bool DynamicController::keep_joint_limits(const RobotState& state) {
 // least-norm change of those joints), clipped again, for at most n passes. The torque limits
 // then apply as to every q̈ of this step (the passes of keep_joint_limits: clipped where they
 // must be, counted as Saturated).
+double DynamicController::stop_ahead(int i, const Eigen::VectorXd& qd) const {
+  const double t_stop = qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
+  const double rate = obstacles_.normal_jacobian(i).dot(qd) - obstacles_.point(i).obstacle_rate;
+  return obstacles_.point(i).distance + (options_.dt + t_stop) * std::min(0.0, rate);
+}
+
 void DynamicController::recover_avoidance(const RobotState& state) {
   const int n = model_.dof();
   int w = -1;
   double worst = INFINITY;
-  const double t_stop = state.qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
   for (int i = 0; i < obstacles_.size(); ++i) {
-    const ObstaclePoint& pt = obstacles_.point(i);
-    if (!(pt.activation > 0.0)) continue;
-    const double rate = obstacles_.normal_jacobian(i).dot(state.qd) - pt.obstacle_rate;
-    const double ahead = pt.distance + (options_.dt + t_stop) * std::min(0.0, rate);
+    if (!(obstacles_.point(i).activation > 0.0)) continue;
+    const double ahead = stop_ahead(i, state.qd);
     if (ahead < worst) {
       worst = ahead;
       w = i;
@@ -393,6 +396,7 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   out_.active_pairs = 0;
   out_.dropped_pairs = 0;
   out_.max_force = 0.0;
+  out_.yield = 0.0;
   if (!valid(state, reference, A_WD, pairs)) {
     const bool q_valid = state.q.size() == n && state.q.allFinite();
     const bool qd_valid = state.qd.size() == n && state.qd.allFinite();
@@ -435,17 +439,10 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   // from 0 at d_s + yield_margin to 1 at d_s, released at most dt / yield_release per tick.
   double mu = 0.0;
   if (options_.yield && options_.avoidance != DynamicAvoidance::None) {
-    const double t_stop = qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
     double ahead = INFINITY;
-    for (int i = 0; i < obstacles_.size(); ++i) {
-      const double rate = obstacles_.normal_jacobian(i).dot(qd) - obstacles_.point(i).obstacle_rate;
-      ahead = std::min(ahead, obstacles_.point(i).distance + (options_.dt + t_stop) * std::min(0.0, rate));
-    }
-    const double shortfall = options_.safety_distance + options_.yield_margin - ahead;
-    const double target = shortfall <= 0.0              ? 0.0
-                          : options_.yield_margin > 0.0 ? std::min(1.0, shortfall / options_.yield_margin)
-                                                        : 1.0;
-    mu = std::clamp(std::max(target, yield_ - options_.dt / options_.yield_release), 0.0, 1.0);
+    for (int i = 0; i < obstacles_.size(); ++i) ahead = std::min(ahead, stop_ahead(i, qd));
+    mu = yield_weight(ahead, options_.safety_distance, options_.yield_margin, yield_, options_.dt,
+                      options_.yield_release);
   }
   yield_ = mu;
   out_.yield = mu;

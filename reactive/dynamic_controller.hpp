@@ -213,6 +213,9 @@ class DynamicController {
   double fit(const Eigen::VectorXd& base, const Eigen::Ref<const Eigen::VectorXd>& part) const;
   bool keep_joint_limits(const RobotState& state);
   void recover_avoidance(const RobotState& state);
+  /// The distance of critical point i after one period and a whole stop (‖q̇‖∞ / max_deceleration)
+  /// at its present rate, d + (dt + t_stop) min(0, ḋ − ḋ_obstacle): the yield's and the recovery's.
+  double stop_ahead(int i, const Eigen::VectorXd& qd) const;
 
   const RobotModel& model_;
   DynamicControllerOptions options_;

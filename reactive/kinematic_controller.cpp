@@ -116,13 +116,17 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   }
   AvoidanceOptions avoidance = options_.avoidance;
   if (!avoid) avoidance.method = AvoidanceMethod::None;
-  strategy_.build(pose_, obstacles_, avoidance, extra, options_.scheme ? &*options_.scheme : nullptr);
+  // The tasks in the priority order of `a` into qd_task and qd_null (zero if not finite).
+  auto solve_tasks = [&](const AvoidanceOptions& a) {
+    strategy_.build(pose_, obstacles_, a, extra, options_.scheme ? &*options_.scheme : nullptr);
+    out_.solve = strategy_.solve(qd_n_, out_.qd_task, out_.qd_null, options_.solver);
+    if (!out_.qd_task.allFinite() || !out_.qd_null.allFinite()) {
+      out_.qd_task.setZero();
+      out_.qd_null.setZero();
+    }
+  };
   objective(state.q);
-  out_.solve = strategy_.solve(qd_n_, out_.qd_task, out_.qd_null, options_.solver);
-  if (!out_.qd_task.allFinite() || !out_.qd_null.allFinite()) {
-    out_.qd_task.setZero();
-    out_.qd_null.setZero();
-  }
+  solve_tasks(avoidance);
 
   // Limits: scale the task part, then fit the null-space part into what is left.
   const JointVelocityLimits::Fit fit = limits_.fit(out_.qd_task, out_.qd_null, out_.qd);
@@ -146,7 +150,6 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   const double d_safe = options_.safety_distance;
   int breach = -1;
   double ahead = limits_.look_ahead(obstacles_, out_.qd, &breach);
-  const double d_yield = d_safe + options_.yield_margin;
   JointVelocityLimits::Fit final_fit = fit;
   double mu = 0.0;
   if (avoid && options_.yield && options_.avoidance.priority != AvoidancePriority::Higher) {
@@ -155,25 +158,15 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
     // The yield's look-ahead is a whole stop long: turning an approach into a retreat within the
     // acceleration limits takes about as long as stopping, and must be under way before the
     // protective stop's look-ahead (half a stop) reaches the safety distance.
-    const double shortfall = d_yield - limits_.look_ahead(obstacles_, out_.qd, nullptr, 1.0);
-    const double target =
-        shortfall <= 0.0
-            ? 0.0
-            : (options_.yield_margin > 0.0 ? std::min(1.0, shortfall / options_.yield_margin) : 1.0);
-    mu = std::max(target, yield_ - options_.dt / options_.yield_release);
-    mu = std::clamp(mu, 0.0, 1.0);
+    mu = yield_weight(limits_.look_ahead(obstacles_, out_.qd, nullptr, 1.0), d_safe, options_.yield_margin,
+                      yield_, options_.dt, options_.yield_release);
   }
   yield_ = mu;
   if (mu > 0.0) {
     lower_task_ = out_.qd_task;
     lower_null_ = out_.qd_null;
     avoidance.priority = AvoidancePriority::Higher;
-    strategy_.build(pose_, obstacles_, avoidance, extra, options_.scheme ? &*options_.scheme : nullptr);
-    out_.solve = strategy_.solve(qd_n_, out_.qd_task, out_.qd_null, options_.solver);
-    if (!out_.qd_task.allFinite() || !out_.qd_null.allFinite()) {
-      out_.qd_task.setZero();
-      out_.qd_null.setZero();
-    }
+    solve_tasks(avoidance);
     out_.qd_task = (1.0 - mu) * lower_task_ + mu * out_.qd_task;
     out_.qd_null = (1.0 - mu) * lower_null_ + mu * out_.qd_null;
     final_fit = limits_.fit(out_.qd_task, out_.qd_null, out_.qd);

@@ -128,6 +128,13 @@ void JointVelocityLimits::decelerate(const RobotState& state, Eigen::VectorXd& q
   last_ = qd;
 }
 
+double yield_weight(double ahead, double safety_distance, double margin, double previous, double dt,
+                    double release) {
+  const double shortfall = safety_distance + margin - ahead;
+  const double target = shortfall <= 0.0 ? 0.0 : margin > 0.0 ? std::min(1.0, shortfall / margin) : 1.0;
+  return std::clamp(std::max(target, previous - dt / release), 0.0, 1.0);
+}
+
 double JointVelocityLimits::look_ahead(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd, int* worst,
                                        double stop_fraction) const {
   const double t_stop = qd.cwiseAbs().maxCoeff() / max_deceleration_;

@@ -34,6 +34,12 @@ namespace nullspace::reactive {
 /// v dt + v²/(2a) ≤ distance.
 double braking_speed(double distance, double deceleration, double dt);
 
+/// The yield's blend weight μ ∈ [0, 1] (both controllers): rising from 0 as the predicted distance
+/// `ahead` falls below safety_distance + margin to 1 at safety_distance (at once when margin is 0),
+/// and released from `previous` by at most dt / release per tick.
+double yield_weight(double ahead, double safety_distance, double margin, double previous, double dt,
+                    double release);
+
 /// Whether a robot state can be used: q of the robot's size and finite; q̇ likewise, or empty
 /// when `velocity_required` is false.
 bool valid_state(const RobotModel& model, const RobotState& state, bool velocity_required);

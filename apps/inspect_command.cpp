@@ -1,4 +1,5 @@
-// nullspace inspect URDF [--tip LINK] [--q v,v,...] [--axes x,y,...] [--json]
+// nullspace inspect URDF [--tip LINK] [--q v,v,...] [--axes x,y,...] [--meshes hull|skeleton]
+//                  [--missing-meshes error|skeleton] [--sphere-budget N] [--json]
 #include <fmt/format.h>
 
 #include <Eigen/SVD>
@@ -22,10 +23,29 @@ struct InspectOptions {
   std::string tip;
   std::string q;
   std::string axes = "x,y,z,rx,ry,rz";
+  std::string meshes = "hull";
+  std::string missing_meshes = "error";
+  int sphere_budget = ModelOptions{}.sphere_budget;
   bool json = false;
 };
 
-nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+double shape_volume(const CollisionShape& s) {
+  switch (s.type) {
+    case CollisionShape::Type::Sphere:
+      return 4.0 / 3.0 * M_PI * std::pow(s.radius, 3);
+    case CollisionShape::Type::Capsule:
+      return M_PI * s.radius * s.radius * (s.length + 4.0 / 3.0 * s.radius);
+    case CollisionShape::Type::Box:
+      return 8.0 * s.half_extents.prod();
+    case CollisionShape::Type::Hull:
+      return s.hull->volume;
+  }
+  return 0.0;
+}
+
+nlohmann::json number_or_null(double x) {
+  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+}
 
 template <typename M>
 nlohmann::json rows(const M& m) {
@@ -39,8 +59,37 @@ nlohmann::json rows(const M& m) {
 }
 
 int run_inspect(const InspectOptions& opt) {
-  const RobotModel model = RobotModel::from_urdf_file(opt.urdf);
+  ModelOptions model_options;
+  model_options.meshes =
+      opt.meshes == "skeleton" ? ModelOptions::Meshes::Skeleton : ModelOptions::Meshes::Hull;
+  model_options.missing_meshes_as_skeleton = opt.missing_meshes == "skeleton";
+  model_options.sphere_budget = opt.sphere_budget;
+  const RobotModel model = RobotModel::from_urdf_file(opt.urdf, model_options);
   const int n = model.dof();
+  // The collision geometry, one entry per shape in model order.
+  nlohmann::json geometry = nlohmann::json::array();
+  for (const CollisionShape& s : model.collision_shapes()) {
+    nlohmann::json g{{"link", model.frames()[s.frame].name},
+                     {"kind", std::string(to_string(s.type))},
+                     {"generated", s.generated},
+                     {"volume", shape_volume(s)},
+                     {"bounding_radius", bounding_radius(s)}};
+    if (s.type == CollisionShape::Type::Hull) {
+      g["source"] = s.hull->source;
+      g["triangles"] = s.hull->mesh_triangles;
+      g["hull_vertices"] = s.hull->vertices.size();
+      g["hull_faces"] = s.hull->normals.size();
+      g["spheres"] = s.hull->spheres.size();
+      g["cover_excess"] = s.hull->cover_excess;
+    } else {
+      g["radius"] = s.radius;
+      if (s.type == CollisionShape::Type::Capsule) g["length"] = s.length;
+      if (s.type == CollisionShape::Type::Box) {
+        g["size"] = {2 * s.half_extents.x(), 2 * s.half_extents.y(), 2 * s.half_extents.z()};
+      }
+    }
+    geometry.push_back(g);
+  }
   int tip = -1;
   if (!opt.tip.empty()) {
     tip = model.frame_index(opt.tip);
@@ -51,11 +100,12 @@ int run_inspect(const InspectOptions& opt) {
   } else {
     tip = model.default_tip_frame();
     if (tip < 0) {
-      throw InputError(fmt::format("{}: the robot has several end links, choose one with --tip (one of: {})", opt.urdf,
-                                   link_names(model)));
+      throw InputError(fmt::format("{}: the robot has several end links, choose one with --tip (one of: {})",
+                                   opt.urdf, link_names(model)));
     }
   }
-  const Eigen::VectorXd q = opt.q.empty() ? default_configuration(model) : parse_configuration(opt.q, model, "--q");
+  const Eigen::VectorXd q =
+      opt.q.empty() ? default_configuration(model) : parse_configuration(opt.q, model, "--q");
   const std::vector<int> axes = parse_axes(opt.axes, "--axes");
 
   RobotData data(model);
@@ -76,7 +126,8 @@ int run_inspect(const InspectOptions& opt) {
   if (rank_dim > 0 && Js.rows() <= n) {
     manipulability = std::sqrt(std::max(0.0, (Js * Js.transpose()).determinant()));
   }
-  if (rank_dim > 0 && sigma[rank_dim - 1] > 1e-12 * std::max(1.0, sigma[0])) condition = sigma[0] / sigma[rank_dim - 1];
+  if (rank_dim > 0 && sigma[rank_dim - 1] > 1e-12 * std::max(1.0, sigma[0]))
+    condition = sigma[0] / sigma[rank_dim - 1];
 
   if (opt.json) {
     nlohmann::json out;
@@ -101,27 +152,49 @@ int run_inspect(const InspectOptions& opt) {
     out["axes"] = opt.axes;
     out["manipulability"] = manipulability;
     out["condition_number"] = number_or_null(condition);
+    out["collision"] = geometry;
     out["warnings"] = model.warnings();
     std::cout << out.dump(2) << "\n";
     return kExitOk;
   }
 
   for (const auto& w : model.warnings()) std::cerr << "warning: " << w << "\n";
-  std::cout << fmt::format("robot {} ({}): {} DOF, {} bodies, {} collision shapes, mass {:.3f} kg\n", model.name(),
-                           opt.urdf, n, model.num_bodies(), model.collision_shapes().size(), model.total_mass());
-  std::cout << fmt::format("  {:<3} {:<24} {:<10} {:>9} {:>9} {:>9} {:>9}\n", "#", "joint", "type", "lower", "upper",
-                           "velocity", "effort");
+  std::cout << fmt::format("robot {} ({}): {} DOF, {} bodies, {} collision shapes, mass {:.3f} kg\n",
+                           model.name(), opt.urdf, n, model.num_bodies(), model.collision_shapes().size(),
+                           model.total_mass());
+  std::cout << fmt::format("  {:<3} {:<24} {:<10} {:>9} {:>9} {:>9} {:>9}\n", "#", "joint", "type", "lower",
+                           "upper", "velocity", "effort");
   for (int i = 0; i < n; ++i) {
     const Joint& j = model.joints()[i];
-    std::cout << fmt::format("  {:<3} {:<24} {:<10} {:>9.4f} {:>9.4f} {:>9.3f} {:>9.2f}\n", i, j.name, to_string(j.type),
-                             j.lower, j.upper, j.velocity, j.effort);
+    std::cout << fmt::format("  {:<3} {:<24} {:<10} {:>9.4f} {:>9.4f} {:>9.3f} {:>9.2f}\n", i, j.name,
+                             to_string(j.type), j.lower, j.upper, j.velocity, j.effort);
+  }
+  std::cout << "collision geometry:\n";
+  for (const nlohmann::json& shape : geometry) {
+    std::string what;
+    if (shape["kind"] == "hull") {
+      what = fmt::format(
+          "{} triangles, hull of {} vertices and {} faces, {} spheres reaching {:.1f} mm beyond it",
+          shape["triangles"].get<int>(), shape["hull_vertices"].get<int>(), shape["hull_faces"].get<int>(),
+          shape["spheres"].get<int>(), 1e3 * shape["cover_excess"].get<double>());
+    } else if (shape["kind"] == "box") {
+      what = fmt::format("size [{:.4f}] m", fmt::join(shape["size"].get<std::vector<double>>(), ", "));
+    } else {
+      what = fmt::format("radius {:.4f} m", shape["radius"].get<double>());
+      if (shape.contains("length")) what += fmt::format(", length {:.4f} m", shape["length"].get<double>());
+    }
+    std::cout << fmt::format("  {:<24} {:<8}{} {:.3e} m³  {}\n", shape["link"].get<std::string>(),
+                             shape["kind"].get<std::string>(),
+                             shape["generated"].get<bool>() ? " (skeleton)" : "",
+                             shape["volume"].get<double>(), what);
   }
   const Eigen::Vector3d rpy = rpy_from_rotation(X_WT.R);
   std::cout << fmt::format("at q = [{:.4f}]\n", fmt::join(q.data(), q.data() + n, ", "));
   std::cout << fmt::format("  tip {}: xyz [{:.4f}, {:.4f}, {:.4f}] m, rpy [{:.4f}, {:.4f}, {:.4f}] rad\n",
-                           model.frames()[tip].name, X_WT.p.x(), X_WT.p.y(), X_WT.p.z(), rpy.x(), rpy.y(), rpy.z());
-  std::cout << fmt::format("  manipulability {:.6g}, condition number {:.6g} (axes {})\n", manipulability, condition,
-                           opt.axes);
+                           model.frames()[tip].name, X_WT.p.x(), X_WT.p.y(), X_WT.p.z(), rpy.x(), rpy.y(),
+                           rpy.z());
+  std::cout << fmt::format("  manipulability {:.6g}, condition number {:.6g} (axes {})\n", manipulability,
+                           condition, opt.axes);
   std::cout << fmt::format("  gravity torque [{:.4f}] N·m\n", fmt::join(g.data(), g.data() + n, ", "));
   return kExitOk;
 }
@@ -130,14 +203,26 @@ int run_inspect(const InspectOptions& opt) {
 
 Command add_inspect_command(CLI::App& app) {
   auto opt = std::make_shared<InspectOptions>();
-  CLI::App* cmd = app.add_subcommand("inspect", "Summarize a robot: joints and limits; at q the tip pose, Jacobian, "
-                                                "mass matrix, gravity torque, manipulability and condition number");
+  CLI::App* cmd = app.add_subcommand("inspect",
+                                     "Summarize a robot: joints and limits; at q the tip pose, Jacobian, "
+                                     "mass matrix, gravity torque, manipulability and condition number");
   cmd->add_option("urdf", opt->urdf, "URDF file")->required();
   cmd->add_option("--tip", opt->tip, "link of the operational point (default: the unique end link)");
-  cmd->add_option("--q", opt->q, "joint positions, comma-separated, one per actuated joint in URDF order "
-                                 "(default: 0, or the middle of the range where 0 is outside the limits)");
-  cmd->add_option("--axes", opt->axes, "task components for manipulability and condition number, of x,y,z,rx,ry,rz "
-                                       "(default: all six)");
+  cmd->add_option("--q", opt->q,
+                  "joint positions, comma-separated, one per actuated joint in URDF order "
+                  "(default: 0, or the middle of the range where 0 is outside the limits)");
+  cmd->add_option("--axes", opt->axes,
+                  "task components for manipulability and condition number, of x,y,z,rx,ry,rz "
+                  "(default: all six)");
+  cmd->add_option("--meshes", opt->meshes,
+                  "collision meshes as their convex hulls, or capsules along the link skeleton")
+      ->check(CLI::IsMember({"hull", "skeleton"}));
+  cmd->add_option("--missing-meshes", opt->missing_meshes,
+                  "a collision mesh whose file is not found: an error, or the link skeleton with a warning")
+      ->check(CLI::IsMember({"error", "skeleton"}));
+  cmd->add_option("--sphere-budget", opt->sphere_budget,
+                  "spheres per collision mesh in its conservative cover")
+      ->check(CLI::Range(1, 1000));
   cmd->add_flag("--json", opt->json, "machine-readable output (keys as in docs/commands.md)");
   return [opt] { return run_inspect(*opt); };
 }

@@ -71,6 +71,14 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("nullspace ") + NULLSPACE_VERSION,
                        "Print the version and exit");
   app.require_subcommand(1);
+  // Options of every command: given after the command's name, they fall through to here.
+  app.fallthrough();
+  std::vector<std::string> package_path;
+  app.add_option("--package-path", package_path,
+                 "a folder where package:// mesh URIs are looked up (holding packages, or a package itself); "
+                 "repeatable; looked at before ROS_PACKAGE_PATH")
+      ->type_name("DIR")
+      ->take_all();
   std::vector<std::pair<CLI::App*, Command>> commands;
   auto add = [&](Command (*adder)(CLI::App&)) {
     const std::size_t before = app.get_subcommands({}).size();
@@ -114,6 +122,14 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "error: %s (see nullspace --help)\n", e.what());
     }
     return kExitBadInput;
+  }
+  if (!package_path.empty()) {
+    // The model loader reads ROS_PACKAGE_PATH; these folders go first.
+    std::string joined;
+    for (const std::string& d : package_path) joined += (joined.empty() ? "" : ":") + d;
+    if (const char* env = std::getenv("ROS_PACKAGE_PATH"); env != nullptr && *env != '\0')
+      joined += std::string(":") + env;
+    ::setenv("ROS_PACKAGE_PATH", joined.c_str(), 1);
   }
   try {
     for (auto& [sub, run] : commands) {

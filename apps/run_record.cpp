@@ -178,6 +178,12 @@ void draw_robot(Drawing& d, const RobotModel& model, const RobotData& data, cons
       case CollisionShape::Type::Box:
         d.polygons.push_back({box_outline(X, s.half_extents, top), color, "", opacity, kRobot, cls});
         break;
+      case CollisionShape::Type::Hull: {
+        std::vector<Eigen::Vector2d> pts;
+        for (const Eigen::Vector3d& v : s.hull->vertices) pts.push_back(project(X * v, top));
+        d.polygons.push_back({convex_hull(pts), color, "", opacity, kRobot, cls});
+        break;
+      }
     }
   }
   // The skeleton: body origins, parent to child.

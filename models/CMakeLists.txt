@@ -1,4 +1,5 @@
 add_library(nullspace_models
+  convex_hull.cpp
   dynamics.cpp
   kinematics.cpp
   robot_data.cpp
@@ -11,4 +12,4 @@ nullspace_module(models PATTERN urdf EXCLUDE)
 target_link_libraries(nullspace_models
   PUBLIC Eigen3::Eigen nullspace_options
   PRIVATE $<BUILD_INTERFACE:nullspace_warnings> urdfdom::urdfdom_model PkgConfig::TINYXML PkgConfig::CONSOLE_BRIDGE
-          fmt::fmt)
+          PkgConfig::ASSIMP fmt::fmt)

@@ -17,6 +17,20 @@ std::string_view to_string(JointType type) {
   return "?";
 }
 
+double bounding_radius(const CollisionShape& shape) {
+  switch (shape.type) {
+    case CollisionShape::Type::Sphere:
+      return shape.radius;
+    case CollisionShape::Type::Capsule:
+      return shape.radius + 0.5 * shape.length;
+    case CollisionShape::Type::Box:
+      return shape.half_extents.norm();
+    case CollisionShape::Type::Hull:
+      return shape.hull->radius;
+  }
+  return 0.0;
+}
+
 std::string_view to_string(CollisionShape::Type type) {
   switch (type) {
     case CollisionShape::Type::Sphere:
@@ -25,6 +39,8 @@ std::string_view to_string(CollisionShape::Type type) {
       return "capsule";
     case CollisionShape::Type::Box:
       return "box";
+    case CollisionShape::Type::Hull:
+      return "hull";
   }
   return "?";
 }

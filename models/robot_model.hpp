@@ -11,10 +11,13 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <map>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "nullspace/models/convex_hull.hpp"
 #include "nullspace/models/spatial.hpp"
 
 namespace nullspace {
@@ -66,12 +69,12 @@ struct Frame {
   Transform X_BF;   // link frame in its body's frame
 };
 
-/// Collision geometry, as primitives. Cylinders from URDF become capsules with the same
-/// radius whose segment (distance between the two sphere centres) is the cylinder's length:
-/// a conservative cover. A capsule's and a box's local frame is centred on the shape, and a
-/// capsule's axis is its local z.
+/// Collision geometry. Cylinders from URDF become capsules with the same radius whose segment
+/// (distance between the two sphere centres) is the cylinder's length: a conservative cover.
+/// Meshes become their convex hull (models/convex_hull.hpp). A capsule's, a box's and a
+/// hull's local frame is centred on the shape, and a capsule's axis is its local z.
 struct CollisionShape {
-  enum class Type { Sphere, Capsule, Box };
+  enum class Type { Sphere, Capsule, Box, Hull };
   Type type = Type::Sphere;
   int body = 0;                                            // body the shape is fixed to
   int frame = 0;                                           // URDF link the shape came from
@@ -79,17 +82,41 @@ struct CollisionShape {
   double radius = 0.0;                                     // sphere, capsule
   double length = 0.0;                                     // capsule: distance between the sphere centres
   Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();  // box
-  bool generated = false;  // made from the link skeleton (mesh or missing geometry)
+  std::shared_ptr<const ConvexHull> hull;                  // hull: vertices, faces, sphere cover
+  bool generated = false;  // made from the link skeleton (missing geometry, or a mesh not used)
 };
 
 std::string_view to_string(CollisionShape::Type type);
+
+/// Radius of the smallest ball about the shape's frame origin that contains it.
+double bounding_radius(const CollisionShape& shape);
 
 /// Options for building a model.
 struct ModelOptions {
   Transform X_WR;                            // pose of the URDF root link in the world
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};  // in the world frame, m/s²
-  double skeleton_radius = 0.04;             // radius of capsules generated for links without primitives, m
+  double skeleton_radius = 0.04;             // radius of capsules generated for links without geometry, m
+  /// Collision meshes: their convex hulls (the default), or capsules along the link skeleton as
+  /// for a link without collision geometry (the behaviour before meshes were read).
+  enum class Meshes { Hull, Skeleton };
+  Meshes meshes = Meshes::Hull;
+  /// A collision mesh whose file is not found: an error (the default), or the link skeleton with
+  /// a warning.
+  bool missing_meshes_as_skeleton = false;
+  /// Spheres per collision mesh in its conservative cover (the fast path of voxel distances).
+  int sphere_budget = 8;
+  /// package:// URIs: package name → its folder, looked at first; then each folder of
+  /// package_path, then of the ROS_PACKAGE_PATH environment variable (':'-separated), holding
+  /// the package as a sub-folder or being the package folder itself.
+  std::map<std::string, std::string> packages;
+  std::vector<std::string> package_path;
 };
+
+/// Where a URDF mesh URI points: package://NAME/rest (resolved as ModelOptions says), file://path,
+/// an absolute path, or a path relative to `base_dir` (the URDF's folder). Returns "" when no
+/// file is there, with the places looked at in `tried` (for the message).
+std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir, const ModelOptions& options,
+                             std::string* tried = nullptr);
 
 class RobotModel {
  public:

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
+#include <cstdlib>
 
 #include <Eigen/Eigenvalues>
 
@@ -39,19 +40,20 @@ class XmlChecker {
   std::string required(const TiXmlElement* e, const char* attr, const std::string& owner) const {
     const char* v = e->Attribute(attr);
     if (v == nullptr || *v == '\0') {
-      fail(e, fmt::format("{}: <{}> has no '{}' attribute (expected {}=\"...\")", owner, e->Value(), attr, attr));
+      fail(e, fmt::format("{}: <{}> has no '{}' attribute (expected {}=\"...\")", owner, e->Value(), attr,
+                          attr));
     }
     return v;
   }
 
   /// Parses exactly n finite numbers separated by white space.
-  std::vector<double> numbers(const TiXmlElement* e, const char* attr, std::size_t n, const std::string& owner,
-                              bool required_attr) const {
+  std::vector<double> numbers(const TiXmlElement* e, const char* attr, std::size_t n,
+                              const std::string& owner, bool required_attr) const {
     const char* v = e->Attribute(attr);
     if (v == nullptr) {
       if (required_attr) {
-        fail(e, fmt::format("{}: <{}> has no '{}' attribute (expected {} number{})", owner, e->Value(), attr, n,
-                            n == 1 ? "" : "s"));
+        fail(e, fmt::format("{}: <{}> has no '{}' attribute (expected {} number{})", owner, e->Value(), attr,
+                            n, n == 1 ? "" : "s"));
       }
       return {};
     }
@@ -111,8 +113,13 @@ class XmlChecker {
       positive("length", 1);
     } else if (type == "mesh") {
       required(shape, "filename", owner);
+      for (double x : numbers(shape, "scale", 3, owner, false)) {
+        if (x == 0.0)
+          fail(shape, fmt::format("{}: <mesh scale> has a zero factor (expected non-zero factors)", owner));
+      }
     } else {
-      fail(shape, fmt::format("{}: unknown geometry <{}> (expected box, sphere, cylinder or mesh)", owner, type));
+      fail(shape,
+           fmt::format("{}: unknown geometry <{}> (expected box, sphere, cylinder or mesh)", owner, type));
     }
   }
 
@@ -124,6 +131,8 @@ struct XmlSummary {
   std::vector<std::string> link_order;
   std::vector<std::string> joint_order;
   std::map<std::string, int> joint_rows;
+  // Where each link's <collision> elements are (row, column), in file order.
+  std::map<std::string, std::vector<std::pair<int, int>>> collision_rows;
 };
 
 // What is wrong with input that is not XML at all (empty, binary, another format), before
@@ -160,8 +169,8 @@ XmlSummary validate(const std::string& xml, const std::string& source) {
         fmt::format("{}: no XML element in the file (expected a URDF: an XML <robot> document)", source));
   }
   if (doc.Error()) {
-    throw ModelError(fmt::format("{}:{}:{}: malformed XML: {}", source, doc.ErrorRow(), doc.ErrorCol(),
-                                 doc.ErrorDesc()));
+    throw ModelError(
+        fmt::format("{}:{}:{}: malformed XML: {}", source, doc.ErrorRow(), doc.ErrorCol(), doc.ErrorDesc()));
   }
   const TiXmlElement* robot = doc.RootElement();
   if (robot == nullptr || std::string(robot->Value()) != "robot") {
@@ -174,7 +183,8 @@ XmlSummary validate(const std::string& xml, const std::string& source) {
   for (const TiXmlElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
     const std::string name = check.required(l, "name", "link");
     const std::string owner = fmt::format("link '{}'", name);
-    if (!links.emplace(name, l).second) check.fail(l, fmt::format("{}: defined twice (link names must be unique)", owner));
+    if (!links.emplace(name, l).second)
+      check.fail(l, fmt::format("{}: defined twice (link names must be unique)", owner));
     summary.link_order.push_back(name);
     if (const TiXmlElement* in = l->FirstChildElement("inertial")) {
       check.origin(in, owner);
@@ -183,15 +193,22 @@ XmlSummary validate(const std::string& xml, const std::string& source) {
       const double m = check.number(mass, "value", owner, true, 0.0);
       if (m < 0.0) check.fail(mass, fmt::format("{}: negative mass {} (expected a mass >= 0 kg)", owner, m));
       if (const TiXmlElement* inertia = in->FirstChildElement("inertia")) {
-        for (const char* a : {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"}) check.number(inertia, a, owner, true, 0.0);
+        for (const char* a : {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"})
+          check.number(inertia, a, owner, true, 0.0);
       } else {
-        check.fail(in, fmt::format("{}: <inertial> has no <inertia ixx=.. ixy=.. ixz=.. iyy=.. iyz=.. izz=..>", owner));
+        check.fail(
+            in,
+            fmt::format("{}: <inertial> has no <inertia ixx=.. ixy=.. ixz=.. iyy=.. iyz=.. izz=..>", owner));
       }
     }
     for (const char* kind : {"collision", "visual"}) {
       for (const TiXmlElement* c = l->FirstChildElement(kind); c; c = c->NextSiblingElement(kind)) {
         check.origin(c, owner);
         check.geometry(c, owner);
+        if (kind[0] == 'c') {
+          const TiXmlElement* shape = c->FirstChildElement("geometry")->FirstChildElement();
+          summary.collision_rows[name].emplace_back(shape->Row(), shape->Column());
+        }
       }
     }
   }
@@ -207,11 +224,13 @@ XmlSummary validate(const std::string& xml, const std::string& source) {
     summary.joint_order.push_back(name);
     const std::string type = check.required(j, "type", owner);
     if (type == "floating" || type == "planar") {
-      check.fail(j, fmt::format("{}: type '{}' is not supported (expected revolute, continuous, prismatic or fixed)",
-                                owner, type));
+      check.fail(
+          j, fmt::format("{}: type '{}' is not supported (expected revolute, continuous, prismatic or fixed)",
+                         owner, type));
     }
     if (type != "revolute" && type != "continuous" && type != "prismatic" && type != "fixed") {
-      check.fail(j, fmt::format("{}: unknown type '{}' (expected revolute, continuous, prismatic or fixed)", owner, type));
+      check.fail(j, fmt::format("{}: unknown type '{}' (expected revolute, continuous, prismatic or fixed)",
+                                owner, type));
     }
     check.origin(j, owner);
     std::string parent_child[2];
@@ -221,16 +240,18 @@ XmlSummary validate(const std::string& xml, const std::string& source) {
       if (e == nullptr) check.fail(j, fmt::format("{}: has no <{} link=\"...\">", owner, tags[k]));
       parent_child[k] = check.required(e, "link", owner);
       if (!links.count(parent_child[k])) {
-        check.fail(e, fmt::format("{}: {} link '{}' does not exist (expected the name of a <link>)", owner, tags[k],
-                                  parent_child[k]));
+        check.fail(e, fmt::format("{}: {} link '{}' does not exist (expected the name of a <link>)", owner,
+                                  tags[k], parent_child[k]));
       }
     }
     if (parent_child[0] == parent_child[1]) {
-      check.fail(j, fmt::format("{}: parent and child are the same link '{}' (a kinematic loop)", owner, parent_child[0]));
+      check.fail(j, fmt::format("{}: parent and child are the same link '{}' (a kinematic loop)", owner,
+                                parent_child[0]));
     }
     if (!parent_of.emplace(parent_child[1], parent_child[0]).second) {
-      check.fail(j, fmt::format("{}: link '{}' already has a parent joint (a kinematic loop; URDF describes trees)",
-                                owner, parent_child[1]));
+      check.fail(
+          j, fmt::format("{}: link '{}' already has a parent joint (a kinematic loop; URDF describes trees)",
+                         owner, parent_child[1]));
     }
     if (const TiXmlElement* axis = j->FirstChildElement("axis")) {
       const auto a = check.numbers(axis, "xyz", 3, owner, false);
@@ -241,11 +262,13 @@ XmlSummary validate(const std::string& xml, const std::string& source) {
     const TiXmlElement* limit = j->FirstChildElement("limit");
     if (type == "revolute" || type == "prismatic") {
       if (limit == nullptr) {
-        check.fail(j, fmt::format("{}: a {} joint needs <limit lower=.. upper=.. effort=.. velocity=..>", owner, type));
+        check.fail(j, fmt::format("{}: a {} joint needs <limit lower=.. upper=.. effort=.. velocity=..>",
+                                  owner, type));
       }
       const double lo = check.number(limit, "lower", owner, false, 0.0);
       const double hi = check.number(limit, "upper", owner, false, 0.0);
-      if (lo > hi) check.fail(limit, fmt::format("{}: lower limit {} is above upper limit {}", owner, lo, hi));
+      if (lo > hi)
+        check.fail(limit, fmt::format("{}: lower limit {} is above upper limit {}", owner, lo, hi));
     }
     if (limit != nullptr) {
       for (const char* a : {"effort", "velocity"}) {
@@ -264,16 +287,20 @@ XmlSummary validate(const std::string& xml, const std::string& source) {
     if (!parent_of.count(name)) roots.push_back(name);
   }
   if (roots.size() != 1) {
-    if (roots.empty()) check.fail(robot, "every link has a parent (a kinematic loop; expected one root link)");
-    check.fail(robot, fmt::format("{} root links ('{}', '{}', ...): the links do not form one tree (expected exactly one "
-                                  "link without a parent joint)",
-                                  roots.size(), roots[0], roots[1]));
+    if (roots.empty())
+      check.fail(robot, "every link has a parent (a kinematic loop; expected one root link)");
+    check.fail(
+        robot,
+        fmt::format("{} root links ('{}', '{}', ...): the links do not form one tree (expected exactly one "
+                    "link without a parent joint)",
+                    roots.size(), roots[0], roots[1]));
   }
   for (const auto& [child, parent] : parent_of) {
     std::string at = parent;
     for (std::size_t steps = 0; parent_of.count(at); ++steps) {
       if (steps > links.size()) {
-        check.fail(links.at(child), fmt::format("link '{}' is on a kinematic loop (URDF describes trees)", child));
+        check.fail(links.at(child),
+                   fmt::format("link '{}' is on a kinematic loop (URDF describes trees)", child));
       }
       at = parent_of.at(at);
     }
@@ -287,7 +314,60 @@ Transform to_transform(const urdf::Pose& pose) {
   return {q.normalized().toRotationMatrix(), {pose.position.x, pose.position.y, pose.position.z}};
 }
 
+std::string source_folder(const std::string& source) {
+  std::error_code ec;
+  const std::filesystem::path p(source);
+  if (std::filesystem::is_regular_file(p, ec)) return p.parent_path().string();
+  return std::filesystem::current_path(ec).string();
+}
+
 }  // namespace
+
+std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir, const ModelOptions& options,
+                             std::string* tried) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> candidates;
+  const std::string package = "package://", file = "file://";
+  if (uri.compare(0, package.size(), package) == 0) {
+    const std::string rest = uri.substr(package.size());
+    const std::size_t slash = rest.find('/');
+    const std::string name = rest.substr(0, slash);
+    const std::string inside = slash == std::string::npos ? std::string() : rest.substr(slash + 1);
+    if (auto it = options.packages.find(name); it != options.packages.end()) {
+      candidates.push_back(fs::path(it->second) / inside);
+    }
+    std::vector<std::string> folders = options.package_path;
+    if (const char* env = std::getenv("ROS_PACKAGE_PATH")) {
+      std::string all = env;
+      for (std::size_t at = 0; at <= all.size();) {
+        const std::size_t end = std::min(all.find(':', at), all.size());
+        if (end > at) folders.push_back(all.substr(at, end - at));
+        at = end + 1;
+      }
+    }
+    for (const std::string& f : folders) {
+      candidates.push_back(fs::path(f) / name / inside);
+      if (fs::path(f).filename() == name) candidates.push_back(fs::path(f) / inside);
+    }
+  } else if (uri.compare(0, file.size(), file) == 0) {
+    candidates.emplace_back(uri.substr(file.size()));
+  } else if (fs::path(uri).is_absolute()) {
+    candidates.emplace_back(uri);
+  } else {
+    candidates.push_back(fs::path(base_dir) / uri);
+  }
+  std::error_code ec;
+  for (const fs::path& c : candidates) {
+    if (fs::is_regular_file(c, ec)) return c.lexically_normal().string();
+  }
+  if (tried) {
+    tried->clear();
+    for (const fs::path& c : candidates)
+      *tried += (tried->empty() ? "" : ", ") + c.lexically_normal().string();
+    if (tried->empty()) *tried = "no folder for that package";
+  }
+  return {};
+}
 
 class UrdfLoader {
  public:
@@ -314,7 +394,8 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
   };
   std::map<std::string, Placement> placed;
   std::map<std::string, int> link_rank;
-  for (std::size_t i = 0; i < summary.link_order.size(); ++i) link_rank[summary.link_order[i]] = static_cast<int>(i);
+  for (std::size_t i = 0; i < summary.link_order.size(); ++i)
+    link_rank[summary.link_order[i]] = static_cast<int>(i);
 
   auto place_fixed_subtree = [&](const std::string& start) {
     std::vector<std::string> stack{start};
@@ -324,7 +405,8 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
       const Placement& at = placed.at(name);
       for (const auto& j : urdf->getLink(name)->child_joints) {
         if (j->type != urdf::Joint::FIXED) continue;
-        placed[j->child_link_name] = {at.body, at.X_BL * to_transform(j->parent_to_joint_origin_transform), at.depth + 1};
+        placed[j->child_link_name] = {at.body, at.X_BL * to_transform(j->parent_to_joint_origin_transform),
+                                      at.depth + 1};
         stack.push_back(j->child_link_name);
       }
     }
@@ -343,7 +425,8 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
   while (!pending.empty()) {
     auto it = std::find_if(pending.begin(), pending.end(),
                            [&](const auto& j) { return placed.count(j->parent_link_name) > 0; });
-    if (it == pending.end()) throw ModelError(fmt::format("{}: joints not reachable from root link '{}'", source, root));
+    if (it == pending.end())
+      throw ModelError(fmt::format("{}: joints not reachable from root link '{}'", source, root));
     const urdf::JointConstSharedPtr j = *it;
     pending.erase(it);
     const Placement& parent = placed.at(j->parent_link_name);
@@ -358,7 +441,7 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
 
     Joint joint;
     joint.name = j->name;
-    joint.type = j->type == urdf::Joint::PRISMATIC ? JointType::Prismatic
+    joint.type = j->type == urdf::Joint::PRISMATIC    ? JointType::Prismatic
                  : j->type == urdf::Joint::CONTINUOUS ? JointType::Continuous
                                                       : JointType::Revolute;
     if (j->type != urdf::Joint::REVOLUTE && j->type != urdf::Joint::PRISMATIC &&
@@ -375,15 +458,16 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
     joint.velocity = (j->limits && j->limits->velocity > 0.0) ? j->limits->velocity : kInf;
     joint.effort = (j->limits && j->limits->effort > 0.0) ? j->limits->effort : kInf;
     if (j->limits && joint.type != JointType::Continuous && j->limits->velocity <= 0.0) {
-      model.warnings_.push_back(fmt::format("{}: joint '{}': velocity limit 0, taken as unlimited", source, j->name));
+      model.warnings_.push_back(
+          fmt::format("{}: joint '{}': velocity limit 0, taken as unlimited", source, j->name));
     }
     if (j->dynamics) {
       joint.damping = j->dynamics->damping;
       joint.friction = j->dynamics->friction;
     }
     if (j->mimic) {
-      model.warnings_.push_back(
-          fmt::format("{}: joint '{}': <mimic> is ignored, the joint is actuated independently", source, j->name));
+      model.warnings_.push_back(fmt::format(
+          "{}: joint '{}': <mimic> is ignored, the joint is actuated independently", source, j->name));
     }
     model.joints_.push_back(joint);
     placed[j->child_link_name] = {static_cast<int>(model.bodies_.size()) - 1, Transform{}, 0};
@@ -413,7 +497,9 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
 
     bool has_mesh = false;
     int primitives = 0;
-    for (const auto& c : link->collision_array) {
+    const auto rows = summary.collision_rows.find(link_name);
+    for (std::size_t ci = 0; ci < link->collision_array.size(); ++ci) {
+      const auto& c = link->collision_array[ci];
       if (!c || !c->geometry) continue;
       CollisionShape shape;
       shape.body = at.body;
@@ -437,8 +523,48 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
           shape.half_extents = 0.5 * Eigen::Vector3d(box.dim.x, box.dim.y, box.dim.z);
           break;
         }
-        default:
+        case urdf::Geometry::MESH: {
           has_mesh = true;
+          if (options.meshes == ModelOptions::Meshes::Skeleton) continue;
+          const auto& mesh = static_cast<const urdf::Mesh&>(*c->geometry);
+          std::string where = source;
+          if (rows != summary.collision_rows.end() && ci < rows->second.size()) {
+            where = fmt::format("{}:{}:{}", source, rows->second[ci].first, rows->second[ci].second);
+          }
+          const std::string what = fmt::format("link '{}': collision mesh", link_name);
+          std::string tried;
+          const std::string path = resolve_mesh_uri(mesh.filename, source_folder(source), options, &tried);
+          if (path.empty()) {
+            if (options.missing_meshes_as_skeleton) {
+              model.warnings_.push_back(
+                  fmt::format("{}: {} '{}' not found (looked at {})", where, what, mesh.filename, tried));
+              continue;
+            }
+            throw ModelError(
+                fmt::format("{}: {} '{}' not found (looked at {}; expected a mesh file: for package:// set "
+                            "ROS_PACKAGE_PATH, "
+                            "a robot.packages entry in the scene or --package-path)",
+                            where, what, mesh.filename, tried));
+          }
+          try {
+            const MeshPoints points =
+                load_mesh_points(path, Eigen::Vector3d(mesh.scale.x, mesh.scale.y, mesh.scale.z), what);
+            Eigen::Vector3d centre;
+            ConvexHull hull = convex_hull(points.points, fmt::format("{} '{}'", what, path), centre);
+            hull.source = path;
+            hull.mesh_vertices = static_cast<int>(points.points.size());
+            hull.mesh_triangles = points.triangles;
+            cover_with_spheres(hull, options.sphere_budget);
+            shape.type = CollisionShape::Type::Hull;
+            shape.X_BS = shape.X_BS * Transform(Eigen::Matrix3d::Identity(), centre);
+            shape.radius = hull.radius;
+            shape.hull = std::make_shared<const ConvexHull>(std::move(hull));
+          } catch (const ModelError& e) {
+            throw ModelError(fmt::format("{}: {}", where, e.what()));
+          }
+          break;
+        }
+        default:
           continue;
       }
       model.shapes_.push_back(shape);
@@ -460,14 +586,16 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
       shape.radius = r;
       shape.length = len;
       shape.generated = true;
-      const Eigen::Matrix3d R = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), b / len).toRotationMatrix();
+      const Eigen::Matrix3d R =
+          Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), b / len).toRotationMatrix();
       shape.X_BS = at.X_BL * Transform(R, 0.5 * b);
       model.shapes_.push_back(shape);
       ++generated;
     }
     // A leaf that is a real body (a mesh, a visual or a mass, not a dummy frame) gets a sphere
     // at its centre of mass.
-    const bool real_body = has_mesh || !link->visual_array.empty() || (link->inertial && link->inertial->mass >= 1e-2);
+    const bool real_body =
+        has_mesh || !link->visual_array.empty() || (link->inertial && link->inertial->mass >= 1e-2);
     if (generated == 0 && real_body) {
       CollisionShape shape;
       shape.type = CollisionShape::Type::Sphere;
@@ -476,14 +604,17 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
       shape.radius = r;
       shape.generated = true;
       shape.X_BS = at.X_BL * Transform(Eigen::Matrix3d::Identity(),
-                                       link->inertial ? to_transform(link->inertial->origin).p : Eigen::Vector3d::Zero());
+                                       link->inertial ? to_transform(link->inertial->origin).p
+                                                      : Eigen::Vector3d::Zero());
       model.shapes_.push_back(shape);
       ++generated;
     }
     if (generated > 0) {
-      model.warnings_.push_back(fmt::format(
-          "{}: link '{}': {} collision geometry, using {} generated {} of radius {} m along the link skeleton (set primitives in <collision> to replace them)", source,
-          link_name, has_mesh ? "mesh" : "no", generated, generated == 1 && link->child_joints.empty() ? "sphere" : "capsule(s)", r));
+      model.warnings_.push_back(
+          fmt::format("{}: link '{}': {} collision geometry, using {} generated {} of radius {} m along the "
+                      "link skeleton (set primitives in <collision> to replace them)",
+                      source, link_name, has_mesh ? "mesh" : "no", generated,
+                      generated == 1 && link->child_joints.empty() ? "sphere" : "capsule(s)", r));
     }
   }
   for (Frame& f : model.frames_) {

@@ -7,19 +7,6 @@
 namespace nullspace {
 namespace {
 
-// Largest distance from a shape's frame origin to any point of the shape.
-double shape_extent(const CollisionShape& s) {
-  switch (s.type) {
-    case CollisionShape::Type::Sphere:
-      return s.radius;
-    case CollisionShape::Type::Capsule:
-      return s.radius + 0.5 * s.length;
-    case CollisionShape::Type::Box:
-      return s.half_extents.norm();
-  }
-  return 0.0;
-}
-
 // Largest travel of a joint coordinate from zero (prismatic joints shift their child frame).
 double prismatic_travel(const Joint& j) {
   if (j.type != JointType::Prismatic) return 0.0;
@@ -51,7 +38,7 @@ MotionBound::MotionBound(const RobotModel& model, double extra_radius)
     double r = 0.0;
     for (const CollisionShape& s : model.collision_shapes()) {
       if (!model.is_ancestor(bj, s.body)) continue;
-      const double extent = shape_extent(s) + extra_radius;
+      const double extent = bounding_radius(s) + extra_radius;
       double bound = 0.0;
       if (s.body == bj) {
         bound = perp(s.X_BS.p) + extent;

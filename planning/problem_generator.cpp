@@ -123,7 +123,9 @@ Context make_context(const ProblemSpec& spec) {
   }
   Context c;
   c.spec = spec;
-  c.model = RobotModel::from_urdf_file(spec.urdf, ModelOptions{spec.base});
+  ModelOptions model_options;
+  model_options.X_WR = spec.base;
+  c.model = RobotModel::from_urdf_file(spec.urdf, model_options);
   const RobotModel& model = c.model;
   c.tip_frame = spec.tip.empty() ? model.default_tip_frame() : model.frame_index(spec.tip);
   if (c.tip_frame < 0) {
@@ -198,6 +200,9 @@ Context make_context(const ProblemSpec& spec) {
           break;
         case CollisionShape::Type::Box:
           lowest = std::min(lowest, X.p.z() - X.R.row(2).cwiseAbs().dot(s.half_extents));
+          break;
+        case CollisionShape::Type::Hull:
+          for (const Eigen::Vector3d& v : s.hull->vertices) lowest = std::min(lowest, (X * v).z());
           break;
       }
     }
@@ -364,6 +369,14 @@ Eigen::Vector3d shape_point(const CollisionShape& s, const Eigen::Vector3d& u) {
       return s.X_BS * Eigen::Vector3d(0.0, 0.0, (u.x() - 0.5) * s.length);
     case CollisionShape::Type::Box:
       return s.X_BS * ((u.array() - 0.5).matrix().cwiseProduct(s.half_extents));
+    case CollisionShape::Type::Hull: {
+      // A point on the segment between two hull vertices chosen by u: inside the hull.
+      const auto& v = s.hull->vertices;
+      const auto pick = [&](double w) {
+        return std::min(v.size() - 1, static_cast<std::size_t>(w * v.size()));
+      };
+      return s.X_BS * Eigen::Vector3d(v[pick(u.x())] + u.z() * (v[pick(u.y())] - v[pick(u.x())]));
+    }
   }
   return s.X_BS.p;
 }

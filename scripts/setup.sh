@@ -7,7 +7,7 @@ nullspace_packages=(
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   liburdfdom-dev libtinyxml-dev libconsole-bridge-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
-  libbullet-dev liboctomap-dev libdynamicedt3d-dev
+  libbullet-dev liboctomap-dev libdynamicedt3d-dev libassimp-dev
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev
   liborocos-kdl-dev libfcl-dev
 )

@@ -4,6 +4,7 @@
 
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
 
@@ -32,6 +33,15 @@ inline std::shared_ptr<fcl::CollisionGeometryd> fcl_geometry(const CollisionShap
       return std::make_shared<fcl::Capsuled>(s.radius, s.length);
     case CollisionShape::Type::Box:
       return std::make_shared<fcl::Boxd>(2.0 * s.half_extents);
+    case CollisionShape::Type::Hull: {
+      auto vertices = std::make_shared<std::vector<Eigen::Vector3d>>(s.hull->vertices);
+      auto faces = std::make_shared<std::vector<int>>();
+      for (const auto& loop : s.hull->faces) {
+        faces->push_back(static_cast<int>(loop.size()));
+        faces->insert(faces->end(), loop.begin(), loop.end());
+      }
+      return std::make_shared<fcl::Convexd>(vertices, static_cast<int>(s.hull->faces.size()), faces);
+    }
   }
   return nullptr;
 }
@@ -63,6 +73,8 @@ inline std::shared_ptr<fcl::CollisionGeometryd> fcl_geometry(const ConvexShape& 
       return std::make_shared<fcl::Cylinderd>(s.radius, 2.0 * s.half_length);
     case ConvexShape::Type::Capsule:
       return std::make_shared<fcl::Capsuled>(s.radius, 2.0 * s.half_length);
+    case ConvexShape::Type::Hull:  // robot geometry only, not a collision-space primitive
+      break;
   }
   return nullptr;
 }

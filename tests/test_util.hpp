@@ -74,6 +74,16 @@ inline std::vector<std::string> shipped_robots() {
   return {source_path("models/urdf/planar4r.urdf"), source_path("models/urdf/lwr4.urdf"),
           source_path("models/urdf/panda.urdf"), source_path("models/urdf/dual_arm.urdf")};
 }
+/// A robot for the tests that run on every robot, loaded as `nullspace` loads it except that a
+/// collision mesh whose file is missing falls back to the skeleton (ModelOptions::
+/// missing_meshes_as_skeleton, a user's robot.missing_meshes: skeleton), so that a robot
+/// description added to the list without its meshes still runs the kinematics tests.
+inline RobotModel load_robot(const std::string& path) {
+  ModelOptions options;
+  options.missing_meshes_as_skeleton = true;
+  return RobotModel::from_urdf_file(path, options);
+}
+
 inline std::vector<std::string> real_robots() {
   return {real_robot_path("iiwa14.urdf"), real_robot_path("panda_arm.urdf"), mbm_path("panda_spherized.urdf")};
 }

@@ -8,7 +8,9 @@ btMatrix3x3 to_bt(const Eigen::Matrix3d& R) {
   return {R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2)};
 }
 
-btTransform to_bt(const Transform& X) { return btTransform(to_bt(X.R), to_bt(X.p)); }
+btTransform to_bt(const Transform& X) {
+  return btTransform(to_bt(X.R), to_bt(X.p));
+}
 
 Transform from_bt(const btTransform& X) {
   Transform out;
@@ -35,7 +37,8 @@ LinkFrame link_frame(const spatial::Inertia& in) {
   LinkFrame f;
   f.mass = std::max(in.m, kMinMass);
   const Eigen::Vector3d c = in.m > 0.0 ? Eigen::Vector3d(in.h / in.m) : Eigen::Vector3d::Zero();
-  const Eigen::Matrix3d I_c = in.I - in.m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
+  const Eigen::Matrix3d I_c =
+      in.I - in.m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(0.5 * (I_c + I_c.transpose()));
   Eigen::Matrix3d V = eig.eigenvectors();
   if (V.determinant() < 0.0) V.col(2) = -V.col(2);
@@ -52,7 +55,8 @@ btQuaternion quaternion(const Eigen::Matrix3d& R) {
 
 }  // namespace
 
-BulletRobot::BulletRobot(const RobotModel& model, btMultiBodyDynamicsWorld& world) : model_(model), world_(world) {
+BulletRobot::BulletRobot(const RobotModel& model, btMultiBodyDynamicsWorld& world)
+    : model_(model), world_(world) {
   const int nb = model.num_bodies();
   const int n = model.dof();
   std::vector<LinkFrame> frames(nb);
@@ -75,11 +79,11 @@ BulletRobot::BulletRobot(const RobotModel& model, btMultiBodyDynamicsWorld& worl
     const Eigen::Vector3d parent_com_to_pivot = Vp.transpose() * (body.X_PJ.p - P.X_BL.p);
     const Eigen::Vector3d pivot_to_com = V.transpose() * L.X_BL.p;
     if (model.joints()[b - 1].type == JointType::Prismatic) {
-      body_->setupPrismatic(b - 1, L.mass, to_bt(L.principal), body.parent - 1, rot_parent_to_this, to_bt(axis),
-                            to_bt(parent_com_to_pivot), to_bt(pivot_to_com), true);
+      body_->setupPrismatic(b - 1, L.mass, to_bt(L.principal), body.parent - 1, rot_parent_to_this,
+                            to_bt(axis), to_bt(parent_com_to_pivot), to_bt(pivot_to_com), true);
     } else {
-      body_->setupRevolute(b - 1, L.mass, to_bt(L.principal), body.parent - 1, rot_parent_to_this, to_bt(axis),
-                           to_bt(parent_com_to_pivot), to_bt(pivot_to_com), true);
+      body_->setupRevolute(b - 1, L.mass, to_bt(L.principal), body.parent - 1, rot_parent_to_this,
+                           to_bt(axis), to_bt(parent_com_to_pivot), to_bt(pivot_to_com), true);
     }
   }
   body_->finalizeMultiDof();
@@ -117,6 +121,14 @@ BulletRobot::BulletRobot(const RobotModel& model, btMultiBodyDynamicsWorld& worl
           child = std::make_unique<btBoxShape>(to_bt(cs.half_extents));
           child->setMargin(0.0);
           break;
+        case CollisionShape::Type::Hull: {
+          auto hull = std::make_unique<btConvexHullShape>();
+          for (const Eigen::Vector3d& v : cs.hull->vertices) hull->addPoint(to_bt(v), false);
+          hull->recalcLocalAabb();
+          hull->setMargin(0.0);
+          child = std::move(hull);
+          break;
+        }
       }
       compound->addChildShape(to_bt(X_LB_[b] * cs.X_BS), child.get());
       shapes_.push_back(std::move(child));
@@ -140,7 +152,8 @@ BulletRobot::BulletRobot(const RobotModel& model, btMultiBodyDynamicsWorld& worl
   limit_active_.assign(n, false);
   for (int i = 0; i < n; ++i) {
     const Joint& j = model.joints()[i];
-    if (j.bounded()) limits_[i] = std::make_unique<btMultiBodyJointLimitConstraint>(body_.get(), i, j.lower, j.upper);
+    if (j.bounded())
+      limits_[i] = std::make_unique<btMultiBodyJointLimitConstraint>(body_.get(), i, j.lower, j.upper);
   }
   world_to_local_.resize(body_->getNumLinks() + 1);
   local_origin_.resize(body_->getNumLinks() + 1);
@@ -196,6 +209,8 @@ void BulletRobot::get_state(Eigen::VectorXd& q, Eigen::VectorXd& qd) const {
   }
 }
 
-void BulletRobot::update_colliders() { body_->updateCollisionObjectWorldTransforms(world_to_local_, local_origin_); }
+void BulletRobot::update_colliders() {
+  body_->updateCollisionObjectWorldTransforms(world_to_local_, local_origin_);
+}
 
 }  // namespace nullspace::detail

@@ -113,7 +113,19 @@ CollisionChecker::CollisionChecker(const RobotModel& model, const CollisionSpace
         e.sample_radius = 0.5 * sub.norm();
         break;
       }
+      case CollisionShape::Type::Hull: {
+        e.local = ConvexShape::convex_hull(cs.X_BS, cs.hull.get());
+        e.bound = cs.hull->radius;
+        // The hull's sphere cover: each sample a sphere centre with its own radius.
+        for (const Eigen::Vector4d& ball : cs.hull->spheres) {
+          samples_B_.push_back(cs.X_BS * Eigen::Vector3d(ball.head<3>()));
+          sample_radii_.push_back(ball[3]);
+        }
+        e.sample_radius = -1.0;  // per sample
+        break;
+      }
     }
+    sample_radii_.resize(samples_B_.size(), e.sample_radius);
     e.num_samples = static_cast<int>(samples_B_.size()) - e.first_sample;
     const int index = static_cast<int>(elements_.size());
     BodyBound& b = bodies_[cs.body];
@@ -208,6 +220,7 @@ CollisionChecker::CollisionChecker(const CollisionChecker& other)
       state_(other.state_ == &other.data_ ? &data_ : other.state_),
       elements_(other.elements_),
       samples_B_(other.samples_B_),
+      sample_radii_(other.sample_radii_),
       bodies_(other.bodies_),
       self_pairs_(other.self_pairs_),
       world_(other.world_),
@@ -238,6 +251,7 @@ CollisionChecker::CollisionChecker(CollisionChecker&& other) noexcept
       state_(other.state_ == &other.data_ ? &data_ : other.state_),
       elements_(std::move(other.elements_)),
       samples_B_(std::move(other.samples_B_)),
+      sample_radii_(std::move(other.sample_radii_)),
       bodies_(std::move(other.bodies_)),
       self_pairs_(std::move(other.self_pairs_)),
       world_(std::move(other.world_)),
@@ -262,6 +276,7 @@ CollisionChecker& CollisionChecker::operator=(CollisionChecker&& other) noexcept
     state_ = own ? &data_ : other.state_;
     elements_ = std::move(other.elements_);
     samples_B_ = std::move(other.samples_B_);
+    sample_radii_ = std::move(other.sample_radii_);
     bodies_ = std::move(other.bodies_);
     self_pairs_ = std::move(other.self_pairs_);
     world_ = std::move(other.world_);
@@ -334,8 +349,9 @@ void CollisionChecker::element_voxels(int e, double threshold, bool want_points,
   int best_sample = -1;
   for (int k = el.first_sample; k < el.first_sample + el.num_samples; ++k) {
     const Eigen::Vector3d p = X * samples_B_[k];
-    double d = field.lower_bound(p) - el.sample_radius;
-    if (d < threshold) d = std::max(d, field.refined_lower_bound(p) - el.sample_radius);
+    const double r = sample_radii_[k];
+    double d = field.lower_bound(p) - r;
+    if (d < threshold) d = std::max(d, field.refined_lower_bound(p) - r);
     if (d < hit.d) {
       hit.d = d;
       best_sample = k;
@@ -348,12 +364,12 @@ void CollisionChecker::element_voxels(int e, double threshold, bool want_points,
     int obstacle = -1;
     Eigen::Vector3d pr, pv;
     double exact = limit;
-    if (el.local.type != ConvexShape::Type::Box) {
+    if (el.local.type != ConvexShape::Type::Box && el.local.type != ConvexShape::Type::Hull) {
       exact = field.voxel_distance(world_shape(e), limit, obstacle, &pr, &pv);
     } else {
-      // A box: each sample's covering ball, exactly against the cubes.
+      // A box or a hull: each sample's covering ball, exactly against the cubes.
       for (int k = el.first_sample; k < el.first_sample + el.num_samples; ++k) {
-        const ConvexShape ball = ConvexShape::sphere(X * samples_B_[k], el.sample_radius);
+        const ConvexShape ball = ConvexShape::sphere(X * samples_B_[k], sample_radii_[k]);
         Eigen::Vector3d bpr, bpv;
         int o = -1;
         const double d = field.voxel_distance(ball, exact, o, &bpr, &bpv);
@@ -383,7 +399,7 @@ void CollisionChecker::element_voxels(int e, double threshold, bool want_points,
       hit.obstacle = owner;
       const Eigen::Vector3d v = x - voxel;
       const Eigen::Vector3d n = v.norm() > 1e-12 ? Eigen::Vector3d(v.normalized()) : Eigen::Vector3d::UnitZ();
-      hit.p_robot = x - el.sample_radius * n;
+      hit.p_robot = x - sample_radii_[best_sample] * n;
       hit.p_voxel = hit.p_robot - hit.d * n;
       hit.points = true;
     }
@@ -404,7 +420,7 @@ inline bool CollisionChecker::beyond(const PrimitiveCull& c, const Eigen::Vector
       const Eigen::Vector3d q = v.cwiseAbs() - c.half_extents;
       const double m = q.maxCoeff();
       if (m >= t) return true;
-      if (m <= 0.0) return false;  // inside (its distance m < t)
+      if (m <= 0.0) return false;                     // inside (its distance m < t)
       return q.cwiseMax(0.0).squaredNorm() >= t * t;  // here t > m > 0
     }
     case T::Cylinder: {
@@ -421,6 +437,18 @@ inline bool CollisionChecker::beyond(const PrimitiveCull& c, const Eigen::Vector
     default:
       return false;
   }
+}
+
+bool CollisionChecker::hull_beyond(int e, const ConvexShape& obstacle, double t) const {
+  // The cover contains the hull: its distance is a lower bound on the hull's separation. Not
+  // used against a running best in contact: overlap depths are estimates, not ordered so.
+  if (t <= 0.0) return false;
+  const Element& el = elements_[e];
+  const Transform& X = state_->X_WB[el.body];
+  for (int k = el.first_sample; k < el.first_sample + el.num_samples; ++k) {
+    if (point_shape_distance(obstacle, X * samples_B_[k]) - sample_radii_[k] < t + kCullSlack) return false;
+  }
+  return el.num_samples > 0;
 }
 
 void CollisionChecker::world_query(double cap, double stop, Pair& best, bool include_root_cache) {
@@ -450,6 +478,7 @@ void CollisionChecker::world_query(double cap, double stop, Pair& best, bool inc
         const ConvexShape& s = world_shape(e);
         const double lb = point_shape_distance(p.shape, s.X_WS.p) - el.bound;
         if (lb >= best.d) continue;
+        if (el.local.type == ConvexShape::Type::Hull && hull_beyond(e, p.shape, best.d)) continue;
         const double d =
             el.local.type == ConvexShape::Type::Sphere ? lb : shape_distance(s, p.shape).distance;
         if (d < best.d) {

@@ -1,11 +1,12 @@
 // Robot–world proximity and state validity on a CollisionSpace.
 //
-// The robot is its RobotModel collision shapes (spheres, capsules, boxes; many per body).
+// The robot is its RobotModel collision shapes (spheres, capsules, boxes, mesh hulls; many per
+// body). A hull's conservative sphere cover culls far pairs before its exact distance.
 // Against known primitives (exact mode) distances are exact (world/shape_distance.hpp);
 // against voxel obstacles they come from the distance field read at a fixed set of points per
 // element, chosen at construction (a sphere: its centre; a capsule: points along its segment;
-// a box: the centres of a grid of sub-boxes), each with the radius of the ball that covers its
-// part of the element, minus the field's conservative bound. So a query's cost depends on the
+// a box: the centres of a grid of sub-boxes; a hull: its cover's spheres), each with the radius of the ball
+// that covers its part of the element, minus the field's conservative bound. So a query's cost depends on the
 // robot, never on the size of the map, and a voxel distance is never larger than the truth.
 //
 // Self-collision is checked between body pairs that are not parent and child, not listed in
@@ -123,7 +124,7 @@ class CollisionChecker {
     ConvexShape local;   // in the body frame
     double bound = 0.0;  // bounding radius about the shape's centre
     int first_sample = 0, num_samples = 0;
-    double sample_radius = 0.0;  // each sample's ball covers its part of the element
+    double sample_radius = 0.0;  // each sample's ball covers its part of the element (−1: per sample)
   };
   struct BodyBound {
     int first = 0, count = 0;  // elements
@@ -142,7 +143,7 @@ class CollisionChecker {
   struct PrimitiveCull {
     ConvexShape::Type type = ConvexShape::Type::Sphere;
     Eigen::Matrix3d R_SW = Eigen::Matrix3d::Identity();  // world to shape frame
-    Eigen::Vector3d p_W = Eigen::Vector3d::Zero();      // shape origin
+    Eigen::Vector3d p_W = Eigen::Vector3d::Zero();       // shape origin
     Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();
     double radius = 0.0, half_length = 0.0;
   };
@@ -156,6 +157,8 @@ class CollisionChecker {
   // from a few products and no square root; false means only "not certain").
   static bool beyond(const PrimitiveCull& c, const Eigen::Vector3d& x, double t);
   int violated_joint(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  // True when a hull element's sphere cover is certainly at least t from the obstacle.
+  bool hull_beyond(int element, const ConvexShape& obstacle, double t) const;
   // Robot–world, the best pair below `cap` (exact or lower bound); stop early once below `stop`.
   void world_query(double cap, double stop, Pair& best, bool include_root_cache);
   void self_query(double cap, double stop, Pair& best);
@@ -177,6 +180,7 @@ class CollisionChecker {
   const RobotData* state_ = nullptr;  // the RobotData of the current state
   std::vector<Element> elements_;
   std::vector<Eigen::Vector3d> samples_B_;  // DF sample points, body frames
+  std::vector<double> sample_radii_;        // the radius of each sample's ball
   std::vector<BodyBound> bodies_;
   std::vector<std::pair<int, int>> self_pairs_;
   std::vector<ConvexShape> world_;  // element shapes in the world, valid when stamp matches

@@ -191,10 +191,7 @@ CollisionSpace CollisionSpace::build(const Scene& scene, Options options) {
   // or far states could not be certified free.
   double largest = 0.0;
   for (const CollisionShape& s : scene.model.collision_shapes()) {
-    const double r = s.type == CollisionShape::Type::Sphere    ? s.radius
-                     : s.type == CollisionShape::Type::Capsule ? s.radius + 0.5 * s.length
-                                                               : s.half_extents.norm();
-    largest = std::max(largest, r);
+    largest = std::max(largest, bounding_radius(s));
   }
   const double needed = largest + scene.collision.margin + 4.0 * scene.world.resolution;
   options.max_distance = std::max(options.max_distance, needed);

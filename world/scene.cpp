@@ -105,7 +105,9 @@ class SceneLoader {
 
   void load_robot(const YAML::Node& node, Scene& scene) {
     scene.marks.robot = YamlReader::mark(node);
-    r_.expect_map(node, "robot", {"urdf", "base", "tip", "tool", "start"});
+    r_.expect_map(
+        node, "robot",
+        {"urdf", "base", "tip", "tool", "start", "packages", "meshes", "missing_meshes", "sphere_budget"});
     const YAML::Node urdf = r_.required(node, "urdf", "robot");
     const std::string rel = r_.string(urdf, "robot.urdf");
     SceneRobot& robot = scene.robot;
@@ -118,6 +120,40 @@ class SceneLoader {
     }
     ModelOptions options;
     options.X_WR = robot.X_WR;
+    if (const YAML::Node n = YamlReader::optional(node, "packages")) {
+      if (!n.IsMap()) r_.fail(n, "robot.packages", "expected a map of package name to folder");
+      for (const auto& kv : n) {
+        const std::string name = r_.string(kv.first, "robot.packages");
+        const std::string folder = resolve(r_.file(), r_.string(kv.second, "robot.packages." + name));
+        std::error_code ec;
+        if (!std::filesystem::is_directory(folder, ec)) {
+          r_.fail(kv.second, "robot.packages." + name,
+                  fmt::format("'{}' is not a folder (expected the folder of package '{}')", folder, name));
+        }
+        options.packages[name] = folder;
+      }
+    }
+    auto choice = [&](const char* key, std::initializer_list<const char*> allowed) -> std::string {
+      const YAML::Node n = YamlReader::optional(node, key);
+      if (!n) return *allowed.begin();
+      const std::string v = r_.string(n, std::string("robot.") + key);
+      for (const char* a : allowed) {
+        if (v == a) return v;
+      }
+      std::string list;
+      for (const char* a : allowed) list += (list.empty() ? "" : " or ") + std::string(a);
+      r_.fail(n, std::string("robot.") + key, fmt::format("unknown value '{}' (expected {})", v, list));
+    };
+    options.meshes = choice("meshes", {"hull", "skeleton"}) == "hull" ? ModelOptions::Meshes::Hull
+                                                                      : ModelOptions::Meshes::Skeleton;
+    options.missing_meshes_as_skeleton = choice("missing_meshes", {"error", "skeleton"}) == "skeleton";
+    if (const YAML::Node n = YamlReader::optional(node, "sphere_budget")) {
+      const double v = r_.number(n, "robot.sphere_budget");
+      if (v != std::floor(v) || v < 1.0 || v > 1000.0) {
+        r_.fail(n, "robot.sphere_budget", fmt::format("{} is not a whole number from 1 to 1000", v));
+      }
+      options.sphere_budget = static_cast<int>(v);
+    }
     try {
       scene.model = RobotModel::from_urdf_file(robot.urdf, options);
     } catch (const ModelError& e) {

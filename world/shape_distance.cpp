@@ -312,6 +312,45 @@ void capsule_ends(const ConvexShape& c, Vec3& a, Vec3& b) {
   b = c.X_WS.p + z;
 }
 
+// A pair with a hull and no sphere (spheres go through point_shape_distance). GJK on the
+// shapes with a capsule reduced to its segment; the capsule's radius is then subtracted, which
+// is exact while the segment is outside the other shape. Overlapping cores: separating-axis
+// overlap along the hulls' face normals, the other shape's axes and the centre line.
+ShapeDistance hull_pair(const ConvexShape& A, const ConvexShape& B) {
+  using T = ConvexShape::Type;
+  ConvexShape a = A, b = B;
+  const double ra = A.type == T::Capsule ? A.radius : 0.0;
+  const double rb = B.type == T::Capsule ? B.radius : 0.0;
+  a.radius = A.type == T::Capsule ? 0.0 : A.radius;
+  b.radius = B.type == T::Capsule ? 0.0 : B.radius;
+  ShapeDistance out;
+  double d = 0.0;
+  Vec3 pa, pb;
+  if (geometry::gjk_distance(a, b, d, pa, pb) && d > 1e-12) {
+    out.normal = (pa - pb) / d;
+    out.distance = d - ra - rb;
+    out.p_A = pa - ra * out.normal;
+    out.p_B = pb + rb * out.normal;
+    return out;
+  }
+  Overlap o;
+  for (const ConvexShape* S : {&A, &B}) {
+    switch (S->type) {
+      case T::Hull:
+        for (const Vec3& n : S->hull->normals) overlap_along(A, B, S->X_WS.R * n, o);
+        break;
+      case T::Box:
+        for (int i = 0; i < 3; ++i) overlap_along(A, B, S->X_WS.R.col(i), o);
+        break;
+      default:
+        overlap_along(A, B, S->X_WS.R.col(2), o);
+        break;
+    }
+  }
+  overlap_along(A, B, A.X_WS.p - B.X_WS.p, o);
+  return penetration_result(A, o);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------
@@ -349,6 +388,15 @@ ConvexShape ConvexShape::cylinder(const Transform& X, double r, double half_leng
   return s;
 }
 
+ConvexShape ConvexShape::convex_hull(const Transform& X, const ConvexHull* hull) {
+  ConvexShape s;
+  s.type = Type::Hull;
+  s.X_WS = X;
+  s.hull = hull;
+  s.radius = hull->radius;
+  return s;
+}
+
 double ConvexShape::bounding_radius() const {
   switch (type) {
     case Type::Sphere:
@@ -359,6 +407,8 @@ double ConvexShape::bounding_radius() const {
       return half_extents.norm();
     case Type::Cylinder:
       return std::hypot(radius, half_length);
+    case Type::Hull:
+      return hull->radius;
   }
   return 0.0;
 }
@@ -384,6 +434,17 @@ Eigen::Vector3d ConvexShape::support(const Eigen::Vector3d& u) const {
         s_S.y() = radius * u_S.y() / rho;
       }
       s_S.z() = u_S.z() >= 0.0 ? half_length : -half_length;
+      break;
+    }
+    case Type::Hull: {
+      double best = -kInf;
+      for (const Vec3& v : hull->vertices) {
+        const double h = v.dot(u_S);
+        if (h > best) {
+          best = h;
+          s_S = v;
+        }
+      }
       break;
     }
   }
@@ -426,12 +487,40 @@ double point_shape_distance(const ConvexShape& S, const Eigen::Vector3d& p, Eige
       if (normal) *normal = S.X_WS.R * n_S;
       return d;
     }
+    case ConvexShape::Type::Hull: {
+      const Vec3 p_S = S.X_WS.R.transpose() * (p - S.X_WS.p);
+      int face = -1;
+      const double s = S.hull->plane_distance(p_S, &face);
+      if (s <= 0.0 && face >= 0) {
+        // Inside a convex polytope the nearest face plane is the nearest surface point.
+        const Vec3 n = S.hull->normals[face];
+        if (closest) *closest = S.X_WS * Vec3(p_S - s * n);
+        if (normal) *normal = S.X_WS.R * n;
+        return s;
+      }
+      double d = 0.0;
+      Vec3 on_hull, on_point;
+      const Vec3 face_normal = S.X_WS.R * S.hull->normals[face];
+      if (geometry::gjk_distance(S, ConvexShape::sphere(p, 0.0), d, on_hull, on_point)) {
+        d = (p - on_hull).norm();
+      } else {  // on the surface to rounding
+        d = s;
+        on_hull = p - s * face_normal;
+      }
+      const Vec3 n = d > kTiny ? Vec3((p - on_hull) / d) : face_normal;
+      if (closest) *closest = on_hull;
+      if (normal) *normal = n;
+      return std::max(d, s);
+    }
   }
   return kInf;
 }
 
 ShapeDistance shape_distance(const ConvexShape& A, const ConvexShape& B) {
   using T = ConvexShape::Type;
+  if ((A.type == T::Hull || B.type == T::Hull) && A.type != T::Sphere && B.type != T::Sphere) {
+    return hull_pair(A, B);
+  }
   if (A.type == T::Sphere) {
     if (B.type == T::Sphere) {
       ShapeDistance out;

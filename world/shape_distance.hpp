@@ -8,30 +8,37 @@
 // every pair with a sphere, and for box–box (separating axes over the 15 candidate axes);
 // for a capsule it is the depth of the deepest point of its segment plus its radius (at most
 // the true depth); for box–cylinder and cylinder–cylinder it is the smallest overlap over a
-// set of candidate axes (at least the true depth). The sign is exact in every case.
+// set of candidate axes (at least the true depth). A convex hull (a mesh's, world/convex_hull)
+// against a sphere: exact, inside too; against a capsule whose segment is outside the hull:
+// exact; otherwise, overlapping, the smallest overlap along the hull's face normals and the
+// other shape's axes (at least the true depth). The sign is exact in every case.
 #pragma once
 
 #include <Eigen/Core>
 
+#include "nullspace/models/convex_hull.hpp"
 #include "nullspace/models/spatial.hpp"
 
 namespace nullspace {
 
-/// A convex primitive in the world. Capsules and cylinders have their axis along the local z
-/// axis of X_WS and are centred on its origin; a box is centred on it.
+/// A convex shape in the world. Capsules and cylinders have their axis along the local z axis
+/// of X_WS and are centred on its origin; a box is centred on it; a hull's vertices and faces
+/// are in the X_WS frame (the ConvexHull is not owned: it lives in the RobotModel).
 struct ConvexShape {
-  enum class Type { Sphere, Capsule, Box, Cylinder };
+  enum class Type { Sphere, Capsule, Box, Cylinder, Hull };
   Type type = Type::Sphere;
   Transform X_WS;
   double radius = 0.0;  // sphere, capsule, cylinder
   double half_length =
       0.0;  // capsule: half the distance between the sphere centres; cylinder: half its height
   Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();  // box
+  const ConvexHull* hull = nullptr;                        // hull
 
   static ConvexShape sphere(const Eigen::Vector3d& c, double r);
   static ConvexShape capsule(const Transform& X, double r, double half_length);
   static ConvexShape box(const Transform& X, const Eigen::Vector3d& half_extents);
   static ConvexShape cylinder(const Transform& X, double r, double half_length);
+  static ConvexShape convex_hull(const Transform& X, const ConvexHull* hull);
 
   /// Radius of the smallest sphere about X_WS.p that contains the shape.
   double bounding_radius() const;

@@ -370,9 +370,7 @@ struct Simulation::Impl {
       const auto& ids = robot->collider_shapes(b);
       for (int k = 0; k < compound->getNumChildShapes(); ++k) {
         const CollisionShape& cs = model.collision_shapes()[ids[k]];
-        double bound = cs.radius;
-        if (cs.type == CollisionShape::Type::Capsule) bound = cs.radius + 0.5 * cs.length;
-        if (cs.type == CollisionShape::Type::Box) bound = cs.half_extents.norm();
+        const double bound = bounding_radius(cs);
         robot_pieces.push_back(Piece{static_cast<btConvexShape*>(compound->getChildShape(k)),
                                      compound->getChildTransform(k), bound, b, ids[k],
                                      btTransform::getIdentity()});
@@ -500,40 +498,55 @@ struct Simulation::Impl {
     const double influence = options.influence_distance;
     for (ProximityPair& p : perceived) p.distance = 1e9;
     for (const Piece& a : robot_pieces) {
-      const Eigen::Vector3d c = from_bt(a.world.getOrigin());
-      if (field->lower_bound(c) - a.bound >= influence) continue;
-      Eigen::Vector3d v;
-      int owner = -1;
-      if (!field->closest_voxel(c, v, owner)) continue;
+      const Eigen::Vector3d centre = from_bt(a.world.getOrigin());
+      if (field->lower_bound(centre) - a.bound >= influence) continue;
       const CollisionShape& cs = model.collision_shapes()[a.model_shape];
-      ConvexShape shape;
-      if (cs.type == CollisionShape::Type::Capsule) {
-        shape = ConvexShape::capsule(from_bt(a.world), cs.radius, 0.5 * cs.length);
-      } else if (cs.type == CollisionShape::Type::Sphere) {
-        shape = ConvexShape::sphere(c, cs.radius);
-      } else {
-        shape = ConvexShape::sphere(c, a.bound);  // a box by its bounding sphere: closer, never farther
-      }
-      const double limit = std::min(influence, (c - v).norm() - shape.radius + 1e-9);
-      int obstacle = -1;
-      Eigen::Vector3d p_shape, p_voxel;
-      const double d = field->voxel_distance(shape, limit, obstacle, &p_shape, &p_voxel);
-      if (obstacle < 0) continue;
-      ProximityPair& p = perceived[static_cast<std::size_t>(a.owner)];
-      if (d >= p.distance) continue;
-      p.body = a.owner;
-      p.shape = a.model_shape;
-      p.obstacle = obstacle;
-      p.p_robot = p_shape;
-      p.p_obstacle = p_voxel;
-      p.distance = d;
-      // voxel_distance's points satisfy p_shape − p_voxel = d·n with n the unit normal.
-      const Eigen::Vector3d w = p_shape - p_voxel;
-      if (std::abs(d) > 1e-12 && w.norm() > 1e-12) {
-        p.normal = w / d;
-      } else {
-        const Eigen::Vector3d u = c - p_voxel;
-        p.normal = u.norm() > 1e-12 ? Eigen::Vector3d(u / u.norm()) : Eigen::Vector3d::UnitZ();
+      // One shape's distance to the voxels into the piece's pair (c: the shape's centre).
+      auto consider = [&](const ConvexShape& shape, const Eigen::Vector3d& c) {
+        Eigen::Vector3d v;
+        int owner = -1;
+        if (!field->closest_voxel(c, v, owner)) return;
+        const double limit = std::min(influence, (c - v).norm() - shape.radius + 1e-9);
+        int obstacle = -1;
+        Eigen::Vector3d p_shape, p_voxel;
+        const double d = field->voxel_distance(shape, limit, obstacle, &p_shape, &p_voxel);
+        if (obstacle < 0) return;
+        ProximityPair& p = perceived[static_cast<std::size_t>(a.owner)];
+        if (d >= p.distance) return;
+        p.body = a.owner;
+        p.shape = a.model_shape;
+        p.obstacle = obstacle;
+        p.p_robot = p_shape;
+        p.p_obstacle = p_voxel;
+        p.distance = d;
+        // voxel_distance's points satisfy p_shape − p_voxel = d·n with n the unit normal.
+        const Eigen::Vector3d w = p_shape - p_voxel;
+        if (std::abs(d) > 1e-12 && w.norm() > 1e-12) {
+          p.normal = w / d;
+        } else {
+          const Eigen::Vector3d u = c - p_voxel;
+          p.normal = u.norm() > 1e-12 ? Eigen::Vector3d(u / u.norm()) : Eigen::Vector3d::UnitZ();
+        }
+      };
+      switch (cs.type) {
+        case CollisionShape::Type::Capsule:
+          consider(ConvexShape::capsule(from_bt(a.world), cs.radius, 0.5 * cs.length), centre);
+          break;
+        case CollisionShape::Type::Sphere:
+          consider(ConvexShape::sphere(centre, cs.radius), centre);
+          break;
+        case CollisionShape::Type::Box:
+          consider(ConvexShape::sphere(centre, a.bound),
+                   centre);  // its bounding sphere: closer, never farther
+          break;
+        case CollisionShape::Type::Hull: {
+          const Transform X = from_bt(a.world);                   // the hull frame
+          for (const Eigen::Vector4d& ball : cs.hull->spheres) {  // its cover: closer, never farther
+            const Eigen::Vector3d c = X * Eigen::Vector3d(ball.head<3>());
+            consider(ConvexShape::sphere(c, ball[3]), c);
+          }
+          break;
+        }
       }
     }
     for (const ProximityPair& p : perceived) {

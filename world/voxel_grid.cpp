@@ -46,6 +46,7 @@ bool interiors_overlap(const ConvexShape& s, const Eigen::Vector3d& c, double h,
       return true;
     }
     case ConvexShape::Type::Cylinder:
+    case ConvexShape::Type::Hull:
       return shape_distance(
                  s, ConvexShape::box(Transform(Eigen::Matrix3d::Identity(), c), Eigen::Vector3d::Constant(h)))
                  .distance < -eps;

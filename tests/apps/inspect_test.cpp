@@ -2,6 +2,9 @@
 // second route, and bad input.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include <nlohmann/json.hpp>
 
 #include "nullspace/models/dynamics.hpp"
@@ -18,14 +21,15 @@ TEST(InspectCommand, JsonHasEveryContractKey) {
   const auto r = test::run_nullspace("inspect '" + urdf + "' --q 0.1,-0.3,0.2,-2.0,0.1,1.8,0.5 --json");
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  for (const char* key : {"dof", "joints", "tip", "q", "tip_position", "tip_rotation", "jacobian", "mass_matrix",
-                          "gravity_torque", "manipulability", "condition_number"}) {
+  for (const char* key : {"dof", "joints", "tip", "q", "tip_position", "tip_rotation", "jacobian",
+                          "mass_matrix", "gravity_torque", "manipulability", "condition_number"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_EQ(j["dof"], 7);
   ASSERT_EQ(j["joints"].size(), 7u);
   for (const auto& joint : j["joints"]) {
-    for (const char* key : {"name", "type", "lower", "upper", "velocity", "effort"}) EXPECT_TRUE(joint.contains(key));
+    for (const char* key : {"name", "type", "lower", "upper", "velocity", "effort"})
+      EXPECT_TRUE(joint.contains(key));
   }
   EXPECT_EQ(j["jacobian"].size(), 6u);
   EXPECT_EQ(j["jacobian"][0].size(), 7u);
@@ -75,11 +79,91 @@ TEST(InspectCommand, PlanarRobotWithAxes) {
   EXPECT_TRUE(j["condition_number"].is_number());
 }
 
-TEST(InspectCommand, RealRobotLoadsWithWarnings) {
-  const auto r = test::run_nullspace("inspect '" + test::real_robot_path("panda_arm.urdf") + "'");
+TEST(InspectCommand, TheRealPandaListsItsMeshHullsAndTheirCovers) {
+  const auto r = test::run_nullspace("inspect '" + test::real_robot_path("panda_arm.urdf") + "' --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["collision"].size(), 8u);
+  for (const auto& g : j["collision"]) {
+    EXPECT_EQ(g["kind"], "hull") << g.dump();
+    EXPECT_FALSE(g["generated"].get<bool>());
+    EXPECT_GT(g["triangles"].get<int>(), 100);
+    EXPECT_GE(g["hull_vertices"].get<int>(), 4);
+    EXPECT_LE(g["spheres"].get<int>(), 8);
+    EXPECT_GT(g["volume"].get<double>(), 0.0);
+    // The cover reaches beyond the hull, by less than the hull's own size.
+    EXPECT_GT(g["cover_excess"].get<double>(), 0.0);
+    EXPECT_LT(g["cover_excess"].get<double>(), g["bounding_radius"].get<double>());
+  }
+  // A larger sphere budget makes a tighter cover.
+  const auto fine = test::run_nullspace("inspect '" + test::real_robot_path("panda_arm.urdf") +
+                                        "' --json --sphere-budget 32");
+  ASSERT_EQ(fine.status, 0) << fine.err;
+  const auto jf = nlohmann::json::parse(fine.out);
+  double coarse_sum = 0.0, fine_sum = 0.0;
+  for (std::size_t k = 0; k < 8; ++k) {
+    coarse_sum += j["collision"][k]["cover_excess"].get<double>();
+    fine_sum += jf["collision"][k]["cover_excess"].get<double>();
+  }
+  EXPECT_LT(fine_sum, coarse_sum);
+  // The text form names each link's geometry.
+  const auto text = test::run_nullspace("inspect '" + test::real_robot_path("panda_arm.urdf") + "'");
+  ASSERT_EQ(text.status, 0) << text.err;
+  EXPECT_NE(text.out.find("panda_link4"), std::string::npos);
+  EXPECT_NE(text.out.find("spheres reaching"), std::string::npos);
+}
+
+TEST(InspectCommand, ARobotWithVisualMeshesOnlyGetsItsSkeletonWithWarnings) {
+  // The iiwa 14 gives meshes only as <visual> (package:// files that are not here): collision
+  // geometry is what is checked, so its links get skeleton capsules and a warning each.
+  const auto r = test::run_nullspace("inspect '" + test::real_robot_path("iiwa14.urdf") + "'");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.err.find("warning: "), std::string::npos);
   EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("(skeleton)"), std::string::npos);
+}
+
+TEST(InspectCommand, ThePackagePathFlagResolvesPackageUris) {
+  // A package folder made here with one box mesh, named by a package:// URI.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "nullspace_inspect_package";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "boxes" / "meshes");
+  std::ofstream(dir / "boxes" / "meshes" / "b.stl")
+      << "solid b\n"
+         "facet normal 0 0 -1\n outer loop\n vertex 0 0 0\n vertex 0.1 0.1 0\n vertex 0.1 0 0\n "
+         "endloop\nendfacet\n"
+         "facet normal 0 0 -1\n outer loop\n vertex 0 0 0\n vertex 0 0.1 0\n vertex 0.1 0.1 0\n "
+         "endloop\nendfacet\n"
+         "facet normal 0 0 1\n outer loop\n vertex 0 0 0.1\n vertex 0.1 0 0.1\n vertex 0.1 0.1 0.1\n "
+         "endloop\nendfacet\n"
+         "facet normal 0 0 1\n outer loop\n vertex 0 0 0.1\n vertex 0.1 0.1 0.1\n vertex 0 0.1 0.1\n "
+         "endloop\nendfacet\n"
+         "endsolid b\n";
+  std::ofstream(dir / "r.urdf")
+      << "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"><collision><geometry>"
+         "<mesh filename=\"package://boxes/meshes/b.stl\"/></geometry></collision></link>"
+         "<joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/>"
+         "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint></robot>\n";
+  const std::string urdf = "'" + (dir / "r.urdf").string() + "'";
+  // Without it: one error line naming the link and the URI; with --missing-meshes skeleton, the
+  // skeleton and a warning.
+  const auto bad = test::run_nullspace("inspect " + urdf);
+  EXPECT_EQ(bad.status, 2) << bad.err;
+  EXPECT_EQ(bad.err.rfind("error: ", 0), 0u) << bad.err;
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_NE(bad.err.find("link 'b'"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("package://boxes/meshes/b.stl"), std::string::npos) << bad.err;
+  EXPECT_TRUE(bad.out.empty());
+  const auto fallback = test::run_nullspace("inspect " + urdf + " --missing-meshes skeleton");
+  EXPECT_EQ(fallback.status, 0) << fallback.err;
+  EXPECT_NE(fallback.err.find("b.stl"), std::string::npos) << fallback.err;
+  const auto r = test::run_nullspace("inspect " + urdf + " --package-path '" + dir.string() + "' --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["collision"].size(), 1u);
+  EXPECT_EQ(j["collision"][0]["kind"], "hull");
+  EXPECT_NEAR(j["collision"][0]["volume"].get<double>(), 1e-3, 1e-9);
+  std::filesystem::remove_all(dir);
 }
 
 void expect_bad_input(const std::string& args, const std::string& fragment) {

@@ -25,7 +25,7 @@ double energy(const RobotModel& model, RobotData& data, const Eigen::VectorXd& q
 class DynamicsTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(DynamicsTest, RneaIdentities) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   RobotData data(model);
   const int n = model.dof();
   std::mt19937 rng(23);
@@ -48,7 +48,7 @@ TEST_P(DynamicsTest, RneaIdentities) {
 }
 
 TEST_P(DynamicsTest, MassMatrixSymmetricPositiveDefinite) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   RobotData data(model);
   std::mt19937 rng(29);
   for (int trial = 0; trial < 10; ++trial) {
@@ -60,7 +60,7 @@ TEST_P(DynamicsTest, MassMatrixSymmetricPositiveDefinite) {
 }
 
 TEST_P(DynamicsTest, PowerEqualsRateOfEnergy) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   RobotData data(model);
   const int n = model.dof();
   std::mt19937 rng(31);
@@ -77,7 +77,7 @@ TEST_P(DynamicsTest, PowerEqualsRateOfEnergy) {
 }
 
 TEST_P(DynamicsTest, GravityIsTheGradientOfPotentialEnergy) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   RobotData data(model);
   const int n = model.dof();
   std::mt19937 rng(37);

@@ -34,7 +34,7 @@ constexpr int kTrials = 20;
 
 struct Fixture {
   explicit Fixture(const std::string& path)
-      : model(RobotModel::from_urdf_file(path)),
+      : model(test::load_robot(path)),
         urdf_model(urdf::parseURDFFile(path)),
         tree(make_tree(*urdf_model)) {}
   RobotModel model;

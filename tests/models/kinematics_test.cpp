@@ -23,7 +23,7 @@ std::vector<Eigen::Vector3d> body_offsets() { return {{0, 0, 0}, {0.1, -0.05, 0.
 class KinematicsTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(KinematicsTest, PointJacobianMatchesFiniteDifferences) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   RobotData data(model), probe(model);
   std::mt19937 rng(7);
   const int n = model.dof();
@@ -55,7 +55,7 @@ TEST_P(KinematicsTest, PointJacobianMatchesFiniteDifferences) {
 }
 
 TEST_P(KinematicsTest, FrameJacobianReferencePointIsTheFrameOrigin) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   RobotData data(model);
   std::mt19937 rng(11);
   const Eigen::VectorXd q = test::random_configuration(model, rng);
@@ -69,7 +69,7 @@ TEST_P(KinematicsTest, FrameJacobianReferencePointIsTheFrameOrigin) {
 }
 
 TEST_P(KinematicsTest, JdotQdotMatchesFiniteDifferences) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   RobotData data(model), probe(model);
   std::mt19937 rng(13);
   const int n = model.dof();
@@ -97,7 +97,7 @@ TEST_P(KinematicsTest, JdotQdotMatchesFiniteDifferences) {
 }
 
 TEST_P(KinematicsTest, CenterOfMassAndItsJacobian) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   if (model.total_mass() <= 0.0) GTEST_SKIP() << "massless robot";
   RobotData data(model), probe(model);
   std::mt19937 rng(17);
@@ -130,7 +130,7 @@ TEST_P(KinematicsTest, CenterOfMassAndItsJacobian) {
 }
 
 TEST_P(KinematicsTest, RootPoseMovesEverything) {
-  const RobotModel base = RobotModel::from_urdf_file(GetParam());
+  const RobotModel base = test::load_robot(GetParam());
   const Transform X_WR = Transform::from_xyz_rpy({0.3, -0.2, 0.5}, {0.1, -0.4, 1.2});
   const RobotModel moved = base.with_root_pose(X_WR);
   RobotData a(base), b(moved);

@@ -173,7 +173,7 @@ TEST(UrdfLoader, CylindersBecomeCapsules) {
 class RealRobotTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(RealRobotTest, LoadsWithWarningsNotErrors) {
-  const RobotModel m = RobotModel::from_urdf_file(GetParam());
+  const RobotModel m = test::load_robot(GetParam());
   EXPECT_EQ(m.dof(), 7);
   EXPECT_FALSE(m.collision_shapes().empty());
   for (int b = 1; b < m.num_bodies(); ++b) {
@@ -186,13 +186,15 @@ TEST_P(RealRobotTest, LoadsWithWarningsNotErrors) {
 INSTANTIATE_TEST_SUITE_P(Real, RealRobotTest, ::testing::ValuesIn(test::real_robots()),
                          test::robot_test_name<::testing::TestParamInfo<std::string>>);
 
-TEST(UrdfLoader, MeshOnlyLinksGetSkeletonCapsulesWithAWarning) {
-  const RobotModel m = RobotModel::from_urdf_file(test::real_robot_path("panda_arm.urdf"));
+TEST(UrdfLoader, LinksWithoutCollisionGeometryGetSkeletonCapsulesWithAWarning) {
+  // The iiwa 14 gives meshes only as <visual>: its links get capsules along their skeleton, and
+  // a warning names each.
+  const RobotModel m = RobotModel::from_urdf_file(test::real_robot_path("iiwa14.urdf"));
   int generated = 0;
   for (const auto& s : m.collision_shapes()) generated += s.generated;
   EXPECT_GT(generated, 0);
   bool named = false;
-  for (const auto& w : m.warnings()) named |= w.find("link 'panda_link3'") != std::string::npos;
+  for (const auto& w : m.warnings()) named |= w.find("link 'link3'") != std::string::npos;
   EXPECT_TRUE(named);
 }
 

@@ -16,8 +16,13 @@ namespace {
 std::vector<std::pair<int, Eigen::Vector3d>> shape_points(const RobotModel& model) {
   std::vector<std::pair<int, Eigen::Vector3d>> pts;
   for (const CollisionShape& s : model.collision_shapes()) {
-    Eigen::Vector3d ext;
+    Eigen::Vector3d ext = Eigen::Vector3d::Zero();
+    if (s.type == CollisionShape::Type::Hull) {
+      for (const Eigen::Vector3d& v : s.hull->vertices) pts.emplace_back(s.body, s.X_BS * v);
+    }
     switch (s.type) {
+      case CollisionShape::Type::Hull:
+        break;
       case CollisionShape::Type::Sphere:
         ext = Eigen::Vector3d::Constant(s.radius);
         break;
@@ -43,7 +48,7 @@ std::vector<std::pair<int, Eigen::Vector3d>> shape_points(const RobotModel& mode
 class MotionBoundTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(MotionBoundTest, NoShapePointTravelsFartherThanTheBound) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   const MotionBound bound(model);
   RobotData data(model);
   const auto pts = shape_points(model);

@@ -146,6 +146,11 @@ class SphereChecker : public StateChecker {
  private:
   void add_cover(const CollisionShape& s, double h) {
     switch (s.type) {
+      case CollisionShape::Type::Hull:  // the model's own conservative cover
+        for (const Eigen::Vector4d& b : s.hull->spheres) {
+          spheres_.push_back({s.body, s.frame, s.X_BS * Eigen::Vector3d(b.head<3>()), b[3]});
+        }
+        break;
       case CollisionShape::Type::Sphere:
         spheres_.push_back({s.body, s.frame, s.X_BS.p, s.radius});
         break;

@@ -22,7 +22,7 @@ list(TRANSFORM _models_sources PREPEND "${_models_dir}/")
 nullspace_add_test(reactive_no_malloc_test
   SOURCES no_malloc_test.cpp ${_reactive_sources} ${_models_sources}
   LIBS Eigen3::Eigen nullspace_options urdfdom::urdfdom_model PkgConfig::TINYXML PkgConfig::CONSOLE_BRIDGE fmt::fmt
-       nullspace_allocation_counter
+       PkgConfig::ASSIMP nullspace_allocation_counter
   NOT_SANITIZED)
 if(TARGET reactive_no_malloc_test)
   target_include_directories(reactive_no_malloc_test PRIVATE ${NULLSPACE_INCLUDE_ROOT})

@@ -7,7 +7,7 @@ nullspace_add_test(world_scene_test
   LIBS nullspace::world)
 
 nullspace_add_test(world_geometry_test
-  SOURCES shape_distance_test.cpp
+  SOURCES shape_distance_test.cpp mesh_geometry_test.cpp
   LIBS nullspace::world)
 
 nullspace_add_test(world_collision_test

@@ -67,6 +67,8 @@ ConvexShape robot_shape(const RobotModel& model, const RobotData& data, int s) {
       return ConvexShape::capsule(X, cs.radius, 0.5 * cs.length);
     case CollisionShape::Type::Box:
       return ConvexShape::box(X, cs.half_extents);
+    case CollisionShape::Type::Hull:
+      return ConvexShape::convex_hull(X, cs.hull.get());
   }
   return {};
 }
@@ -74,7 +76,7 @@ ConvexShape robot_shape(const RobotModel& model, const RobotData& data, int s) {
 class CheckerTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(CheckerTest, AgreesWithAPlainLoopOverEveryPair) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   std::mt19937 rng(17);
   const SceneWorld world = random_world(rng, 16, 1.3);
   const CollisionSpace space(world, CollisionSpace::Options{});
@@ -172,7 +174,7 @@ TEST_P(CheckerTest, AgreesWithAPlainLoopOverEveryPair) {
 }
 
 TEST_P(CheckerTest, SelfPairsSkipNeighboursAndReferenceContacts) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   SceneWorld empty;
   empty.bounds_min = Eigen::Vector3d::Constant(-1);
   empty.bounds_max = Eigen::Vector3d::Constant(1);
@@ -209,7 +211,7 @@ TEST_P(CheckerTest, SelfPairsSkipNeighboursAndReferenceContacts) {
 }
 
 TEST_P(CheckerTest, OctomapModeNeverCallsACollidingStateFree) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   std::mt19937 rng(29);
   const SceneWorld world = random_world(rng, 14, 1.3);
   CollisionCheckerOptions opt;

@@ -63,6 +63,8 @@ ConvexShape random_primitive(T type, std::mt19937& rng) {
           X, Eigen::Vector3d(uniform(rng, 0.01, 0.2), uniform(rng, 0.01, 0.2), uniform(rng, 0.01, 0.2)));
     case T::Cylinder:
       return ConvexShape::cylinder(X, uniform(rng, 0.02, 0.15), uniform(rng, 0.01, 0.2));
+    case T::Hull:  // robot geometry only, not an obstacle shape
+      break;
   }
   return {};
 }

@@ -37,6 +37,8 @@ ConvexShape random_shape(T type, std::mt19937& rng, const Vec3& centre) {
           X, Vec3(uniform(rng, 0.005, 0.3), uniform(rng, 0.005, 0.3), uniform(rng, 0.005, 0.3)));
     case T::Cylinder:
       return ConvexShape::cylinder(X, uniform(rng, 0.02, 0.2), uniform(rng, 0.01, 0.3));
+    case T::Hull:  // tests/world/mesh_geometry_test.cpp
+      break;
   }
   return {};
 }
@@ -55,6 +57,8 @@ bool inside(const ConvexShape& S, const Vec3& p) {
       return (q.cwiseAbs() - S.half_extents).maxCoeff() < 0.0;
     case T::Cylinder:
       return std::hypot(q.x(), q.y()) < S.radius && std::abs(q.z()) < S.half_length;
+    case T::Hull:
+      return S.hull->plane_distance(q) < 0.0;
   }
   return false;
 }
@@ -65,6 +69,8 @@ std::vector<Vec3> surface_samples(const ConvexShape& S, int n) {
   auto add = [&](const Vec3& q) { out.push_back(S.X_WS * q); };
   const double pi = 3.14159265358979323846;
   switch (S.type) {
+    case T::Hull:  // tests/world/mesh_geometry_test.cpp
+      break;
     case T::Sphere:
     case T::Capsule: {
       const double r = S.radius, h = S.type == T::Capsule ? S.half_length : 0.0;
@@ -131,6 +137,8 @@ double sample_spacing(const ConvexShape& S, int n) {
       return 2 * S.half_extents.maxCoeff() / n * std::sqrt(2.0);
     case T::Cylinder:
       return pi * S.radius / n + 2 * S.half_length / n + S.radius / n;
+    case T::Hull:  // tests/world/mesh_geometry_test.cpp
+      break;
   }
   return 0.0;
 }

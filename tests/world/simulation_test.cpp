@@ -23,7 +23,7 @@ std::vector<std::string> sim_robots() {
 class SimulationDynamicsTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SimulationDynamicsTest, AccelerationsMatchTheModel) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   SimulationOptions opt;
   opt.mode = CommandMode::Torque;
   opt.joint_limits = false;
@@ -49,7 +49,7 @@ TEST_P(SimulationDynamicsTest, AccelerationsMatchTheModel) {
 }
 
 TEST_P(SimulationDynamicsTest, GravityTorqueHoldsTheArmStill) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   SimulationOptions opt;
   opt.mode = CommandMode::Torque;
   opt.joint_limits = false;
@@ -66,7 +66,7 @@ TEST_P(SimulationDynamicsTest, GravityTorqueHoldsTheArmStill) {
 }
 
 TEST_P(SimulationDynamicsTest, KineticEnergyIsConservedWithoutGravityOrDamping) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   bool damped = false;
   for (const auto& j : model.joints()) damped |= j.damping > 0.0;
   if (damped) GTEST_SKIP() << "the URDF asks for joint damping";
@@ -120,7 +120,7 @@ double analytic_distance(const RobotModel& model, const RobotData& data, const E
 // along its own direction (the joints stay coordinated): the velocity change of one step is
 // parallel to the commanded one, and some joint works at its effort.
 TEST_P(SimulationDynamicsTest, AVelocityCommandBeyondTheEffortsIsApproachedAlongItsDirection) {
-  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const RobotModel model = test::load_robot(GetParam());
   SimulationOptions opt;
   opt.mode = CommandMode::Velocity;
   opt.joint_limits = false;

@@ -1,0 +1,81 @@
+// Meshes the tests write themselves: triangle soups of a box, a cylinder and a sphere, saved as
+// ASCII STL, so that mesh collision geometry can be compared with the primitive it stands for.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace nullspace::test {
+
+using Triangle = std::array<Eigen::Vector3d, 3>;
+
+inline void write_stl(const std::string& path, const std::vector<Triangle>& triangles) {
+  std::ofstream out(path);
+  out << "solid test\n";
+  for (const Triangle& t : triangles) {
+    const Eigen::Vector3d n = (t[1] - t[0]).cross(t[2] - t[0]).normalized();
+    out << "facet normal " << n.x() << ' ' << n.y() << ' ' << n.z() << "\n outer loop\n";
+    for (const auto& v : t) out << "  vertex " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+    out << " endloop\nendfacet\n";
+  }
+  out << "endsolid test\n";
+}
+
+/// The box [−h, h], two triangles per face.
+inline std::vector<Triangle> box_mesh(const Eigen::Vector3d& h) {
+  std::vector<Triangle> out;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (double side : {-1.0, 1.0}) {
+      const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      std::array<Eigen::Vector3d, 4> c;
+      for (int k = 0; k < 4; ++k) {
+        c[k][axis] = side * h[axis];
+        c[k][u] = ((k == 1 || k == 2) ? 1.0 : -1.0) * h[u];
+        c[k][v] = (k >= 2 ? 1.0 : -1.0) * h[v];
+      }
+      out.push_back({c[0], c[1], c[2]});
+      out.push_back({c[0], c[2], c[3]});
+    }
+  }
+  return out;
+}
+
+/// A prism of n sides whose faces touch the cylinder of radius r (circumscribed: the mesh
+/// contains the cylinder and exceeds it by at most r (1/cos(π/n) − 1)), height 2 hz, axis z.
+inline std::vector<Triangle> cylinder_mesh(double r, double hz, int n) {
+  const double R = r / std::cos(M_PI / n);
+  std::vector<Triangle> out;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2.0 * M_PI * k / n, b = 2.0 * M_PI * (k + 1) / n;
+    const Eigen::Vector3d p(R * std::cos(a), R * std::sin(a), 0.0), q(R * std::cos(b), R * std::sin(b), 0.0);
+    const Eigen::Vector3d up(0, 0, hz), down(0, 0, -hz);
+    out.push_back({p + down, q + down, q + up});
+    out.push_back({p + down, q + up, p + up});
+    out.push_back({Eigen::Vector3d(down), q + down, p + down});
+    out.push_back({Eigen::Vector3d(up), p + up, q + up});
+  }
+  return out;
+}
+
+/// A UV sphere of radius R (vertices on the sphere: inscribed), `rings` × `segments`.
+inline std::vector<Triangle> sphere_mesh(double R, int rings, int segments) {
+  auto at = [&](int i, int j) {
+    const double th = M_PI * i / rings, ph = 2.0 * M_PI * j / segments;
+    return Eigen::Vector3d(R * std::sin(th) * std::cos(ph), R * std::sin(th) * std::sin(ph),
+                           R * std::cos(th));
+  };
+  std::vector<Triangle> out;
+  for (int i = 0; i < rings; ++i) {
+    for (int j = 0; j < segments; ++j) {
+      out.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      out.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  }
+  return out;
+}
+
+}  // namespace nullspace::test

@@ -30,6 +30,12 @@ nullspace_add_test(apps_run_test
   LABELS e2e
   CLI)
 
+nullspace_add_test(apps_mesh_robot_test
+  SOURCES mesh_robot_test.cpp
+  LIBS nlohmann_json::nlohmann_json nullspace::world fmt::fmt
+  LABELS e2e
+  CLI)
+
 nullspace_add_test(apps_plan_test
   SOURCES plan_test.cpp
   LIBS nullspace::models nlohmann_json::nlohmann_json

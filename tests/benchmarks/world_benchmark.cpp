@@ -5,7 +5,9 @@
 // The states: every problem's start and goal and random states around them (each joint moved
 // by up to ±0.15 rad, fixed seed). Robot–world only (self-collision is MoveIt's separate
 // check); forward kinematics is inside every timed call. Also: distance-field build time
-// against map volume. The agreement of the verdicts is printed before the timings.
+// against map volume. The agreement of the verdicts is printed before the timings. The same
+// states and worlds with the real Panda's collision meshes (convex hulls): ours against FCL's
+// convex shapes.
 #include <benchmark/benchmark.h>
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
 #include <fcl/broadphase/default_broadphase_callbacks.h>
@@ -93,8 +95,16 @@ struct Problem {
   std::unique_ptr<CollisionSpace> exact_space, octo_space;
   std::unique_ptr<CollisionChecker> exact, octo, octo_field_only;
   std::unique_ptr<FclWorld> fcl_primitives, fcl_octree;
+  // The real Panda with its collision meshes (convex hulls) in the same world.
+  std::unique_ptr<CollisionChecker> mesh;
+  std::unique_ptr<FclWorld> fcl_mesh;
   std::vector<Eigen::VectorXd> states;
 };
+
+const RobotModel& mesh_panda() {
+  static const RobotModel model = RobotModel::from_urdf_file(test::real_robot_path("panda_arm.urdf"));
+  return model;
+}
 
 struct Setup {
   std::vector<Problem> problems;
@@ -119,6 +129,8 @@ Setup& setup() {
       std::vector<fcl::Transform3d> poses;
       const auto geometry = primitive_geometry(*p.exact_space, poses);
       p.fcl_primitives = std::make_unique<FclWorld>(p.scene->model, geometry, poses);
+      p.mesh = std::make_unique<CollisionChecker>(mesh_panda(), *p.exact_space, opt);
+      p.fcl_mesh = std::make_unique<FclWorld>(mesh_panda(), geometry, poses);
       const RobotModel& m = p.scene->model;
       for (const Eigen::VectorXd& base : {p.scene->robot.start, p.scene->goal.joints}) {
         p.states.push_back(base);
@@ -165,6 +177,17 @@ Setup& setup() {
     }
     std::printf("exact mode vs FCL primitives: %d states, agreement %.2f %% (free: ours %d, FCL %d)\n",
                 static_cast<int>(out.all.size()), 100.0 * agree / out.all.size(), free_ours, free_fcl);
+    int agree_m = 0, free_m = 0, free_mf = 0;
+    for (const auto& [i, k] : out.all) {
+      Problem& p = out.problems[i];
+      const bool a = p.mesh->is_valid(p.states[k]);
+      const bool b = p.fcl_mesh->is_free(p.states[k]);
+      agree_m += a == b ? 1 : 0;
+      free_m += a ? 1 : 0;
+      free_mf += b ? 1 : 0;
+    }
+    std::printf("mesh Panda (hulls) vs FCL convex: %d states, agreement %.2f %% (free: ours %d, FCL %d)\n",
+                static_cast<int>(out.all.size()), 100.0 * agree_m / out.all.size(), free_m, free_mf);
     int agree_o = 0, agree_f = 0, fo = 0, ff = 0, fcl_free = 0, ours_free_fcl_not = 0;
     for (const auto& [i, k] : out.octo) {
       Problem& p = out.problems[i];
@@ -226,8 +249,21 @@ void BM_FclOctree(benchmark::State& state) {
   run_pool(state, setup().octo,
            [](Problem& p, const Eigen::VectorXd& q) { return p.fcl_octree->is_free(q); });
 }
+void BM_ExactModeMeshPanda(benchmark::State& state) {
+  run_pool(state, setup().all, [](Problem& p, const Eigen::VectorXd& q) { return p.mesh->is_valid(q); });
+}
+void BM_FclMeshPanda(benchmark::State& state) {
+  run_pool(state, setup().all, [](Problem& p, const Eigen::VectorXd& q) { return p.fcl_mesh->is_free(q); });
+}
+void BM_ExactModeMeshPandaClearance(benchmark::State& state) {
+  run_pool(state, setup().all,
+           [](Problem& p, const Eigen::VectorXd& q) { return p.mesh->clearance(q) >= 0.0; });
+}
 BENCHMARK(BM_ExactMode);
 BENCHMARK(BM_FclPrimitives);
+BENCHMARK(BM_ExactModeMeshPanda);
+BENCHMARK(BM_FclMeshPanda);
+BENCHMARK(BM_ExactModeMeshPandaClearance);
 BENCHMARK(BM_ExactModeClearance);
 BENCHMARK(BM_OctomapMode);
 BENCHMARK(BM_OctomapModeFieldOnly);

@@ -6,6 +6,7 @@ add_library(nullspace_models
   robot_model.cpp
   sincos.cpp
   spatial.cpp
+  srdf.cpp
   urdf_loader.cpp
 )
 nullspace_module(models PATTERN urdf EXCLUDE)

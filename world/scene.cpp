@@ -10,6 +10,7 @@
 
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/srdf.hpp"
 #include "nullspace/world/voxel_files.hpp"
 
 namespace nullspace {
@@ -105,9 +106,9 @@ class SceneLoader {
 
   void load_robot(const YAML::Node& node, Scene& scene) {
     scene.marks.robot = YamlReader::mark(node);
-    r_.expect_map(
-        node, "robot",
-        {"urdf", "base", "tip", "tool", "start", "packages", "meshes", "missing_meshes", "sphere_budget"});
+    r_.expect_map(node, "robot",
+                  {"urdf", "base", "tip", "tool", "start", "srdf", "packages", "meshes", "missing_meshes",
+                   "sphere_budget"});
     const YAML::Node urdf = r_.required(node, "urdf", "robot");
     const std::string rel = r_.string(urdf, "robot.urdf");
     SceneRobot& robot = scene.robot;
@@ -160,6 +161,20 @@ class SceneLoader {
       r_.fail(urdf, "robot.urdf", e.what());
     }
     const RobotModel& model = scene.model;
+    if (const YAML::Node n = YamlReader::optional(node, "srdf")) {
+      // Its disabled pairs join collision.ignore; pairs of links this URDF lacks (a hand the
+      // arm's URDF leaves out) are skipped.
+      const std::string rel_srdf = r_.string(n, "robot.srdf");
+      const std::string srdf = resolve(r_.file(), rel_srdf);
+      try {
+        for (const auto& [a, b] : read_srdf_disabled_collisions(srdf)) {
+          if (model.frame_index(a) >= 0 && model.frame_index(b) >= 0)
+            scene.collision.ignore.emplace_back(a, b);
+        }
+      } catch (const ModelError& e) {
+        r_.fail(n, "robot.srdf", e.what());
+      }
+    }
     if (const YAML::Node n = YamlReader::optional(node, "tip")) {
       robot.tip = r_.string(n, "robot.tip");
       robot.tip_frame = model.frame_index(robot.tip);

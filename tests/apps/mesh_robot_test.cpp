@@ -17,8 +17,8 @@ namespace {
 
 // Where a ball of radius r is exactly `gap` from the link's hull at q: outward along u from the
 // hull's support point in direction u (u lies in the normal cone there).
-Eigen::Vector3d ball_beside(const std::string& link, const Eigen::VectorXd& q, const Eigen::Vector3d& u, double r,
-                            double gap) {
+Eigen::Vector3d ball_beside(const std::string& link, const Eigen::VectorXd& q, const Eigen::Vector3d& u,
+                            double r, double gap) {
   const RobotModel model = RobotModel::from_urdf_file(test::real_robot_path("panda_arm.urdf"));
   RobotData data(model);
   forward_kinematics(model, data, q);
@@ -36,8 +36,10 @@ TEST(MeshRobot, CheckPlanAndRunSeeTheHullsOfTheRealPanda) {
   test::TempDir dir;
   Eigen::VectorXd q(7);
   q << 0, -0.3, 0, -2.2, 0, 2.0, 0.8;
-  const Eigen::Vector3d c = ball_beside("panda_link4", q, Eigen::Vector3d(-1.0, 0.0, 0.6).normalized(), 0.03, 0.010);
-  const std::string scene = dir.write("panda_mesh.yaml", fmt::format(R"(name: panda-mesh
+  const Eigen::Vector3d c =
+      ball_beside("panda_link4", q, Eigen::Vector3d(-1.0, 0.0, 0.6).normalized(), 0.03, 0.010);
+  const std::string scene =
+      dir.write("panda_mesh.yaml", fmt::format(R"(name: panda-mesh
 robot:
   urdf: {}
   tip: panda_link8
@@ -49,8 +51,7 @@ world:
   obstacles:
     - {{name: ball, shape: sphere, radius: 0.03, pose: {{xyz: [{}, {}, {}]}}}}
 )",
-                                                                          test::real_robot_path("panda_arm.urdf"),
-                                                                          c.x(), c.y(), c.z()));
+                                               test::real_robot_path("panda_arm.urdf"), c.x(), c.y(), c.z()));
   const auto check = test::run_nullspace("check '" + scene + "'");
   ASSERT_EQ(check.status, 0) << check.err;
   EXPECT_NE(check.out.find("start: valid, clearance 10.0 mm (link 'panda_link4' to obstacle 'ball')"),

@@ -32,7 +32,6 @@
 namespace nullspace {
 namespace {
 
-
 using test::fcl_geometry;
 using test::to_fcl;
 

@@ -26,8 +26,7 @@ std::string panda() {
 }
 
 TEST(Scene, MotionBenchMakerProblemLoadsAsPublished) {
-  const Scene s =
-      load_scene(test::mbm_path("table_pick/mbm-table_pick_panda-0041.yaml"));
+  const Scene s = load_scene(test::mbm_path("table_pick/mbm-table_pick_panda-0041.yaml"));
   EXPECT_EQ(s.name, "mbm-table_pick_panda-0041");
   EXPECT_EQ(s.model.dof(), 7);
   EXPECT_EQ(s.robot.tip, "panda_grasptarget");
@@ -212,6 +211,61 @@ TEST(Scene, CollisionSection) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("c.yaml:8:"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("no link named 'wrist'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Scene, AnSrdfsDisabledPairsJoinTheIgnoreList) {
+  TempDir dir;
+  dir.write("panda.srdf",
+            "<?xml version=\"1.0\"?>\n<robot name=\"panda\">\n"
+            "  <disable_collisions link1=\"panda_link5\" link2=\"panda_link7\" reason=\"Never\"/>\n"
+            "  <disable_collisions link1=\"panda_link7\" link2=\"panda_hand\" reason=\"Adjacent\"/>\n"
+            "</robot>\n");
+  const std::string tail =
+      "\n  start: [0, -0.3, 0, -2.2, 0, 2.0, 0.8]\ngoal:\n  pose: {xyz: [0.5, 0, 0.4]}\n"
+      "world:\n  bounds: {min: [-1, -1, 0], max: [1, 1, 1]}\n";
+  const Scene s =
+      load_scene(dir.write("s.yaml", "robot:\n  urdf: " + panda() + "\n  srdf: panda.srdf" + tail +
+                                         "collision: {ignore: [[panda_link1, panda_link3]]}\n"));
+  // The SRDF's pair with a link this URDF has, then the scene's own.
+  ASSERT_EQ(s.collision.ignore.size(), 2u);
+  EXPECT_EQ(s.collision.ignore[0], std::make_pair(std::string("panda_link5"), std::string("panda_link7")));
+  EXPECT_EQ(s.collision.ignore[1].first, "panda_link1");
+  dir.write("bad.srdf", "<robot name=\"p\">\n  <disable_collisions link1=\"panda_link5\"/>\n</robot>\n");
+  try {
+    load_scene(dir.write("b.yaml", "robot:\n  urdf: " + panda() + "\n  srdf: bad.srdf" + tail));
+    FAIL() << "an SRDF pair without link2 was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("b.yaml:3:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.srdf:2:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("link2"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Scene, MeshKeysAreReadAndChecked) {
+  TempDir dir;
+  const std::string tail =
+      "\n  start: [0, -0.3, 0, -2.2, 0, 2.0, 0.8]\ngoal:\n  pose: {xyz: [0.5, 0, 0.4]}\n"
+      "world:\n  bounds: {min: [-1, -1, 0], max: [1, 1, 1]}\n";
+  const std::string real = test::real_robot_path("panda_arm.urdf");
+  const Scene hulls =
+      load_scene(dir.write("h.yaml", "robot:\n  urdf: " + real + "\n  sphere_budget: 3" + tail));
+  for (const CollisionShape& c : hulls.model.collision_shapes()) {
+    ASSERT_EQ(c.type, CollisionShape::Type::Hull);
+    EXPECT_LE(c.hull->spheres.size(), 3u);
+  }
+  const Scene thin =
+      load_scene(dir.write("t.yaml", "robot:\n  urdf: " + real + "\n  meshes: skeleton" + tail));
+  for (const CollisionShape& c : thin.model.collision_shapes()) EXPECT_TRUE(c.generated);
+  for (const std::string bad : {"meshes: hulls", "missing_meshes: ignore", "sphere_budget: 0",
+                                "sphere_budget: 2.5", "packages: {x: no_such_folder}"}) {
+    try {
+      load_scene(dir.write("bad.yaml", "robot:\n  urdf: " + real + "\n  " + bad + tail));
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.yaml:3:"), std::string::npos) << bad << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find("robot."), std::string::npos) << bad << ": " << e.what();
+    }
   }
 }
 

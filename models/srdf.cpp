@@ -1,0 +1,42 @@
+#include "nullspace/models/srdf.hpp"
+
+#include <fmt/format.h>
+#include <tinyxml.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "nullspace/models/error.hpp"
+
+namespace nullspace {
+
+std::vector<std::pair<std::string, std::string>> read_srdf_disabled_collisions(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ModelError(fmt::format("{}: cannot read the file (expected a readable SRDF file)", path));
+  std::ostringstream text;
+  text << in.rdbuf();
+  TiXmlDocument doc;
+  doc.Parse(text.str().c_str(), nullptr, TIXML_ENCODING_UTF8);
+  if (doc.Error()) {
+    throw ModelError(fmt::format("{}:{}:{}: malformed XML: {} (expected an SRDF <robot> document)", path,
+                                 doc.ErrorRow(), doc.ErrorCol(), doc.ErrorDesc()));
+  }
+  const TiXmlElement* robot = doc.RootElement();
+  if (robot == nullptr || std::string(robot->Value()) != "robot") {
+    throw ModelError(fmt::format("{}: the root element is not <robot> (expected an SRDF file)", path));
+  }
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const TiXmlElement* e = robot->FirstChildElement("disable_collisions"); e;
+       e = e->NextSiblingElement("disable_collisions")) {
+    const char* a = e->Attribute("link1");
+    const char* b = e->Attribute("link2");
+    if (a == nullptr || b == nullptr || *a == '\0' || *b == '\0') {
+      throw ModelError(fmt::format("{}:{}:{}: <disable_collisions> needs link1=\"...\" and link2=\"...\"",
+                                   path, e->Row(), e->Column()));
+    }
+    out.emplace_back(a, b);
+  }
+  return out;
+}
+
+}  // namespace nullspace

@@ -9,11 +9,16 @@
 
 #include <chrono>
 
+#include "fcl_checker.hpp"
 #include "nullspace/models/kinematics.hpp"
+#include "nullspace/planning/collision_space_checker.hpp"
 #include "nullspace/planning/ik.hpp"
+#include "nullspace/world/collision_checker.hpp"
+#include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
 #include "planning_test_util.hpp"
 #include "sphere_checker.hpp"
+#include "temp_dir.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {
@@ -210,6 +215,41 @@ world:
   pose_error(scene.model, target, s.result.trajectory.points.back().q, p, o);
   EXPECT_LE(p, target.position_tolerance);
   EXPECT_LE(o, target.orientation_tolerance);
+}
+
+// The real Panda with its collision meshes, planned with the checker the commands use (exact
+// distances to the hulls): the certified path is collision-free when FCL re-checks it densely
+// against the same hulls as convex shapes.
+TEST(Planner, TheMeshPandaPathIsCertifiedAgainstItsHulls) {
+  test::TempDir dir;
+  const std::string file = dir.write("mesh.yaml", fmt::format(R"(
+robot:
+  urdf: {}
+  start: [-0.9, -0.3, 0, -2.2, 0, 2.0, 0.8]
+goal:
+  joints: [0.9, -0.3, 0, -2.2, 0, 2.0, 0.8]
+world:
+  bounds: {{min: [-1, -1, -0.05], max: [1, 1, 1.5]}}
+  obstacles:
+    - {{name: wall, shape: box, size: [0.1, 0.1, 0.5], pose: {{xyz: [0.45, 0, 0.25]}}}}
+)",
+                                                              test::real_robot_path("panda_arm.urdf")));
+  const Scene scene = load_scene(file);
+  ASSERT_EQ(scene.model.collision_shapes().front().type, CollisionShape::Type::Hull);
+  const CollisionSpace space = CollisionSpace::build(scene);
+  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
+  CollisionSpaceChecker checker(collision);
+  PlannerOptions options;
+  options.seed = 3;
+  Planner planner(scene.model, checker, options);
+  const PlanResult r = planner.plan(scene.robot.start, {scene.goal.joints});
+  ASSERT_EQ(r.status, PlanStatus::Solved) << r.message;
+  test::FclChecker fcl(scene.model, scene.world.obstacles, 0.0, collision.self_pairs());
+  const test::RecheckResult recheck = test::dense_recheck(fcl, r.trajectory);
+  EXPECT_EQ(recheck.collisions, 0) << "first at t = " << recheck.first_collision_t;
+  // The certified clearance is a lower bound on FCL's distances to the same hulls.
+  EXPECT_GT(r.min_clearance, 0.0);
+  EXPECT_GE(recheck.min_distance, r.min_clearance - 1e-6);
 }
 
 TEST(Ik, UnreachablePoseHasNoSolution) {

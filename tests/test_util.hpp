@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -102,6 +103,18 @@ std::string robot_test_name(const Info& info) {
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
   }
   return s;
+}
+
+/// A number drawn uniformly from [lo, hi).
+inline double uniform(std::mt19937& rng, double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(rng);
+}
+
+/// A random rotation (a normalized random quaternion; the identity for a near-zero draw).
+inline Eigen::Matrix3d random_rotation(std::mt19937& rng) {
+  Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
+  if (q.norm() < 1e-3) q = Eigen::Quaterniond::Identity();
+  return q.normalized().toRotationMatrix();
 }
 
 /// A uniformly random configuration within the joint limits (continuous joints: [−π, π]).

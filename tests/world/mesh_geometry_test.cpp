@@ -22,15 +22,8 @@ namespace fs = std::filesystem;
 using T = ConvexShape::Type;
 using Vec3 = Eigen::Vector3d;
 
-double uniform(std::mt19937& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
-
-Eigen::Matrix3d random_rotation(std::mt19937& rng) {
-  Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
-  if (q.norm() < 1e-3) q = Eigen::Quaterniond::Identity();
-  return q.normalized().toRotationMatrix();
-}
+using test::random_rotation;
+using test::uniform;
 
 ConvexHull hull_of(const std::vector<test::Triangle>& mesh, const std::string& name) {
   const fs::path path = fs::temp_directory_path() / ("nullspace_mesh_geometry_" + name + ".stl");

@@ -186,6 +186,30 @@ double ConvexHull::plane_distance(const Eigen::Vector3d& p, int* face) const {
   return best;
 }
 
+const Eigen::Vector3d& ConvexHull::support(const Eigen::Vector3d& u) const {
+  int at = 0;
+  double best = vertices[0].dot(u);
+  for (bool moved = true; moved;) {
+    moved = false;
+    for (const int n : neighbours[at]) {
+      const double h = vertices[n].dot(u);
+      if (h > best) {
+        best = h;
+        at = n;
+        moved = true;
+      }
+    }
+  }
+  for (std::size_t i = graph_vertices; i < vertices.size(); ++i) {
+    const double h = vertices[i].dot(u);
+    if (h > best) {
+      best = h;
+      at = static_cast<int>(i);
+    }
+  }
+  return vertices[at];
+}
+
 MeshPoints load_mesh_points(const std::string& path, const Eigen::Vector3d& scale, const std::string& what) {
   Assimp::Importer importer;
   // Collada files declare their up axis; robot descriptions mean the file's own axes (what
@@ -323,6 +347,12 @@ ConvexHull convex_hull(const std::vector<Eigen::Vector3d>& points, const std::st
   }
   for (const Vec3& v : hull.vertices) hull.radius = std::max(hull.radius, v.norm());
   if (hull.volume < 1e-15) throw degenerate();
+  hull.graph_vertices = static_cast<int>(hull.vertices.size());
+  hull.neighbours.assign(hull.vertices.size(), {});
+  for (const auto& e : hull.edges) {
+    hull.neighbours[e[0]].push_back(e[1]);
+    hull.neighbours[e[1]].push_back(e[0]);
+  }
   // A point within eps outside a face was taken as inside. Such points become vertices too (the
   // support function then spans every input point), the face offsets rise to contain them, and
   // `outside` records how far outside they were, which the sphere cover adds to its radii.

@@ -24,8 +24,13 @@ namespace nullspace {
 struct ConvexHull {
   std::vector<Eigen::Vector3d> vertices;
   std::vector<std::array<int, 2>> edges;  // vertex index pairs, each undirected edge once
-  std::vector<Eigen::Vector3d> normals;   // faces: unit outward normal n and offset d,
-  std::vector<double> offsets;            //   the hull is { x : n·x <= d for every face }
+  /// The vertex graph of the faces' vertices (the first `graph_vertices` vertices): neighbours
+  /// of each, for the hill-climbing support search; vertices after them (input points that the
+  /// hull's tolerance left outside) are scanned one by one.
+  std::vector<std::vector<int>> neighbours;
+  int graph_vertices = 0;
+  std::vector<Eigen::Vector3d> normals;  // faces: unit outward normal n and offset d,
+  std::vector<double> offsets;           //   the hull is { x : n·x <= d for every face }
   std::vector<std::vector<int>>
       faces;            // each face's vertex loop (triangles), counter-clockwise seen from outside
   double radius = 0.0;  // max |vertex|
@@ -46,6 +51,9 @@ struct ConvexHull {
   /// Largest violation of the face inequalities at p (negative inside: minus the distance to
   /// the nearest face plane, which inside a convex polytope is the distance to its surface).
   double plane_distance(const Eigen::Vector3d& p, int* face = nullptr) const;
+  /// The vertex farthest along direction u (hull frame): a hill climb on the vertex graph (a
+  /// linear function has no local maximum on a convex polytope's graph), then the extra vertices.
+  const Eigen::Vector3d& support(const Eigen::Vector3d& u) const;
 };
 
 /// Points and triangle count of a mesh file (every mesh of the file, with its node

@@ -441,8 +441,9 @@ inline bool CollisionChecker::beyond(const PrimitiveCull& c, const Eigen::Vector
 
 bool CollisionChecker::hull_beyond(int e, const ConvexShape& obstacle, double t) const {
   // The cover contains the hull: its distance is a lower bound on the hull's separation. Not
-  // used against a running best in contact: overlap depths are estimates, not ordered so.
-  if (t <= 0.0) return false;
+  // used against a running best in contact (below the touch tolerance): overlap depths are
+  // estimates, not ordered so. At a best of about 0 (validity) it decides the sign, which is exact.
+  if (t < -1e-6) return false;
   const Element& el = elements_[e];
   const Transform& X = state_->X_WB[el.body];
   for (int k = el.first_sample; k < el.first_sample + el.num_samples; ++k) {

@@ -436,17 +436,9 @@ Eigen::Vector3d ConvexShape::support(const Eigen::Vector3d& u) const {
       s_S.z() = u_S.z() >= 0.0 ? half_length : -half_length;
       break;
     }
-    case Type::Hull: {
-      double best = -kInf;
-      for (const Vec3& v : hull->vertices) {
-        const double h = v.dot(u_S);
-        if (h > best) {
-          best = h;
-          s_S = v;
-        }
-      }
+    case Type::Hull:
+      s_S = hull->support(u_S);
       break;
-    }
   }
   return X_WS * s_S;
 }

@@ -128,7 +128,10 @@ Setup& setup() {
       std::vector<fcl::Transform3d> poses;
       const auto geometry = primitive_geometry(*p.exact_space, poses);
       p.fcl_primitives = std::make_unique<FclWorld>(p.scene->model, geometry, poses);
-      p.mesh = std::make_unique<CollisionChecker>(mesh_panda(), *p.exact_space, opt);
+      // The arm URDF's joint limits are not the MotionBenchMaker model's: geometry only.
+      CollisionCheckerOptions mesh_opt = opt;
+      mesh_opt.joint_limits = false;
+      p.mesh = std::make_unique<CollisionChecker>(mesh_panda(), *p.exact_space, mesh_opt);
       p.fcl_mesh = std::make_unique<FclWorld>(mesh_panda(), geometry, poses);
       const RobotModel& m = p.scene->model;
       for (const Eigen::VectorXd& base : {p.scene->robot.start, p.scene->goal.joints}) {

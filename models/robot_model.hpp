@@ -121,8 +121,11 @@ std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir
 class RobotModel {
  public:
   /// Loads a URDF file. Throws ModelError (with a one-line message naming the file, the
-  /// element and, where known, the line) on bad input. Warnings go to warnings().
+  /// element and, where known, the line) on bad input. Warnings go to warnings(). Relative
+  /// mesh paths are relative to the file's folder.
   static RobotModel from_urdf_file(const std::string& path, const ModelOptions& options = {});
+  /// The same from text; relative mesh paths are relative to source_name's folder when it
+  /// names a file, else to the current directory.
   static RobotModel from_urdf_string(const std::string& xml, const std::string& source_name,
                                      const ModelOptions& options = {});
 

@@ -372,7 +372,9 @@ ConvexHull convex_hull(const std::vector<Eigen::Vector3d>& points, const std::st
       }
     }
     if (!out) continue;
-    hull.outside = std::max(hull.outside, boundary_distance(hull, offsets, own, p));
+    const double d = boundary_distance(hull, offsets, own, p);
+    hull.outside = std::max(hull.outside, d);
+    if (d <= 1e-9 * scale) continue;  // on the surface to rounding: not worth a vertex
     hull.vertices.push_back(p);
     hull.radius = std::max(hull.radius, p.norm());
   }

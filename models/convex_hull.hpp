@@ -36,8 +36,9 @@ struct ConvexHull {
   double radius = 0.0;  // max |vertex|
   double volume = 0.0;  // m³
   /// How far the hull algorithm's tolerance (1e-7 of the mesh size, about the precision of the
-  /// single-precision coordinates mesh files hold) left input points outside the hull of its faces (those
-  /// points are vertices too, and the cover reaches this much farther), m.
+  /// single-precision coordinates mesh files hold) left input points outside the hull of its
+  /// faces (those more than 1e-9 of the mesh size outside are vertices too; the face offsets
+  /// and the cover reach this much farther), m.
   double outside = 0.0;
   /// The cover: centre (hull frame) and radius of each sphere.
   std::vector<Eigen::Vector4d> spheres;

@@ -273,7 +273,10 @@ std::string scene_with_control(const std::string& name, const std::string& file,
 void expect_stop_named(const std::string& scene_name, const std::string& args,
                        const std::string& scene_file = "") {
   SCOPED_TRACE(scene_name + " " + args);
-  const std::string dir = run_dir(scene_name, args);
+  // Its own folder: run() writes run_dir(scene_name, args) for the same arguments, and ctest runs
+  // the two tests at once.
+  const std::string dir =
+      run_dir(scene_name + "-stop-" + std::to_string(std::hash<std::string>{}(scene_file)), args);
   std::filesystem::remove_all(dir);
   const std::string file = scene_file.empty() ? scene(scene_name) : scene_file;  // quoted
   const auto r = test::run_nullspace("run " + file + " " + args + " -o '" + dir + "'");

@@ -54,10 +54,7 @@ TEST_P(MotionBenchMaker, SolvedAndCollisionFreeOrRefused) {
   }
   ASSERT_EQ(r.status, PlanStatus::Solved) << r.message;
   test::FclChecker fcl(scene.model, scene.world.obstacles, 0.0, checker.self_pairs());
-  const test::RecheckResult recheck = test::dense_recheck(fcl, r.trajectory);
-  EXPECT_EQ(recheck.collisions, 0) << "first at t = " << recheck.first_collision_t;
-  EXPECT_GT(r.min_clearance, 0.0);
-  EXPECT_GE(recheck.min_distance, r.min_clearance - 1e-6);
+  test::expect_certified(fcl, r.trajectory, r.min_clearance);
   test::expect_within_limits(r.trajectory, planner.options().timing);
   EXPECT_LT((r.trajectory.points.back().q - scene.goal.joints).norm(), 1e-9);
 }

@@ -245,11 +245,8 @@ world:
   const PlanResult r = planner.plan(scene.robot.start, {scene.goal.joints});
   ASSERT_EQ(r.status, PlanStatus::Solved) << r.message;
   test::FclChecker fcl(scene.model, scene.world.obstacles, 0.0, collision.self_pairs());
-  const test::RecheckResult recheck = test::dense_recheck(fcl, r.trajectory);
-  EXPECT_EQ(recheck.collisions, 0) << "first at t = " << recheck.first_collision_t;
   // The certified clearance is a lower bound on FCL's distances to the same hulls.
-  EXPECT_GT(r.min_clearance, 0.0);
-  EXPECT_GE(recheck.min_distance, r.min_clearance - 1e-6);
+  test::expect_certified(fcl, r.trajectory, r.min_clearance);
 }
 
 TEST(Ik, UnreachablePoseHasNoSolution) {

@@ -54,6 +54,16 @@ inline RecheckResult dense_recheck(FclChecker& fcl, const JointTrajectory& traj,
   return r;
 }
 
+/// Re-checks a certified trajectory densely with FCL: no sample in collision, a positive
+/// certified clearance, and FCL's distances no smaller than it (it is a lower bound).
+inline RecheckResult expect_certified(FclChecker& fcl, const JointTrajectory& traj, double min_clearance) {
+  const RecheckResult r = dense_recheck(fcl, traj);
+  EXPECT_EQ(r.collisions, 0) << "first at t = " << r.first_collision_t;
+  EXPECT_GT(min_clearance, 0.0);
+  EXPECT_GE(r.min_distance, min_clearance - 1e-6);
+  return r;
+}
+
 /// |q̇| within the velocity limits at every point, finite-difference accelerations within the
 /// acceleration limits (2 % for the grid), times increasing, at rest at both ends.
 inline void expect_within_limits(const JointTrajectory& traj, const TimingOptions& timing) {

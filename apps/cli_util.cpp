@@ -30,11 +30,12 @@ std::vector<std::string> split(const std::string& text, char sep) {
 
 }  // namespace
 
-Eigen::VectorXd parse_configuration(const std::string& text, const RobotModel& model, const std::string& what) {
+Eigen::VectorXd parse_configuration(const std::string& text, const RobotModel& model,
+                                    const std::string& what) {
   const auto parts = split(text, ',');
   if (static_cast<int>(parts.size()) != model.dof()) {
-    throw InputError(fmt::format("{} '{}': {} value(s), expected {} (one per actuated joint of '{}')", what, text,
-                                 parts.size(), model.dof(), model.name()));
+    throw InputError(fmt::format("{} '{}': {} value(s), expected {} (one per actuated joint of '{}')", what,
+                                 text, parts.size(), model.dof(), model.name()));
   }
   Eigen::VectorXd q(model.dof());
   for (int i = 0; i < model.dof(); ++i) {
@@ -55,15 +56,6 @@ Eigen::VectorXd parse_configuration(const std::string& text, const RobotModel& m
   return q;
 }
 
-Eigen::VectorXd default_configuration(const RobotModel& model) {
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(model.dof());
-  for (int i = 0; i < model.dof(); ++i) {
-    const Joint& j = model.joints()[i];
-    if (j.lower > 0.0 || j.upper < 0.0) q[i] = 0.5 * (j.lower + j.upper);
-  }
-  return q;
-}
-
 std::vector<int> parse_axes(const std::string& text, const std::string& what) {
   static const char* kNames[6] = {"x", "y", "z", "rx", "ry", "rz"};
   std::vector<int> axes;
@@ -73,7 +65,8 @@ std::vector<int> parse_axes(const std::string& text, const std::string& what) {
       if (part == kNames[k]) found = k;
     }
     if (found < 0) {
-      throw InputError(fmt::format("{} '{}': unknown axis '{}' (expected x, y, z, rx, ry, rz)", what, text, part));
+      throw InputError(
+          fmt::format("{} '{}': unknown axis '{}' (expected x, y, z, rx, ry, rz)", what, text, part));
     }
     for (int a : axes) {
       if (a == found) throw InputError(fmt::format("{} '{}': axis '{}' given twice", what, text, part));
@@ -189,6 +182,20 @@ void check_output_file(const std::string& file, const std::string& flag) {
   if (!problem.empty()) {
     throw InputError(
         fmt::format("{} {}: cannot write the file: {} (expected a writable file path)", flag, file, problem));
+  }
+}
+
+void write_file_atomically(const std::string& file, const std::string& flag, const std::string& text) {
+  const std::string tmp = file + ".partial";
+  bool written = false;
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    written = out && (out << text, out.flush(), out.good());
+  }
+  std::error_code ec;
+  if (!written || (std::filesystem::rename(tmp, file, ec), ec)) {
+    std::filesystem::remove(tmp, ec);
+    throw InputError(fmt::format("{} {}: cannot write the file (expected a writable path)", flag, file));
   }
 }
 

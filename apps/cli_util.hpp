@@ -12,10 +12,8 @@ namespace nullspace::apps {
 
 /// "v,v,..." → a configuration of model.dof() values within the joint limits, or InputError
 /// naming the option.
-Eigen::VectorXd parse_configuration(const std::string& text, const RobotModel& model, const std::string& what);
-
-/// 0 for every joint, or the middle of its range where 0 is outside the limits.
-Eigen::VectorXd default_configuration(const RobotModel& model);
+Eigen::VectorXd parse_configuration(const std::string& text, const RobotModel& model,
+                                    const std::string& what);
 
 /// "x,y,z,rx,ry,rz" (any non-empty subset, no repeats) → row indices 0..5 of a 6-row Jacobian.
 std::vector<int> parse_axes(const std::string& text, const std::string& what);
@@ -41,6 +39,10 @@ std::string nearest_name(const std::string& word, const std::vector<std::string>
 /// Checks before any work that `file` can be written: its folder exists and a probe file
 /// FILE.partial can be created there (it is removed again). InputError naming `flag` otherwise.
 void check_output_file(const std::string& file, const std::string& flag);
+
+/// Writes `text` to FILE.partial and renames it to `file`, so that a reader never sees half a
+/// file and a failure leaves none. InputError naming `flag` when it cannot be written.
+void write_file_atomically(const std::string& file, const std::string& flag, const std::string& text);
 
 /// An output folder checked before any work: created (with its missing parents) and probed with
 /// a file written and removed. InputError naming `flag` when it cannot be written. The folders

@@ -1,5 +1,6 @@
 // nullspace inspect URDF [--tip LINK] [--q v,v,...] [--axes x,y,...] [--meshes hull|skeleton]
-//                  [--missing-meshes error|skeleton] [--sphere-budget N] [--json]
+//                  [--missing-meshes error|skeleton] [--sphere-budget N]
+//                  [--self-collisions SAMPLES] [--seed S] [--write-srdf FILE] [--json]
 #include <fmt/format.h>
 
 #include <Eigen/SVD>
@@ -7,6 +8,7 @@
 #include <iostream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "apps/cli_util.hpp"
@@ -14,6 +16,8 @@
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/kinematics.hpp"
+#include "nullspace/world/collision_checker.hpp"
+#include "nullspace/world/self_collision_matrix.hpp"
 
 namespace nullspace::apps {
 namespace {
@@ -26,8 +30,42 @@ struct InspectOptions {
   std::string meshes = "hull";
   std::string missing_meshes = "error";
   int sphere_budget = ModelOptions{}.sphere_budget;
+  int self_collisions = 0;  // samples; 0: not sampled (unless --write-srdf)
+  std::uint64_t seed = 1;
+  std::string write_srdf;
   bool json = false;
 };
+
+nlohmann::json matrix_json(const SelfCollisionMatrix& m) {
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const SelfCollisionPair& p : m.pairs) {
+    pairs.push_back({{"link1", p.link1},
+                     {"link2", p.link2},
+                     {"verdict", to_string(p.verdict)},
+                     {"contacts", p.contacts},
+                     {"min_distance", std::isfinite(p.min_distance) ? nlohmann::json(p.min_distance)
+                                                                    : nlohmann::json(nullptr)}});
+  }
+  return {{"samples", m.sampling.samples},
+          {"seed", m.sampling.seed},
+          {"always_fraction", m.sampling.always_fraction},
+          {"never_margin", m.sampling.never_margin},
+          {"pairs", pairs}};
+}
+
+void print_matrix(const SelfCollisionMatrix& m) {
+  std::cout << fmt::format(
+      "self-collision pairs ({} random configurations, seed {}): {} checked; left out: {} adjacent, "
+      "{} in contact at the reference, {} always in contact, {} never within {:g} mm\n",
+      m.sampling.samples, m.sampling.seed, m.count(SelfPairVerdict::Checked),
+      m.count(SelfPairVerdict::Adjacent), m.count(SelfPairVerdict::Default), m.count(SelfPairVerdict::Always),
+      m.count(SelfPairVerdict::Never), 1e3 * m.sampling.never_margin);
+  for (const SelfCollisionPair& p : m.pairs) {
+    if (p.verdict == SelfPairVerdict::Adjacent) continue;
+    std::cout << fmt::format("  {:<24} {:<24} {:<8} {:>6} contacts, closest {:.1f} mm\n", p.link1, p.link2,
+                             to_string(p.verdict), p.contacts, 1e3 * p.min_distance);
+  }
+}
 
 double shape_volume(const CollisionShape& s) {
   switch (s.type) {
@@ -64,8 +102,16 @@ int run_inspect(const InspectOptions& opt) {
       opt.meshes == "skeleton" ? ModelOptions::Meshes::Skeleton : ModelOptions::Meshes::Hull;
   model_options.missing_meshes_as_skeleton = opt.missing_meshes == "skeleton";
   model_options.sphere_budget = opt.sphere_budget;
+  if (!opt.write_srdf.empty()) check_output_file(opt.write_srdf, "--write-srdf");
   const RobotModel model = RobotModel::from_urdf_file(opt.urdf, model_options);
   const int n = model.dof();
+  std::optional<SelfCollisionMatrix> matrix;
+  if (opt.self_collisions > 0 || !opt.write_srdf.empty()) {
+    SelfCollisionSampling sampling;
+    if (opt.self_collisions > 0) sampling.samples = opt.self_collisions;
+    sampling.seed = opt.seed;
+    matrix = sample_self_collisions(model, sampling);
+  }
   // The collision geometry, one entry per shape in model order.
   nlohmann::json geometry = nlohmann::json::array();
   for (const CollisionShape& s : model.collision_shapes()) {
@@ -105,7 +151,7 @@ int run_inspect(const InspectOptions& opt) {
     }
   }
   const Eigen::VectorXd q =
-      opt.q.empty() ? default_configuration(model) : parse_configuration(opt.q, model, "--q");
+      opt.q.empty() ? reference_configuration(model) : parse_configuration(opt.q, model, "--q");
   const std::vector<int> axes = parse_axes(opt.axes, "--axes");
 
   RobotData data(model);
@@ -129,6 +175,8 @@ int run_inspect(const InspectOptions& opt) {
   if (rank_dim > 0 && sigma[rank_dim - 1] > 1e-12 * std::max(1.0, sigma[0]))
     condition = sigma[0] / sigma[rank_dim - 1];
 
+  if (!opt.write_srdf.empty())
+    write_file_atomically(opt.write_srdf, "--write-srdf", srdf_disable_collisions(*matrix, model.name()));
   if (opt.json) {
     nlohmann::json out;
     out["robot"] = model.name();
@@ -153,6 +201,7 @@ int run_inspect(const InspectOptions& opt) {
     out["manipulability"] = manipulability;
     out["condition_number"] = number_or_null(condition);
     out["collision"] = geometry;
+    if (matrix) out["self_collisions"] = matrix_json(*matrix);
     out["warnings"] = model.warnings();
     std::cout << out.dump(2) << "\n";
     return kExitOk;
@@ -187,6 +236,11 @@ int run_inspect(const InspectOptions& opt) {
                              shape["kind"].get<std::string>(),
                              shape["generated"].get<bool>() ? " (skeleton)" : "",
                              shape["volume"].get<double>(), what);
+  }
+  if (matrix) print_matrix(*matrix);
+  if (!opt.write_srdf.empty()) {
+    std::cout << fmt::format("wrote {}: {} disabled pairs (give it to a scene as robot.srdf)\n",
+                             opt.write_srdf, matrix->disabled().size());
   }
   const Eigen::Vector3d rpy = rpy_from_rotation(X_WT.R);
   std::cout << fmt::format("at q = [{:.4f}]\n", fmt::join(q.data(), q.data() + n, ", "));
@@ -223,6 +277,15 @@ Command add_inspect_command(CLI::App& app) {
   cmd->add_option("--sphere-budget", opt->sphere_budget,
                   "spheres per collision mesh in its conservative cover")
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--self-collisions", opt->self_collisions,
+                  "sample the self-collision matrix over this many random configurations: which link pairs "
+                  "are adjacent, in contact at the reference, always or never in contact")
+      ->check(CLI::Range(1, 10000000));
+  cmd->add_option("--seed", opt->seed, "seed of the self-collision samples (default 1)")
+      ->check(seed_number());
+  cmd->add_option("--write-srdf", opt->write_srdf,
+                  "write the pairs left out as an SRDF (MoveIt's <disable_collisions>) to this file "
+                  "(samples: --self-collisions, default 10000)");
   cmd->add_flag("--json", opt->json, "machine-readable output (keys as in docs/commands.md)");
   return [opt] { return run_inspect(*opt); };
 }

@@ -66,18 +66,7 @@ void write_path(const std::string& file, const Scene& scene, const PlanResult& r
   nlohmann::json waypoints = nlohmann::json::array();
   for (const auto& q : r.path) waypoints.push_back(vector_json(q));
   j["waypoints"] = waypoints;
-  const std::string tmp = file + ".partial";
-  {
-    std::ofstream out(tmp);
-    out << j.dump(1) << "\n";
-    if (!out) throw InputError(fmt::format("-o {}: cannot write the file (expected a writable path)", file));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw InputError(fmt::format("-o {}: cannot write the file (expected a writable path)", file));
-  }
+  write_file_atomically(file, "-o", j.dump(1) + "\n");
 }
 
 int run_plan(const PlanCommandOptions& given) {

@@ -11,6 +11,7 @@ add_library(nullspace_world
   obstacle.cpp
   scene.cpp
   scene_states.cpp
+  self_collision_matrix.cpp
   sensing.cpp
   shape_distance.cpp
   simulation.cpp

@@ -19,15 +19,6 @@ constexpr double kTouch = 1e-9;  // m: floating-point noise; a distance above ma
 // than the rounding of either computation, so culling never changes a result.
 constexpr double kCullSlack = 1e-7;
 
-Eigen::VectorXd reference_configuration(const RobotModel& model) {
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(model.dof());
-  for (int i = 0; i < model.dof(); ++i) {
-    const Joint& j = model.joints()[i];
-    if (j.lower > 0.0 || j.upper < 0.0) q[i] = 0.5 * (j.lower + j.upper);
-  }
-  return q;
-}
-
 ConvexShape place(const Transform& X_WB, const ConvexShape& local) {
   ConvexShape s = local;
   if (s.type == ConvexShape::Type::Sphere) {
@@ -182,13 +173,7 @@ CollisionChecker::CollisionChecker(const RobotModel& model, const CollisionSpace
         if (bodies_[b].count == 0) continue;
         if (model.bodies()[b].parent == a || model.bodies()[a].parent == b) continue;
         if (std::find(ignored.begin(), ignored.end(), std::make_pair(a, b)) != ignored.end()) continue;
-        double d = kInf;
-        for (int i = bodies_[a].first; i < bodies_[a].first + bodies_[a].count; ++i) {
-          for (int j = bodies_[b].first; j < bodies_[b].first + bodies_[b].count; ++j) {
-            d = std::min(d, shape_distance(world_shape(i), world_shape(j)).distance);
-          }
-        }
-        if (d > kContactAtReference) self_pairs_.emplace_back(a, b);
+        if (body_distance(a, b) > kContactAtReference) self_pairs_.emplace_back(a, b);
       }
     }
   }
@@ -298,6 +283,38 @@ void CollisionChecker::forward(const Eigen::Ref<const Eigen::VectorXd>& q) {
   forward_kinematics(*model_, data_, q);
   state_ = &data_;
   update_bodies();
+}
+
+Eigen::VectorXd reference_configuration(const RobotModel& model) {
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(model.dof());
+  for (int i = 0; i < model.dof(); ++i) {
+    const Joint& j = model.joints()[i];
+    if (j.lower > 0.0 || j.upper < 0.0) q[i] = 0.5 * (j.lower + j.upper);
+  }
+  return q;
+}
+
+void CollisionChecker::set_configuration(const Eigen::Ref<const Eigen::VectorXd>& q) {
+  forward(q);
+}
+
+double CollisionChecker::body_distance(int a, int b, double cap) {
+  const BodyBound& A = bodies_[a];
+  const BodyBound& B = bodies_[b];
+  if (A.count == 0 || B.count == 0) return kInf;
+  if ((A.centre_W - B.centre_W).norm() - A.radius - B.radius >= cap) return cap;
+  double best = cap;
+  for (int i = A.first; i < A.first + A.count; ++i) {
+    const ConvexShape& si = world_shape(i);
+    for (int j = B.first; j < B.first + B.count; ++j) {
+      const ConvexShape& sj = world_shape(j);
+      const double lb = (si.X_WS.p - sj.X_WS.p).norm() - elements_[i].bound - elements_[j].bound;
+      if (lb >= best) continue;
+      const bool spheres = si.type == ConvexShape::Type::Sphere && sj.type == ConvexShape::Type::Sphere;
+      best = std::min(best, spheres ? lb : shape_distance(si, sj).distance);
+    }
+  }
+  return best;
 }
 
 void CollisionChecker::set_state(const RobotData& data) {

@@ -47,6 +47,9 @@ struct CollisionCheckerOptions {
   static CollisionCheckerOptions from(const CollisionSettings& settings);
 };
 
+/// Each joint at 0, or in the middle of its range where 0 is outside the limits.
+Eigen::VectorXd reference_configuration(const RobotModel& model);
+
 enum class Validity { Valid, OutsideJointLimits, WorldCollision, SelfCollision };
 
 /// The outcome of a full check.
@@ -101,10 +104,17 @@ class CollisionChecker {
   /// Everything: status, clearances and the deciding pair.
   StateCheck check(const Eigen::Ref<const Eigen::VectorXd>& q);
 
+  /// The state at q, for the functions below (forward kinematics into the checker's RobotData).
+  void set_configuration(const Eigen::Ref<const Eigen::VectorXd>& q);
+
   // --- On a state the caller has already computed (forward_kinematics on `data`). ---
   void set_state(const RobotData& data);
   double world_clearance(double cap = std::numeric_limits<double>::infinity());
   double self_clearance(double cap = std::numeric_limits<double>::infinity());
+  /// The signed distance between two robot bodies' collision shapes at the current state, whether
+  /// or not the pair is checked: exact below `cap`, some value >= cap otherwise; +inf when
+  /// either body has no collision shape.
+  double body_distance(int a, int b, double cap = std::numeric_limits<double>::infinity());
   /// Proximity pairs of the current state (after set_state or one of the q functions):
   /// for each robot body its closest obstacle (or each obstacle), and the checked self pairs.
   /// `out` is cleared and filled; it allocates only the first time.

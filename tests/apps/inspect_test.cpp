@@ -166,6 +166,70 @@ TEST(InspectCommand, ThePackagePathFlagResolvesPackageUris) {
   std::filesystem::remove_all(dir);
 }
 
+// The sampled self-collision matrix: printed, in the JSON, written as an SRDF that a scene then
+// reads, so that `check` checks exactly the pairs the matrix kept.
+TEST(InspectCommand, TheSelfCollisionMatrixBecomesTheScenesSrdf) {
+  test::TempDir dir;
+  const std::string urdf = test::source_path("models/urdf/panda.urdf");
+  const std::string srdf = dir.file("panda.srdf");
+  const auto r = test::run_nullspace("inspect '" + urdf + "' --self-collisions 3000 --seed 4 --write-srdf '" +
+                                     srdf + "' --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& m = j["self_collisions"];
+  EXPECT_EQ(m["samples"], 3000);
+  EXPECT_EQ(m["seed"], 4);
+  ASSERT_EQ(m["pairs"].size(), 28u);  // 8 bodies with geometry
+  int checked = 0, disabled = 0, adjacent = 0;
+  for (const auto& p : m["pairs"]) {
+    const std::string v = p["verdict"];
+    (v == "checked" ? checked : disabled) += 1;
+    adjacent += v == "adjacent";
+    if (v == "never") {
+      EXPECT_GT(p["min_distance"].get<double>(), 0.01) << p.dump();
+    }
+    if (v == "adjacent") {
+      EXPECT_TRUE(p["min_distance"].is_null());
+    }
+  }
+  EXPECT_EQ(adjacent, 7);  // a chain of 8 bodies
+  EXPECT_GT(checked, 0);
+  std::ifstream in(srdf);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  int elements = 0;
+  for (std::size_t at = text.find("<disable_collisions"); at != std::string::npos;
+       at = text.find("<disable_collisions", at + 1))
+    ++elements;
+  EXPECT_EQ(elements, disabled);
+  EXPECT_FALSE(std::filesystem::exists(srdf + ".partial"));
+
+  // A scene naming it checks the checked pairs only.
+  const std::string scene =
+      dir.write("s.yaml", "robot:\n  urdf: '" + urdf +
+                              "'\n  srdf: panda.srdf\n  start: [0, -0.3, 0, -2.2, 0, 2.0, 0.8]\n"
+                              "goal:\n  joints: [0.5, -0.3, 0, -2.2, 0, 2.0, 0.8]\n"
+                              "world:\n  bounds: {min: [-1, -1, -0.1], max: [1, 1, 1.5]}\n  obstacles: []\n");
+  const auto c = test::run_nullspace("check '" + scene + "'");
+  ASSERT_EQ(c.status, 0) << c.err;
+  EXPECT_NE(c.out.find(std::to_string(checked) + " self-collision pairs checked"), std::string::npos)
+      << c.out;
+
+  // The text form lists every pair that is not adjacent; a folder that does not exist is refused
+  // before any work, and nothing is written.
+  const auto t = test::run_nullspace("inspect '" + urdf + "' --self-collisions 500");
+  ASSERT_EQ(t.status, 0) << t.err;
+  EXPECT_NE(t.out.find("self-collision pairs (500 random configurations, seed 1)"), std::string::npos)
+      << t.out;
+  EXPECT_NE(t.out.find("panda_link0              panda_link2              never"), std::string::npos)
+      << t.out;
+  const auto bad =
+      test::run_nullspace("inspect '" + urdf + "' --write-srdf '" + dir.file("no/such/p.srdf") + "'");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_EQ(bad.err.rfind("error: --write-srdf ", 0), 0u) << bad.err;
+  EXPECT_TRUE(bad.out.empty());
+  EXPECT_FALSE(std::filesystem::exists(dir.file("no")));
+}
+
 void expect_bad_input(const std::string& args, const std::string& fragment) {
   const auto r = test::run_nullspace(args);
   EXPECT_EQ(r.status, 2) << args << "\n" << r.err;

@@ -31,3 +31,7 @@ nullspace_add_test(world_sensing_test
 nullspace_add_test(world_grid_memory_test
   SOURCES grid_memory_test.cpp
   LIBS nullspace::world)
+
+nullspace_add_test(world_self_collision_test
+  SOURCES self_collision_matrix_test.cpp
+  LIBS nullspace::world)

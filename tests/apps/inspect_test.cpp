@@ -9,6 +9,7 @@
 
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/kinematics.hpp"
+#include "nullspace/models/srdf.hpp"
 #include "run_command.hpp"
 #include "temp_dir.hpp"
 #include "test_util.hpp"
@@ -228,6 +229,17 @@ TEST(InspectCommand, TheSelfCollisionMatrixBecomesTheScenesSrdf) {
   EXPECT_EQ(bad.err.rfind("error: --write-srdf ", 0), 0u) << bad.err;
   EXPECT_TRUE(bad.out.empty());
   EXPECT_FALSE(std::filesystem::exists(dir.file("no")));
+}
+
+// The SRDF shipped beside the real Panda is the one the command writes (the same pairs).
+TEST(InspectCommand, TheShippedPandaSrdfIsTheSampledOne) {
+  test::TempDir dir;
+  const std::string srdf = dir.file("p.srdf");
+  const auto r = test::run_nullspace("inspect '" + test::source_path("robots/real/panda_arm.urdf") +
+                                     "' --write-srdf '" + srdf + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(read_srdf_disabled_collisions(srdf),
+            read_srdf_disabled_collisions(test::source_path("robots/real/panda_arm.srdf")));
 }
 
 void expect_bad_input(const std::string& args, const std::string& fragment) {

@@ -186,9 +186,9 @@ double ConvexHull::plane_distance(const Eigen::Vector3d& p, int* face) const {
   return best;
 }
 
-const Eigen::Vector3d& ConvexHull::support(const Eigen::Vector3d& u) const {
-  int at = 0;
-  double best = vertices[0].dot(u);
+const Eigen::Vector3d& ConvexHull::support(const Eigen::Vector3d& u, int& start) const {
+  int at = start >= 0 && start < graph_vertices ? start : 0;
+  double best = vertices[at].dot(u);
   for (bool moved = true; moved;) {
     moved = false;
     for (const int n : neighbours[at]) {
@@ -207,6 +207,7 @@ const Eigen::Vector3d& ConvexHull::support(const Eigen::Vector3d& u) const {
       at = static_cast<int>(i);
     }
   }
+  if (at < graph_vertices) start = at;
   return vertices[at];
 }
 

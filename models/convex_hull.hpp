@@ -54,7 +54,14 @@ struct ConvexHull {
   double plane_distance(const Eigen::Vector3d& p, int* face = nullptr) const;
   /// The vertex farthest along direction u (hull frame): a hill climb on the vertex graph (a
   /// linear function has no local maximum on a convex polytope's graph), then the extra vertices.
-  const Eigen::Vector3d& support(const Eigen::Vector3d& u) const;
+  const Eigen::Vector3d& support(const Eigen::Vector3d& u) const {
+    int start = 0;
+    return support(u, start);
+  }
+  /// The same, the climb starting at vertex `start` and leaving there the vertex it returns: a
+  /// caller whose directions change little from one query to the next (GJK's iterations, one
+  /// simulation step to the next) keeps `start` and climbs a step or two instead of across the hull.
+  const Eigen::Vector3d& support(const Eigen::Vector3d& u, int& start) const;
 };
 
 /// Points and triangle count of a mesh file (every mesh of the file, with its node

@@ -24,6 +24,47 @@ Transform from_bt(const btTransform& X) {
 
 namespace {
 
+// A mesh hull for Bullet: its support points come from the hull's vertex graph by a hill climb
+// that starts where the last one ended (GJK's directions change little between its iterations
+// and between steps), instead of btConvexHullShape's scan of every vertex. Bullet's convex–convex
+// algorithm (GJK, EPA) and the simulation's own distance queries use it through the virtual
+// support function every custom convex shape has. One simulation owns its shapes, so the warm
+// start is never shared between threads.
+class HullShape final : public btConvexInternalAabbCachingShape {
+ public:
+  explicit HullShape(std::shared_ptr<const ConvexHull> hull) : hull_(std::move(hull)) {
+    m_shapeType = CUSTOM_CONVEX_SHAPE_TYPE;
+    setMargin(0.0);
+    recalcLocalAabb();
+  }
+  btVector3 localGetSupportingVertexWithoutMargin(const btVector3& v) const override {
+    return to_bt(hull_->support(from_bt(v), start_));
+  }
+  void batchedUnitVectorGetSupportingVertexWithoutMargin(const btVector3* v, btVector3* out,
+                                                         int n) const override {
+    for (int i = 0; i < n; ++i) out[i] = localGetSupportingVertexWithoutMargin(v[i]);
+  }
+  void calculateLocalInertia(btScalar mass, btVector3& inertia) const override {
+    // The box of the local bounds (Bullet's own choice for convex shapes); the multibody's
+    // inertias come from the URDF, not from here.
+    btTransform identity;
+    identity.setIdentity();
+    btVector3 lo, hi;
+    getAabb(identity, lo, hi);
+    const btVector3 e = hi - lo;
+    inertia = mass / 12.0 *
+              btVector3(e.y() * e.y() + e.z() * e.z(), e.x() * e.x() + e.z() * e.z(),
+                        e.x() * e.x() + e.y() * e.y());
+  }
+  const char* getName() const override { return "nullspace::HullShape"; }
+  int getNumPreferredPenetrationDirections() const override { return 0; }
+  void getPreferredPenetrationDirection(int, btVector3&) const override {}
+
+ private:
+  std::shared_ptr<const ConvexHull> hull_;
+  mutable int start_ = 0;
+};
+
 constexpr double kMinMass = 1e-6;      // kg, for massless bodies (Bullet needs a positive mass)
 constexpr double kMinInertia = 1e-10;  // kg m², for bodies with a zero principal moment
 
@@ -122,11 +163,7 @@ BulletRobot::BulletRobot(const RobotModel& model, btMultiBodyDynamicsWorld& worl
           child->setMargin(0.0);
           break;
         case CollisionShape::Type::Hull: {
-          auto hull = std::make_unique<btConvexHullShape>();
-          for (const Eigen::Vector3d& v : cs.hull->vertices) hull->addPoint(to_bt(v), false);
-          hull->recalcLocalAabb();
-          hull->setMargin(0.0);
-          child = std::move(hull);
+          child = std::make_unique<HullShape>(cs.hull);
           break;
         }
       }

@@ -37,6 +37,8 @@ struct Piece {
   btVector3 seg_a = btVector3(0, 0, 0),
             seg_b = btVector3(
                 0, 0, 0);  // world: the capsule's segment (a point for other shapes), updated with world
+  // Robot mesh hulls: their sphere cover, entries of the simulation's cover arrays.
+  int cover_first = 0, cover_count = 0;
 };
 
 // The dynamics world without the multibody's predicted transforms: Bullet predicts the
@@ -72,6 +74,8 @@ struct Simulation::Impl {
   std::vector<std::unique_ptr<btCollisionShape>> obstacle_shapes;
   std::vector<std::unique_ptr<btRigidBody>> obstacle_bodies;
   std::vector<Piece> robot_pieces;
+  std::vector<btVector3> cover_local, cover_world;  // hull pieces' cover centres: link frame, world
+  std::vector<double> cover_radius;
   std::vector<Piece> obstacle_pieces;
   std::vector<std::pair<int, int>> self_pairs;  // robot piece index pairs that are checked
   mutable btVoronoiSimplexSolver simplex;
@@ -212,6 +216,7 @@ struct Simulation::Impl {
     robot->enable_limits(options.joint_limits);
     build_obstacles();
     build_robot_pieces();
+    cover_world.assign(cover_local.size(), btVector3(0, 0, 0));
     const int n = model.dof();
     state.q = Eigen::VectorXd::Zero(n);
     state.qd = Eigen::VectorXd::Zero(n);
@@ -380,6 +385,14 @@ struct Simulation::Impl {
           p.half_length = 0.5 * cs.length;
           p.radius = cs.radius;
         }
+        if (cs.type == CollisionShape::Type::Hull) {
+          p.cover_first = static_cast<int>(cover_local.size());
+          p.cover_count = static_cast<int>(cs.hull->spheres.size());
+          for (const Eigen::Vector4d& ball : cs.hull->spheres) {
+            cover_local.push_back(to_bt(Eigen::Vector3d(ball.head<3>())));
+            cover_radius.push_back(ball[3]);
+          }
+        }
       }
     }
   }
@@ -390,6 +403,8 @@ struct Simulation::Impl {
       const btVector3 h = p.world.getBasis().getColumn(2) * p.half_length;
       p.seg_a = p.world.getOrigin() - h;
       p.seg_b = p.world.getOrigin() + h;
+      for (int i = p.cover_first; i < p.cover_first + p.cover_count; ++i)
+        cover_world[i] = p.world * cover_local[i];
     }
     for (Piece& p : obstacle_pieces) p.world = obstacle_bodies[p.owner]->getWorldTransform() * p.local;
   }
@@ -408,6 +423,23 @@ struct Simulation::Impl {
     c.normal = out.m_normalOnBInWorld;
     c.p_a = c.p_b + c.normal * c.distance;
     return c;
+  }
+
+  // A lower bound of the distance from a robot hull piece a (through its cover, which contains
+  // the hull) to piece b (its cover too if it has one, else its bounding sphere); +inf when a
+  // has no cover.
+  double cover_lower_bound(const Piece& a, const Piece& b) const {
+    double lb = std::numeric_limits<double>::infinity();
+    for (int i = a.cover_first; i < a.cover_first + a.cover_count; ++i) {
+      if (b.cover_count == 0) {
+        lb = std::min(lb, (cover_world[i] - b.world.getOrigin()).length() - cover_radius[i] - b.bound);
+        continue;
+      }
+      for (int j = b.cover_first; j < b.cover_first + b.cover_count; ++j) {
+        lb = std::min(lb, (cover_world[i] - cover_world[j]).length() - cover_radius[i] - cover_radius[j]);
+      }
+    }
+    return lb;
   }
 
   static double lower_bound(const Piece& a, const Piece& b) {
@@ -624,7 +656,8 @@ struct Simulation::Impl {
         // Pairs provably beyond the influence distance need no closest points: the sensor
         // does not report them, they are no contacts, and the overall minimum below visits
         // them if one could be the closest.
-        const double slb = segment_lower_bound(a, b);
+        const double slb =
+            a.cover_count > 0 ? std::max(lb, cover_lower_bound(a, b)) : segment_lower_bound(a, b);
         if (slb > 0.0) C = std::max(C, slb + kCarryTol);
         const double key = std::max(slb, C - kCarryTol);
         if (key >= influence) {
@@ -691,6 +724,8 @@ struct Simulation::Impl {
       const Piece& a = robot_pieces[i];
       const Piece& b = robot_pieces[j];
       if (lower_bound(a, b) >= 0.0) continue;
+      if (a.cover_count > 0 && cover_lower_bound(a, b) >= 0.0) continue;
+      if (b.cover_count > 0 && cover_lower_bound(b, a) >= 0.0) continue;
       const Closest c = closest(a, b);
       if (c.distance < 0.0 && truth.contacts.size() < truth.contacts.capacity()) {
         truth.contacts.push_back(Contact{a.owner, -1, b.owner, -c.distance, from_bt(c.p_a)});

@@ -12,7 +12,9 @@ target_link_libraries(models_benchmark PRIVATE
 
 add_executable(simulation_benchmark simulation_benchmark.cpp)
 target_compile_definitions(simulation_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(simulation_benchmark PRIVATE nullspace::world benchmark::benchmark nullspace_warnings)
+target_include_directories(simulation_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(simulation_benchmark PRIVATE nullspace::world nullspace::reactive benchmark::benchmark
+                                                   nullspace_warnings)
 
 add_executable(dynamic_benchmark dynamic_benchmark.cpp)
 target_compile_definitions(dynamic_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -22,12 +22,9 @@ namespace fs = std::filesystem;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::vector<std::string> robots() {
-  return {test::source_path("models/urdf/planar4r.urdf"),
-          test::source_path("models/urdf/lwr4.urdf"),
-          test::source_path("models/urdf/panda.urdf"),
-          test::source_path("models/urdf/dual_arm.urdf"),
-          test::real_robot_path("iiwa14.urdf"),
-          test::real_robot_path("panda_arm.urdf"),
+  return {test::source_path("models/urdf/planar4r.urdf"), test::source_path("models/urdf/lwr4.urdf"),
+          test::source_path("models/urdf/panda.urdf"),    test::source_path("models/urdf/dual_arm.urdf"),
+          test::real_robot_path("iiwa14.urdf"),           test::real_robot_path("panda_arm.urdf"),
           test::mbm_path("panda_spherized.urdf")};
 }
 
@@ -250,9 +247,11 @@ TEST_P(CheckerTest, OctomapModeNeverCallsACollidingStateFree) {
 INSTANTIATE_TEST_SUITE_P(Robots, CheckerTest, ::testing::ValuesIn(robots()),
                          [](const auto& p) { return test::robot_test_name(p); });
 
-TEST(Checker, HotPathDoesNotAllocate) {
-  const RobotModel model =
-      RobotModel::from_urdf_file(test::mbm_path("panda_spherized.urdf"));
+// Spheres (the MotionBenchMaker Panda) and mesh hulls with their covers (the real Panda).
+class CheckerHotPath : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CheckerHotPath, DoesNotAllocate) {
+  const RobotModel model = RobotModel::from_urdf_file(GetParam());
   std::mt19937 rng(3);
   SceneWorld world = random_world(rng, 12, 1.3);
   // A voxel source too, so the distance-field path runs.
@@ -287,10 +286,16 @@ TEST(Checker, HotPathDoesNotAllocate) {
       checker.proximity(data, per, pairs);
       sink += static_cast<double>(pairs.size());
     }
-    EXPECT_EQ(test::allocation_count() - before, 0) << "allocations on the hot path (" << to_string(mode) << ")";
+    EXPECT_EQ(test::allocation_count() - before, 0)
+        << "allocations on the hot path (" << to_string(mode) << ")";
     EXPECT_TRUE(std::isfinite(sink) || std::isinf(sink));
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Robots, CheckerHotPath,
+                         ::testing::Values(test::mbm_path("panda_spherized.urdf"),
+                                           test::source_path("robots/real/panda_arm.urdf")),
+                         [](const auto& p) { return test::robot_test_name(p); });
 
 TEST(Checker, CopiesAreIndependent) {
   const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));

@@ -13,6 +13,7 @@
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/shape_distance.hpp"
+#include "nullspace/world/simulation.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {
@@ -196,6 +197,74 @@ TEST(MeshGeometry, TheRealPandaReportsABallTenMillimetresFromLinkFourAtTenMillim
   const RobotModel thin = RobotModel::from_urdf_file(test::real_robot_path("panda_arm.urdf"), skeleton);
   CollisionChecker thin_checker(thin, space);
   EXPECT_GT(std::abs(thin_checker.check(q).world_clearance - 0.010), 0.005);
+}
+
+// The simulation's own hull shape (its warm-started support) and its cover bounds against the
+// collision checker: over random states of the real Panda among random obstacles, the ground
+// truth's exact minimum distance and each (body, obstacle) distance inside the influence distance
+// equal the checker's (to Bullet's GJK tolerance); in penetration the signs agree and the checker's depth
+// (separating axes: at least the true depth) is no smaller than Bullet's (EPA).
+TEST(MeshGeometry, TheSimulationMeasuresTheRealPandaAsTheCheckerDoes) {
+  const RobotModel model = RobotModel::from_urdf_file(test::real_robot_path("panda_arm.urdf"));
+  std::mt19937 rng(12);
+  SceneWorld world;
+  world.bounds_min = Vec3(-1.5, -1.5, -0.5);
+  world.bounds_max = Vec3(1.5, 1.5, 1.5);
+  for (int i = 0; i < 6; ++i) {
+    Obstacle o;
+    o.name = "o" + std::to_string(i);
+    o.shape = i % 2 == 0 ? ObstacleShape::Sphere : ObstacleShape::Box;
+    o.radius = uniform(rng, 0.03, 0.08);
+    o.size = Vec3(uniform(rng, 0.05, 0.2), uniform(rng, 0.05, 0.2), uniform(rng, 0.05, 0.2));
+    o.X_WO = Transform(random_rotation(rng),
+                       Vec3(uniform(rng, -0.6, 0.6), uniform(rng, -0.6, 0.6), uniform(rng, 0.1, 0.9)));
+    world.obstacles.push_back(o);
+  }
+  SimulationOptions options;
+  options.influence_distance = 0.2;
+  Simulation sim(model, world.obstacles, options);
+  const CollisionSpace space(world, CollisionSpace::Options{});
+  CollisionCheckerOptions co;
+  co.self_collision = false;
+  CollisionChecker checker(model, space, co);
+  const int nobs = static_cast<int>(world.obstacles.size());
+  int compared = 0;
+  for (int k = 0; k < 300; ++k) {
+    const Eigen::VectorXd q = test::random_configuration(model, rng);
+    sim.reset(q, Eigen::VectorXd::Zero(model.dof()));
+    const GroundTruth& truth = sim.ground_truth();
+    const StateCheck c = checker.check(q);
+    const auto expect_same = [&](double bullet, double ours, const std::string& what) {
+      if (ours > 0.0 && bullet > 0.0) {
+        // Bullet's GJK stops at a relative tolerance (30 µm at 10 cm seen here, the same with
+        // btConvexHullShape); ours converges to 1e-9.
+        EXPECT_NEAR(bullet, ours, 1e-6 + 5e-4 * ours) << what;
+      } else {
+        EXPECT_LE(ours, 0.0) << what << ": Bullet " << bullet;
+        EXPECT_LE(bullet, 1e-9) << what << ": ours " << ours;
+        EXPECT_LE(ours, bullet + 1e-6) << what;
+      }
+    };
+    expect_same(truth.min_distance, c.world_clearance, "state " + std::to_string(k));
+    RobotData data(model);
+    forward_kinematics(model, data, q);
+    std::vector<ProximityPair> pairs;
+    ProximityOptions po;
+    po.per_obstacle = true;
+    checker.proximity(data, po, pairs);
+    for (const ProximityPair& p : pairs) {
+      const double d = truth.distance[static_cast<std::size_t>(p.body) * nobs + p.obstacle];
+      if (p.distance < options.influence_distance - 1e-6) {
+        expect_same(d, p.distance,
+                    "state " + std::to_string(k) + ", body " + std::to_string(p.body) + ", obstacle " +
+                        std::to_string(p.obstacle));
+        ++compared;
+      } else {
+        EXPECT_GE(d, options.influence_distance - 1e-6) << "a lower bound beyond the influence distance";
+      }
+    }
+  }
+  EXPECT_GT(compared, 100);
 }
 
 }  // namespace

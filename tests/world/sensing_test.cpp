@@ -99,20 +99,22 @@ void check_against_exact(const Obstacle& obstacle, int& compared, int& upper_che
     }
     for (const ProximityPair& e : pe) {
       const Eigen::Vector3d to_sensor = (sensor_p - e.p_obstacle).normalized();
-      if (e.distance <= 0.0 || to_sensor.dot(e.normal) < 0.3) continue;  // closest point not facing the sensor
+      if (e.distance <= 0.0 || to_sensor.dot(e.normal) < 0.3)
+        continue;  // closest point not facing the sensor
       const ProximityPair* p = nullptr;
       for (const ProximityPair& x : po) {
         if (x.body == e.body) p = &x;
       }
       if (e.distance < exact.options().influence_distance - bound) {
-        ASSERT_NE(p, nullptr) << "body " << e.body << " at " << e.distance << " m from a visible obstacle is unseen";
+        ASSERT_NE(p, nullptr) << "body " << e.body << " at " << e.distance
+                              << " m from a visible obstacle is unseen";
       }
       if (p == nullptr) continue;
       EXPECT_LE(p->distance, e.distance + bound) << "body " << e.body << " trial " << trial;
       // Where the closest point is seen and the rays land less than a voxel apart, the voxel
       // holding it is occupied: no farther than the exact distance, up to the ray spacing.
-      const double spacing = (sensor_p - e.p_obstacle).norm() * (oct.sensing.fov_h_deg * M_PI / 180.0) /
-                             oct.sensing.width_px;
+      const double spacing =
+          (sensor_p - e.p_obstacle).norm() * (oct.sensing.fov_h_deg * M_PI / 180.0) / oct.sensing.width_px;
       EXPECT_LE(p->distance, e.distance + spacing) << "body " << e.body << " trial " << trial;
       EXPECT_LE(std::abs(p->distance - e.distance), bound + 1e-6);
       ++upper_checked;
@@ -138,9 +140,9 @@ TEST(Sensing, OnlyWhatTheRaysReachIsPerceived) {
   const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
   // Sensor behind the robot looking through it along +x: a wall ahead, a ball hidden behind the
   // wall, a ball beside the sensor outside its field of view, a ball beyond its range.
-  const std::vector<Obstacle> obs = {box("wall", {1.0, 0.0, 0.5}, {0.04, 0.8, 0.6}),
-                                     sphere("hidden", {1.25, 0.0, 0.5}, 0.1),
-                                     sphere("aside", {-0.05, 0.5, 0.7}, 0.12), sphere("far", {1.4, 0.0, 1.3}, 0.1)};
+  const std::vector<Obstacle> obs = {
+      box("wall", {1.0, 0.0, 0.5}, {0.04, 0.8, 0.6}), sphere("hidden", {1.25, 0.0, 0.5}, 0.1),
+      sphere("aside", {-0.05, 0.5, 0.7}, 0.12), sphere("far", {1.4, 0.0, 1.3}, 0.1)};
   SimulationOptions opt = octomap_options({-0.6, 0.0, 0.5});
   opt.sensing.range = 1.7;
   opt.influence_distance = 0.5;
@@ -239,6 +241,35 @@ TEST(Sensing, SenseBetweenScansDoesNotAllocate) {
   EXPECT_EQ(allocations, 0);
 }
 
+// The control loop's side of the simulation with mesh hulls (the real Panda, Bullet convex hulls
+// and GJK against its pieces): exact sensing, the command and the step allocate nothing.
+TEST(Sensing, ExactSensingAndStepWithMeshHullsDoNotAllocate) {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("robots/real/panda_arm.urdf"));
+  Obstacle ball = sphere("ball", {0.5, -0.3, 0.5}, 0.06);
+  ball.motion = {{0.0, {0.5, -0.3, 0.5}}, {0.5, {0.4, 0.3, 0.5}}};
+  SimulationOptions opt;
+  opt.influence_distance = 0.4;
+  Simulation sim(model, {ball, box("crate", {0.45, 0.2, 0.25}, {0.2, 0.2, 0.1})}, opt);
+  Eigen::VectorXd q0(7);
+  q0 << 0, -0.3, 0, -2.2, 0, 2.0, 0.8;
+  sim.reset(q0, Eigen::VectorXd::Zero(7));
+  std::vector<ProximityPair> pairs;
+  pairs.reserve(64);
+  Eigen::VectorXd command(7);
+  long sensed = 0, allocations = 0;
+  for (int k = 0; k < 400; ++k) {
+    for (int i = 0; i < 7; ++i) command[i] = 0.3 * std::sin(0.005 * k + i);
+    const long before = test::allocation_count();
+    sim.set_command(command);
+    sim.step();
+    sim.sense(pairs);
+    allocations += test::allocation_count() - before;
+    sensed += static_cast<long>(pairs.size());
+  }
+  EXPECT_GT(sensed, 400);
+  EXPECT_EQ(allocations, 0);
+}
+
 TEST(Sensing, SameInputsSameOutput) {
   const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
   Obstacle ball = sphere("ball", {0.5, -0.4, 0.6}, 0.07);
@@ -287,8 +318,9 @@ TEST(Sensing, SceneSectionIsReadWithDefaults) {
   EXPECT_EQ(d.mode, SensingMode::Exact);
   EXPECT_DOUBLE_EQ(d.voxel, 0.04);  // the world's resolution
   const Scene s = load_scene_from_string(
-      scene_with("sensing:\n  mode: octomap\n  sensor: {xyz: [1.2, 0, 1.0], rpy: [0, 0.5, 3.14159]}\n"
-                 "  fov_deg: [70, 50]\n  resolution_px: [64, 48]\n  range_m: 2.5\n  rate_hz: 15\n  voxel_m: 0.03\n"),
+      scene_with(
+          "sensing:\n  mode: octomap\n  sensor: {xyz: [1.2, 0, 1.0], rpy: [0, 0.5, 3.14159]}\n"
+          "  fov_deg: [70, 50]\n  resolution_px: [64, 48]\n  range_m: 2.5\n  rate_hz: 15\n  voxel_m: 0.03\n"),
       "s.yaml");
   const SensingSettings v = sensing_from_scene(s);
   EXPECT_EQ(v.mode, SensingMode::Octomap);
@@ -315,7 +347,8 @@ TEST(Sensing, BadSectionGivesOneLineError) {
       {"sensing: {mode: octomap}\n", "bad.yaml:6:10: sensing: missing required key 'sensor'"},
       {"sensing: {rate_hz: fast}\n", "bad.yaml:6:20: sensing.rate_hz: expected a number"},
       {"sensing: {fov_deg: [60]}\n", "bad.yaml:6:20: sensing.fov_deg: 1 value, expected 2"},
-      {"sensing: {resolution_px: [64, 4.5]}\n", "bad.yaml:6:31: sensing.resolution_px[1]: 4.5 is not a pixel count"},
+      {"sensing: {resolution_px: [64, 4.5]}\n",
+       "bad.yaml:6:31: sensing.resolution_px[1]: 4.5 is not a pixel count"},
       {"sensing: {sensor: {xyz: [0, 0]}}\n", "bad.yaml:6:25: sensing.sensor.xyz: 2 values, expected 3"},
       {"sensing: {voxel_m: -0.1}\n", "bad.yaml:6:20: sensing.voxel_m: must be positive"},
       {"sensing: {mode: octomap, sensor: {}, voxel_m: 0.004}\n",

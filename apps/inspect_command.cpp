@@ -1,5 +1,5 @@
 // nullspace inspect URDF [--tip LINK] [--q v,v,...] [--axes x,y,...] [--meshes hull|skeleton]
-//                  [--missing-meshes error|skeleton] [--sphere-budget N]
+//                  [--missing-meshes error|skeleton] [--sphere-budget N] [--convex-parts N]
 //                  [--self-collisions SAMPLES] [--seed S] [--write-srdf FILE] [--json]
 #include <fmt/format.h>
 
@@ -30,6 +30,7 @@ struct InspectOptions {
   std::string meshes = "hull";
   std::string missing_meshes = "error";
   int sphere_budget = ModelOptions{}.sphere_budget;
+  int convex_parts = ModelOptions{}.convex_parts;
   int self_collisions = 0;  // samples; 0: not sampled (unless --write-srdf)
   std::uint64_t seed = 1;
   std::string write_srdf;
@@ -102,6 +103,7 @@ int run_inspect(const InspectOptions& opt) {
       opt.meshes == "skeleton" ? ModelOptions::Meshes::Skeleton : ModelOptions::Meshes::Hull;
   model_options.missing_meshes_as_skeleton = opt.missing_meshes == "skeleton";
   model_options.sphere_budget = opt.sphere_budget;
+  model_options.convex_parts = opt.convex_parts;
   if (!opt.write_srdf.empty()) check_output_file(opt.write_srdf, "--write-srdf");
   const RobotModel model = RobotModel::from_urdf_file(opt.urdf, model_options);
   const int n = model.dof();
@@ -122,6 +124,8 @@ int run_inspect(const InspectOptions& opt) {
                      {"bounding_radius", bounding_radius(s)}};
     if (s.type == CollisionShape::Type::Hull) {
       g["source"] = s.hull->source;
+      g["part"] = s.hull->part;
+      g["parts"] = s.hull->parts;
       g["triangles"] = s.hull->mesh_triangles;
       g["hull_vertices"] = s.hull->vertices.size();
       g["hull_faces"] = s.hull->normals.size();
@@ -226,6 +230,11 @@ int run_inspect(const InspectOptions& opt) {
           "{} triangles, hull of {} vertices and {} faces, {} spheres reaching {:.1f} mm beyond it",
           shape["triangles"].get<int>(), shape["hull_vertices"].get<int>(), shape["hull_faces"].get<int>(),
           shape["spheres"].get<int>(), 1e3 * shape["cover_excess"].get<double>());
+      if (shape["parts"].get<int>() > 1) {
+        what = fmt::format("part {} of {} (concave mesh): ", shape["part"].get<int>() + 1,
+                           shape["parts"].get<int>()) +
+               what;
+      }
     } else if (shape["kind"] == "box") {
       what = fmt::format("size [{:.4f}] m", fmt::join(shape["size"].get<std::vector<double>>(), ", "));
     } else {
@@ -277,6 +286,9 @@ Command add_inspect_command(CLI::App& app) {
   cmd->add_option("--sphere-budget", opt->sphere_budget,
                   "spheres per collision mesh in its conservative cover")
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--convex-parts", opt->convex_parts,
+                  "at most this many convex hulls per concave collision mesh (1: one hull per mesh)")
+      ->check(CLI::Range(1, 64));
   cmd->add_option("--self-collisions", opt->self_collisions,
                   "sample the self-collision matrix over this many random configurations: which link pairs "
                   "are adjacent, in contact at the reference, always or never in contact")

@@ -1,4 +1,5 @@
 add_library(nullspace_models
+  convex_decomposition.cpp
   convex_hull.cpp
   dynamics.cpp
   kinematics.cpp

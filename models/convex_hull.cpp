@@ -24,12 +24,18 @@ void collect(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent
   const aiMatrix4x4 X = parent * node.mTransformation;
   for (unsigned m = 0; m < node.mNumMeshes; ++m) {
     const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
+    const int first = static_cast<int>(out.points.size());
     for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
       const aiVector3D p = X * mesh.mVertices[v];
       out.points.emplace_back(scale.x() * p.x, scale.y() * p.y, scale.z() * p.z);
     }
     for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
-      if (mesh.mFaces[f].mNumIndices == 3) ++out.triangles;
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      ++out.triangles;
+      out.faces.push_back({first + static_cast<int>(face.mIndices[0]),
+                           first + static_cast<int>(face.mIndices[1]),
+                           first + static_cast<int>(face.mIndices[2])});
     }
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c) collect(scene, *node.mChildren[c], X, scale, out);
@@ -229,8 +235,12 @@ MeshPoints load_mesh_points(const std::string& path, const Eigen::Vector3d& scal
   return out;
 }
 
-ConvexHull convex_hull(const std::vector<Eigen::Vector3d>& points, const std::string& what,
-                       Eigen::Vector3d& centre) {
+namespace {
+
+// The hull; `tight`: also the pass that makes every input point a vertex or a point inside (see
+// below), which a volume alone does not need.
+ConvexHull build_hull(const std::vector<Eigen::Vector3d>& points, const std::string& what,
+                      Eigen::Vector3d& centre, bool tight) {
   auto degenerate = [&]() {
     return ModelError(fmt::format(
         "{}: its points span no volume (a flat or degenerate mesh; expected a closed 3-D shape)", what));
@@ -293,7 +303,7 @@ ConvexHull convex_hull(const std::vector<Eigen::Vector3d>& points, const std::st
   outward(i0, i2, i3);
   outward(i1, i2, i3);
   std::vector<char> visible;
-  std::vector<std::pair<int, int>> edges;
+  std::vector<std::pair<int, int>> edges, sorted_edges;
   for (int p = 0; p < static_cast<int>(pts.size()); ++p) {
     visible.assign(faces.size(), 0);
     bool any = false;
@@ -316,8 +326,10 @@ ConvexHull convex_hull(const std::vector<Eigen::Vector3d>& points, const std::st
     }
     faces.swap(kept);
     const Vec3 fallback = seen.normalized();
+    sorted_edges.assign(edges.begin(), edges.end());
+    std::sort(sorted_edges.begin(), sorted_edges.end());
     for (const auto& [a, b] : edges) {
-      if (std::find(edges.begin(), edges.end(), std::make_pair(b, a)) == edges.end())
+      if (!std::binary_search(sorted_edges.begin(), sorted_edges.end(), std::make_pair(b, a)))
         add_face(a, b, p, fallback);
     }
   }
@@ -349,6 +361,7 @@ ConvexHull convex_hull(const std::vector<Eigen::Vector3d>& points, const std::st
   for (const Vec3& v : hull.vertices) hull.radius = std::max(hull.radius, v.norm());
   if (hull.volume < 1e-15) throw degenerate();
   hull.graph_vertices = static_cast<int>(hull.vertices.size());
+  if (!tight) return hull;
   hull.neighbours.assign(hull.vertices.size(), {});
   for (const auto& e : hull.edges) {
     hull.neighbours[e[0]].push_back(e[1]);
@@ -380,6 +393,22 @@ ConvexHull convex_hull(const std::vector<Eigen::Vector3d>& points, const std::st
     hull.radius = std::max(hull.radius, p.norm());
   }
   return hull;
+}
+
+}  // namespace
+
+ConvexHull convex_hull(const std::vector<Eigen::Vector3d>& points, const std::string& what,
+                       Eigen::Vector3d& centre) {
+  return build_hull(points, what, centre, true);
+}
+
+double convex_hull_volume(const std::vector<Eigen::Vector3d>& points) {
+  try {
+    Eigen::Vector3d centre;
+    return build_hull(points, "", centre, false).volume;
+  } catch (const ModelError&) {
+    return 0.0;
+  }
 }
 
 void cover_with_spheres(ConvexHull& hull, int budget) {

@@ -48,6 +48,9 @@ struct ConvexHull {
   /// Where the hull came from, for messages and `inspect`.
   std::string source;
   int mesh_vertices = 0, mesh_triangles = 0;
+  /// A concave mesh is covered by several hulls (models/convex_decomposition.hpp): this one is
+  /// part `part` (from 0) of `parts`.
+  int part = 0, parts = 1;
 
   /// Largest violation of the face inequalities at p (negative inside: minus the distance to
   /// the nearest face plane, which inside a convex polytope is the distance to its surface).
@@ -71,6 +74,7 @@ struct ConvexHull {
 struct MeshPoints {
   std::vector<Eigen::Vector3d> points;
   int triangles = 0;
+  std::vector<std::array<int, 3>> faces;  // the triangles, as indices into points
 };
 MeshPoints load_mesh_points(const std::string& path, const Eigen::Vector3d& scale, const std::string& what);
 
@@ -79,6 +83,10 @@ MeshPoints load_mesh_points(const std::string& path, const Eigen::Vector3d& scal
 /// four affinely independent points (a flat or degenerate mesh).
 ConvexHull convex_hull(const std::vector<Eigen::Vector3d>& points, const std::string& what,
                        Eigen::Vector3d& centre);
+
+/// The volume of the points' convex hull (to the hull's tolerance), m³; 0 where they span none.
+/// Cheaper than convex_hull: no vertex graph, no pass over the input points after the hull.
+double convex_hull_volume(const std::vector<Eigen::Vector3d>& points);
 
 /// Fills hull.spheres with a cover of at most `budget` spheres (budget >= 1) that contains the
 /// whole hull, and hull.cover_excess; among the grids within the budget, the one whose spheres

@@ -103,8 +103,16 @@ struct ModelOptions {
   /// A collision mesh whose file is not found: an error (the default), or the link skeleton with
   /// a warning.
   bool missing_meshes_as_skeleton = false;
-  /// Spheres per collision mesh in its conservative cover (the fast path of voxel distances).
+  /// Spheres per collision hull in its conservative cover (the fast path of voxel distances; each
+  /// part of a concave mesh has its own cover).
   int sphere_budget = 8;
+  /// Concave collision meshes: at most this many convex hulls per mesh
+  /// (models/convex_decomposition.hpp); 1: one hull per mesh, however concave.
+  int convex_parts = 8;
+  /// How concave a mesh may be and stay one hull, and the least gain of a split: a closed mesh
+  /// whose volume is within this fraction of its hull's is one hull; a part is split only where
+  /// that shrinks its hull volume by at least this fraction.
+  double concavity = 0.1;
   /// package:// URIs: package name → its folder, looked at first; then each folder of
   /// package_path, then of the ROS_PACKAGE_PATH environment variable (':'-separated), holding
   /// the package as a sub-folder or being the package folder itself.

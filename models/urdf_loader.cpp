@@ -17,6 +17,7 @@
 #include <set>
 #include <sstream>
 
+#include "nullspace/models/convex_decomposition.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/robot_model.hpp"
 
@@ -549,16 +550,29 @@ RobotModel UrdfLoader::load(const std::string& xml, const std::string& source, c
           try {
             const MeshPoints points =
                 load_mesh_points(path, Eigen::Vector3d(mesh.scale.x, mesh.scale.y, mesh.scale.z), what);
-            Eigen::Vector3d centre;
-            ConvexHull hull = convex_hull(points.points, fmt::format("{} '{}'", what, path), centre);
-            hull.source = path;
-            hull.mesh_vertices = static_cast<int>(points.points.size());
-            hull.mesh_triangles = points.triangles;
-            cover_with_spheres(hull, options.sphere_budget);
-            shape.type = CollisionShape::Type::Hull;
-            shape.X_BS = shape.X_BS * Transform(Eigen::Matrix3d::Identity(), centre);
-            shape.radius = hull.radius;
-            shape.hull = std::make_shared<const ConvexHull>(std::move(hull));
+            const std::string named = fmt::format("{} '{}'", what, path);
+            const ConvexDecomposition parts =
+                decompose_convex(points, options.convex_parts, options.concavity, named);
+            const int count = static_cast<int>(parts.parts.size());
+            const Transform X_BM = shape.X_BS;  // the mesh frame
+            for (int k = 0; k < count; ++k) {
+              Eigen::Vector3d centre;
+              ConvexHull hull = convex_hull(parts.parts[k], named, centre);
+              hull.source = path;
+              hull.mesh_vertices = static_cast<int>(points.points.size());
+              hull.mesh_triangles = points.triangles;
+              hull.part = k;
+              hull.parts = count;
+              cover_with_spheres(hull, options.sphere_budget);
+              shape.type = CollisionShape::Type::Hull;
+              shape.X_BS = X_BM * Transform(Eigen::Matrix3d::Identity(), centre);
+              shape.radius = hull.radius;
+              shape.hull = std::make_shared<const ConvexHull>(std::move(hull));
+              if (k + 1 < count) {  // the last part goes the way of every shape, below
+                model.shapes_.push_back(shape);
+                ++primitives;
+              }
+            }
           } catch (const ModelError& e) {
             throw ModelError(fmt::format("{}: {}", where, e.what()));
           }

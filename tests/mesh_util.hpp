@@ -78,4 +78,30 @@ inline std::vector<Triangle> sphere_mesh(double R, int rings, int segments) {
   return out;
 }
 
+/// A closed U: the polygon (−a,−b) (a,−b) (a,b) (a−t,b) (a−t,−b+t) (−a+t,−b+t) (−a+t,b) (−a,b)
+/// in x–y (a bar of thickness t along y = −b and two prongs of width t up to y = b, the notch
+/// between them open towards +y), extruded over z in [−hz, hz]; outward normals. Its volume is
+/// 2 hz (2at + 4bt − 2t²).
+inline std::vector<Triangle> u_mesh(double a, double b, double t, double hz) {
+  const std::array<Eigen::Vector2d, 8> p = {Eigen::Vector2d(-a, -b),        Eigen::Vector2d(a, -b),
+                                            Eigen::Vector2d(a, b),          Eigen::Vector2d(a - t, b),
+                                            Eigen::Vector2d(a - t, -b + t), Eigen::Vector2d(-a + t, -b + t),
+                                            Eigen::Vector2d(-a + t, b),     Eigen::Vector2d(-a, b)};
+  const auto at = [&](int i, double z) { return Eigen::Vector3d(p[i].x(), p[i].y(), z); };
+  std::vector<Triangle> out;
+  // The caps: a triangulation of the polygon by its own vertices (counter-clockwise from +z).
+  const int caps[6][3] = {{0, 1, 4}, {1, 2, 3}, {1, 3, 4}, {0, 4, 5}, {0, 5, 6}, {0, 6, 7}};
+  for (const auto& c : caps) {
+    out.push_back({at(c[0], hz), at(c[1], hz), at(c[2], hz)});
+    out.push_back({at(c[0], -hz), at(c[2], -hz), at(c[1], -hz)});
+  }
+  // The walls: the polygon is counter-clockwise, so each edge's outward normal is to its right.
+  for (int i = 0; i < 8; ++i) {
+    const int j = (i + 1) % 8;
+    out.push_back({at(i, -hz), at(j, -hz), at(j, hz)});
+    out.push_back({at(i, -hz), at(j, hz), at(i, hz)});
+  }
+  return out;
+}
+
 }  // namespace nullspace::test

@@ -108,7 +108,7 @@ class SceneLoader {
     scene.marks.robot = YamlReader::mark(node);
     r_.expect_map(node, "robot",
                   {"urdf", "base", "tip", "tool", "start", "srdf", "packages", "meshes", "missing_meshes",
-                   "sphere_budget"});
+                   "sphere_budget", "convex_parts"});
     const YAML::Node urdf = r_.required(node, "urdf", "robot");
     const std::string rel = r_.string(urdf, "robot.urdf");
     SceneRobot& robot = scene.robot;
@@ -154,6 +154,13 @@ class SceneLoader {
         r_.fail(n, "robot.sphere_budget", fmt::format("{} is not a whole number from 1 to 1000", v));
       }
       options.sphere_budget = static_cast<int>(v);
+    }
+    if (const YAML::Node n = YamlReader::optional(node, "convex_parts")) {
+      const double v = r_.number(n, "robot.convex_parts");
+      if (v != std::floor(v) || v < 1.0 || v > 64.0) {
+        r_.fail(n, "robot.convex_parts", fmt::format("{} is not a whole number from 1 to 64", v));
+      }
+      options.convex_parts = static_cast<int>(v);
     }
     try {
       scene.model = RobotModel::from_urdf_file(robot.urdf, options);

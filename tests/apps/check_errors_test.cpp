@@ -45,7 +45,7 @@ const Case kCases[] = {
   {"unknown_top_key", "robot:\n", "nmae: typo\nrobot:\n", "nmae", "unknown key 'nmae' (expected one of: name, robot, goal, world"},
   {"missing_urdf", "  urdf: @PANDA@\n", "", "start:", "robot: missing required key 'urdf'"},
   {"missing_start", "  start: [0, -0.3, 0, -2.2, 0, 2.0, 0.8]\n", "", "urdf:", "robot: missing required key 'start'"},
-  {"unknown_robot_key", "  start:", "  strat: [0]\n  start:", "strat", "robot: unknown key 'strat' (expected one of: urdf, base, tip, tool, start, srdf, packages, meshes, missing_meshes, sphere_budget)"},
+  {"unknown_robot_key", "  start:", "  strat: [0]\n  start:", "strat", "robot: unknown key 'strat' (expected one of: urdf, base, tip, tool, start, srdf, packages, meshes, missing_meshes, sphere_budget, convex_parts)"},
   {"urdf_missing", "  urdf: @PANDA@", "  urdf: nowhere/robot.urdf", "nowhere/robot.urdf", "robot.urdf: cannot read 'nowhere/robot.urdf'"},
   {"urdf_bad", "  urdf: @PANDA@", "  urdf: bad.urdf", "bad.urdf", "robot.urdf: "},
   {"unknown_tip", "  start:", "  tip: hand_link\n  start:", "hand_link", "robot.tip: no link named 'hand_link'"},

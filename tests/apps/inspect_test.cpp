@@ -84,7 +84,10 @@ TEST(InspectCommand, TheRealPandaListsItsMeshHullsAndTheirCovers) {
   const auto r = test::run_nullspace("inspect '" + test::real_robot_path("panda_arm.urdf") + "' --json");
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  ASSERT_EQ(j["collision"].size(), 8u);
+  ASSERT_EQ(j["collision"].size(), 9u);  // eight meshes, the concave base in two parts
+  EXPECT_EQ(j["collision"][0]["link"], "panda_link0");
+  EXPECT_EQ(j["collision"][0]["parts"], 2);
+  EXPECT_EQ(j["collision"][1]["part"], 1);
   for (const auto& g : j["collision"]) {
     EXPECT_EQ(g["kind"], "hull") << g.dump();
     EXPECT_FALSE(g["generated"].get<bool>());
@@ -102,7 +105,7 @@ TEST(InspectCommand, TheRealPandaListsItsMeshHullsAndTheirCovers) {
   ASSERT_EQ(fine.status, 0) << fine.err;
   const auto jf = nlohmann::json::parse(fine.out);
   double coarse_sum = 0.0, fine_sum = 0.0;
-  for (std::size_t k = 0; k < 8; ++k) {
+  for (std::size_t k = 0; k < 9; ++k) {
     coarse_sum += j["collision"][k]["cover_excess"].get<double>();
     fine_sum += jf["collision"][k]["cover_excess"].get<double>();
   }
@@ -112,6 +115,7 @@ TEST(InspectCommand, TheRealPandaListsItsMeshHullsAndTheirCovers) {
   ASSERT_EQ(text.status, 0) << text.err;
   EXPECT_NE(text.out.find("panda_link4"), std::string::npos);
   EXPECT_NE(text.out.find("spheres reaching"), std::string::npos);
+  EXPECT_NE(text.out.find("part 2 of 2 (concave mesh)"), std::string::npos);
 }
 
 TEST(InspectCommand, ARobotWithVisualMeshesOnlyGetsItsSkeletonWithWarnings) {

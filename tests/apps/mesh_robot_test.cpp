@@ -57,7 +57,7 @@ world:
   EXPECT_NE(check.out.find("start: valid, clearance 10.0 mm (link 'panda_link4' to obstacle 'ball')"),
             std::string::npos)
       << check.out;
-  EXPECT_NE(check.out.find("8 collision shapes"), std::string::npos) << check.out;
+  EXPECT_NE(check.out.find("9 collision shapes"), std::string::npos) << check.out;  // the base: 2 parts
 
   const auto plan = test::run_nullspace("plan '" + scene + "' -o '" + dir.file("plan.json") + "'");
   ASSERT_EQ(plan.status, 0) << plan.err;

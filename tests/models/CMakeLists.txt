@@ -1,5 +1,5 @@
 nullspace_add_test(models_test
-  SOURCES urdf_loader_test.cpp kinematics_test.cpp dynamics_test.cpp sincos_test.cpp convex_hull_test.cpp
+  SOURCES urdf_loader_test.cpp kinematics_test.cpp dynamics_test.cpp sincos_test.cpp convex_hull_test.cpp convex_decomposition_test.cpp
   LIBS nullspace::models)
 
 # Cross-check against Orocos KDL. Debian's orocos_kdl config defines only variables

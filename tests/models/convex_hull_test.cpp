@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 
 #include "../mesh_util.hpp"
@@ -235,23 +236,38 @@ TEST(UrdfMeshes, AFileThatIsNotAMeshIsAnError) {
 TEST(UrdfMeshes, TheRealPandaHullsContainTheirMeshesAndTheCoversContainTheHulls) {
   const std::string urdf = test::real_robot_path("panda_arm.urdf");
   const RobotModel m = RobotModel::from_urdf_file(urdf);
-  int hulls = 0;
+  // Each mesh's hulls (its parts, for a concave mesh), in the link frame.
+  std::map<std::string, std::vector<const CollisionShape*>> by_mesh;
   for (const CollisionShape& s : m.collision_shapes()) {
     ASSERT_EQ(s.type, CollisionShape::Type::Hull) << m.frames()[s.frame].name;
-    ++hulls;
     const ConvexHull& h = *s.hull;
     EXPECT_GT(h.mesh_triangles, 100);
     EXPECT_LE(static_cast<int>(h.spheres.size()), ModelOptions{}.sphere_budget);
-    // Every mesh vertex inside the hull (the Panda's collision origins are the link frames).
-    const MeshPoints points = load_mesh_points(h.source, Eigen::Vector3d::Ones(), "panda mesh");
-    const Transform X_LS = m.frames()[s.frame].X_BF.inverse() * s.X_BS;  // hull frame in the link frame
-    double worst = -1.0;
-    for (const Eigen::Vector3d& p : points.points)
-      worst = std::max(worst, h.plane_distance(X_LS.inverse() * p));
-    EXPECT_LE(worst, 1e-9) << h.source;
     expect_cover_contains_hull(h, h.source);
+    by_mesh[h.source].push_back(&s);
   }
-  EXPECT_EQ(hulls, 8);  // link0 … link7
+  ASSERT_EQ(by_mesh.size(), 8u);  // link0 … link7
+  for (const auto& [source, shapes] : by_mesh) {
+    EXPECT_EQ(static_cast<int>(shapes.size()), shapes[0]->hull->parts) << source;
+    // Every mesh vertex inside one of the mesh's hulls (the Panda's collision origins are the
+    // link frames).
+    const MeshPoints points = load_mesh_points(source, Eigen::Vector3d::Ones(), "panda mesh");
+    double worst = -1.0;
+    for (const Eigen::Vector3d& p : points.points) {
+      double d = 1e9;
+      for (const CollisionShape* s : shapes) {
+        const Transform X_LS = m.frames()[s->frame].X_BF.inverse() * s->X_BS;  // hull frame in the link frame
+        d = std::min(d, s->hull->plane_distance(X_LS.inverse() * p));
+      }
+      worst = std::max(worst, d);
+    }
+    EXPECT_LE(worst, 1e-9) << source;
+  }
+  // The base is concave (its mesh holds 55 % of its hull's volume): two convex parts that hold
+  // the mesh's volume to 0.1 %; every other link is one hull.
+  const auto& base = by_mesh.at(test::real_robot_path("meshes/collision/link0.stl"));
+  ASSERT_EQ(base.size(), 2u);
+  EXPECT_NEAR(base[0]->hull->volume + base[1]->hull->volume, 2.9965e-3, 3e-6);
 }
 
 TEST(UrdfMeshes, SkeletonModeKeepsTheCapsulesOfBefore) {

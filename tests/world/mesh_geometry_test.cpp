@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <fstream>
 #include <random>
 
 #include "../mesh_util.hpp"
@@ -197,6 +198,43 @@ TEST(MeshGeometry, TheRealPandaReportsABallTenMillimetresFromLinkFourAtTenMillim
   const RobotModel thin = RobotModel::from_urdf_file(test::real_robot_path("panda_arm.urdf"), skeleton);
   CollisionChecker thin_checker(thin, space);
   EXPECT_GT(std::abs(thin_checker.check(q).world_clearance - 0.010), 0.005);
+}
+
+// A concave link: a ball in the notch of a U-shaped mesh is reported at its true distance when
+// the mesh is split into convex parts, and as a contact by the single hull that fills the notch.
+TEST(MeshGeometry, ABallInTheNotchOfAConcaveLinkIsClearOfItsParts) {
+  const fs::path dir = fs::temp_directory_path() / "nullspace_mesh_geometry_u";
+  fs::create_directories(dir);
+  const double a = 0.1, b = 0.08, t = 0.03, hz = 0.02;
+  test::write_stl((dir / "u.stl").string(), test::u_mesh(a, b, t, hz));
+  std::ofstream(dir / "r.urdf")
+      << "<robot name=\"r\"><link name=\"base\"/><link name=\"jaw\"><collision>"
+         "<geometry><mesh filename=\"u.stl\"/></geometry></collision></link>"
+         "<joint name=\"j\" type=\"prismatic\"><parent link=\"base\"/><child link=\"jaw\"/>"
+         "<axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint></robot>";
+  // The ball: radius 1 cm at (0, 0.02, 0), in the notch x in [−0.07, 0.07], y >= −0.05: the
+  // inner walls are 7 cm (sides) and 7 cm (bar) from its centre, so it is 6 cm clear.
+  const double r = 0.01;
+  SceneWorld world;
+  world.bounds_min = Vec3(-1, -1, -1);
+  world.bounds_max = Vec3(1, 1, 1);
+  Obstacle ball;
+  ball.name = "ball";
+  ball.shape = ObstacleShape::Sphere;
+  ball.radius = r;
+  ball.X_WO = Transform(Eigen::Matrix3d::Identity(), Vec3(0.0, 0.02, 0.0));
+  world.obstacles.push_back(ball);
+  const CollisionSpace space(world, CollisionSpace::Options{});
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(1);
+  const RobotModel parts = RobotModel::from_urdf_file((dir / "r.urdf").string());
+  CollisionChecker checker(parts, space);
+  EXPECT_NEAR(checker.check(q).world_clearance, a - t - r, 1e-9);
+  ModelOptions one;
+  one.convex_parts = 1;
+  const RobotModel hull = RobotModel::from_urdf_file((dir / "r.urdf").string(), one);
+  CollisionChecker hull_checker(hull, space);
+  EXPECT_LT(hull_checker.check(q).world_clearance, 0.0);
+  fs::remove_all(dir);
 }
 
 // The simulation's own hull shape (its warm-started support) and its cover bounds against the

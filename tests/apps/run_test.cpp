@@ -123,6 +123,17 @@ void expect_clean_success(const nlohmann::json& m) {
   EXPECT_LE(m["final_position_error_m"].get<double>(), 0.01);
 }
 
+// The shipped mesh scene: the real Panda URDF with its collision meshes and its SRDF, the
+// surprise task. The plan's elbow hull hits the unknown box; hybrid, kinematic and dynamic, keeps
+// its hulls clear of it.
+TEST(RunCommand, PandaMeshesGlobalCollidesHybridAvoidsWithTheHulls) {
+  const auto global = run("panda_meshes", "--strategy global", 3);
+  EXPECT_TRUE(global["collided"].get<bool>());
+  EXPECT_EQ(global["end_detail"]["first_contact"]["obstacle"], "surprise_box") << global.dump();
+  expect_clean_success(run("panda_meshes", "--strategy hybrid --avoidance exact", 0));
+  expect_clean_success(run("panda_meshes", "--strategy hybrid --controller dynamic", 0));
+}
+
 TEST(RunCommand, TrapHybridGoesOverTheU) {
   // Local is held off the U short of the goal (RunCommandWhy below); the plan goes over the U and hybrid
   // follows it, the known U walls being left to the plan while the robot keeps the plan's clearance.

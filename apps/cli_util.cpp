@@ -191,6 +191,8 @@ void write_file_atomically(const std::string& file, const std::string& flag, con
   {
     std::ofstream out(tmp, std::ios::binary);
     written = out && (out << text, out.flush(), out.good());
+    out.close();
+    written = written && !out.fail();
   }
   std::error_code ec;
   if (!written || (std::filesystem::rename(tmp, file, ec), ec)) {

@@ -107,13 +107,6 @@ int run_inspect(const InspectOptions& opt) {
   if (!opt.write_srdf.empty()) check_output_file(opt.write_srdf, "--write-srdf");
   const RobotModel model = RobotModel::from_urdf_file(opt.urdf, model_options);
   const int n = model.dof();
-  std::optional<SelfCollisionMatrix> matrix;
-  if (opt.self_collisions > 0 || !opt.write_srdf.empty()) {
-    SelfCollisionSampling sampling;
-    if (opt.self_collisions > 0) sampling.samples = opt.self_collisions;
-    sampling.seed = opt.seed;
-    matrix = sample_self_collisions(model, sampling);
-  }
   // The collision geometry, one entry per shape in model order.
   nlohmann::json geometry = nlohmann::json::array();
   for (const CollisionShape& s : model.collision_shapes()) {
@@ -157,6 +150,14 @@ int run_inspect(const InspectOptions& opt) {
   const Eigen::VectorXd q =
       opt.q.empty() ? reference_configuration(model) : parse_configuration(opt.q, model, "--q");
   const std::vector<int> axes = parse_axes(opt.axes, "--axes");
+  // After every argument is checked: sampling may take a while.
+  std::optional<SelfCollisionMatrix> matrix;
+  if (opt.self_collisions > 0 || !opt.write_srdf.empty()) {
+    SelfCollisionSampling sampling;
+    if (opt.self_collisions > 0) sampling.samples = opt.self_collisions;
+    sampling.seed = opt.seed;
+    matrix = sample_self_collisions(model, sampling);
+  }
 
   RobotData data(model);
   forward_kinematics(model, data, q);

@@ -469,7 +469,9 @@ int run(const RunArgs& args) {
   so.dt = s.dt;
   so.mode = controller->mode();
   so.influence_distance = s.influence_distance;
-  so.sensing = sensing_from_scene(scene);  // the scene's sensing: section (exact by default)
+  so.sensing = sensing_from_scene(scene);              // the scene's sensing: section (exact by default)
+  so.self_collision = scene.collision.self_collision;  // the planner's self pairs, the same rule
+  so.self_ignore = scene.collision.ignore;
   Simulation sim(model, scene.world.obstacles, so);
   sim.reset(scene.robot.start, Eigen::VectorXd::Zero(n));
 

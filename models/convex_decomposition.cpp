@@ -21,16 +21,21 @@ struct Part {
   bool final = false;
 };
 
-std::vector<Vec3> corners(const std::vector<Triangle>& triangles) {
-  std::vector<Vec3> p;
-  p.reserve(3 * triangles.size());
-  for (const Triangle& t : triangles) p.insert(p.end(), t.begin(), t.end());
+// Each point once.
+std::vector<Vec3> corners_of(std::vector<Vec3> p) {
   const auto less = [](const Vec3& a, const Vec3& b) {
     return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
   };
   std::sort(p.begin(), p.end(), less);
   p.erase(std::unique(p.begin(), p.end()), p.end());
   return p;
+}
+
+std::vector<Vec3> corners(const std::vector<Triangle>& triangles) {
+  std::vector<Vec3> p;
+  p.reserve(3 * triangles.size());
+  for (const Triangle& t : triangles) p.insert(p.end(), t.begin(), t.end());
+  return corners_of(std::move(p));
 }
 
 // The hull volume of points, or −1 where they span no volume (such a half cannot be a part).
@@ -80,6 +85,44 @@ void clip(const Triangle& t, const Vec3& n, double d, double side, std::vector<T
   for (int i = 1; i + 1 < count; ++i) out.push_back({poly[0], poly[i], poly[i + 1]});
 }
 
+// The cap a cut leaves on one connected piece of the cross-section: the 2-D convex hull of the
+// points where the surface meets the plane there, as a fan. It contains that piece, so with the
+// caps each half is again a closed surface (to the convex hulls of its cross-section's pieces), and a later
+// cut of the half meets the cap too: without it, a point where three cuts meet inside the solid would be in
+// no part's hull.
+void add_cap(const std::vector<Vec3>& on_plane, const Vec3& n, std::vector<Triangle>& below,
+             std::vector<Triangle>& above) {
+  if (on_plane.size() < 3) return;
+  const Vec3 u = n.unitOrthogonal(), v = n.cross(u);
+  std::vector<std::pair<Eigen::Vector2d, int>> p(on_plane.size());
+  for (std::size_t i = 0; i < on_plane.size(); ++i)
+    p[i] = {Eigen::Vector2d(u.dot(on_plane[i]), v.dot(on_plane[i])), static_cast<int>(i)};
+  std::sort(p.begin(), p.end(), [](const auto& a, const auto& b) {
+    return a.first.x() < b.first.x() || (a.first.x() == b.first.x() && a.first.y() < b.first.y());
+  });
+  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  std::vector<int> hull;  // Andrew's monotone chain, indices into p
+  for (int pass = 0; pass < 2; ++pass) {
+    const std::size_t start = hull.size();
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const std::size_t i = pass == 0 ? k : p.size() - 1 - k;
+      while (hull.size() >= start + 2 &&
+             cross(p[hull[hull.size() - 2]].first, p[hull.back()].first, p[i].first) <= 0.0)
+        hull.pop_back();
+      hull.push_back(static_cast<int>(i));
+    }
+    hull.pop_back();
+  }
+  for (std::size_t k = 1; k + 1 < hull.size(); ++k) {
+    const Triangle t = {on_plane[p[hull[0]].second], on_plane[p[hull[k]].second],
+                        on_plane[p[hull[k + 1]].second]};
+    below.push_back(t);
+    above.push_back(t);
+  }
+}
+
 void split(const std::vector<Triangle>& triangles, const Vec3& n, double d, std::vector<Triangle>& below,
            std::vector<Triangle>& above) {
   below.clear();
@@ -99,6 +142,36 @@ void split(const std::vector<Triangle>& triangles, const Vec3& n, double d, std:
       clip(t, n, d, -1.0, above);
     }
   }
+  // The cross-section's points (the lower half's cut points and vertices on the plane), grouped
+  // into its connected pieces: the points of one clipped triangle are joined, and so are points
+  // that coincide (the same edge cut from its two triangles, to rounding). Each piece gets its own
+  // cap, so a cut across two prongs does not bridge the gap between them.
+  std::vector<Vec3> on_plane;
+  std::vector<int> group;
+  for (const Triangle& t : below) {
+    const int first = static_cast<int>(on_plane.size());
+    for (const Vec3& v : t) {
+      if (std::abs(n.dot(v) - d) > 1e-12 * (1.0 + std::abs(d))) continue;
+      on_plane.push_back(v);
+      group.push_back(first);  // joined with the triangle's first point on the plane
+    }
+  }
+  if (on_plane.size() < 3 || above.empty()) return;
+  const auto root = [&](int i) {
+    while (group[i] != i) i = group[i] = group[group[i]];
+    return i;
+  };
+  const double weld = 1e-9 * (1.0 + on_plane[0].norm());
+  for (std::size_t i = 0; i < on_plane.size(); ++i) {
+    for (std::size_t j = i + 1; j < on_plane.size(); ++j) {
+      if ((on_plane[i] - on_plane[j]).squaredNorm() > weld * weld) continue;
+      const int a = root(static_cast<int>(i)), b = root(static_cast<int>(j));
+      if (a != b) group[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  std::map<int, std::vector<Vec3>> pieces;
+  for (std::size_t i = 0; i < on_plane.size(); ++i) pieces[root(static_cast<int>(i))].push_back(on_plane[i]);
+  for (const auto& [r, points] : pieces) add_cap(corners_of(points), n, below, above);
 }
 
 // Cutting-plane normals: the principal axes of a point set (its covariance's eigenvectors), and
@@ -212,12 +285,12 @@ ConvexDecomposition decompose_convex(const MeshPoints& mesh, int max_parts, doub
     double best = part.hull_volume;
     double best_vb = 0.0, best_va = 0.0;
     for (const Vec3& n : cut_axes(part.points)) {
-      double lo = 1e300, hi = -1e300;
+      double from = 1e300, to = -1e300;  // the part's extent along n
       for (const Vec3& p : part.points) {
-        lo = std::min(lo, n.dot(p));
-        hi = std::max(hi, n.dot(p));
+        from = std::min(from, n.dot(p));
+        to = std::max(to, n.dot(p));
       }
-      for (const double d : cut_offsets(part.points, n, lo, hi)) {
+      for (const double d : cut_offsets(part.points, n, from, to)) {
         split(part.triangles, n, d, below, above);
         if (below.empty() || above.empty()) continue;
         const double vb = hull_volume(corners(below));

@@ -5,10 +5,11 @@
 // even offsets and through its vertices;
 // the cut that leaves the smallest sum of the two halves' hull volumes is kept if it shrinks the
 // part's hull volume by at least `concavity` (a convex part cannot gain: its halves' hulls are its
-// own hull cut in two), else the part is final. The triangles are clipped by the plane, and the
-// points where their edges cross it belong to both halves, so the union of the parts' hulls
-// contains the mesh's surface and, for a closed mesh, the solid it bounds: the hulls stay a
-// conservative cover of the link.
+// own hull cut in two), else the part is final. The triangles are clipped by the plane, the
+// points where their edges cross it belong to both halves, and both halves get the cut's caps (the
+// 2-D convex hull of each connected piece of the cross-section, as triangles), so each half is again a closed
+// surface around its share of the solid: the union of the parts' hulls contains the mesh's solid, however
+// deep the cuts nest, and the hulls stay a conservative cover of the link.
 #pragma once
 
 #include <Eigen/Core>

@@ -61,7 +61,8 @@ struct ConvexHull {
     int start = 0;
     return support(u, start);
   }
-  /// The same, the climb starting at vertex `start` and leaving there the vertex it returns: a
+  /// The same, the climb starting at vertex `start` and leaving there the graph vertex it ends at
+  /// (the one returned unless an extra vertex beyond the graph wins): a
   /// caller whose directions change little from one query to the next (GJK's iterations, one
   /// simulation step to the next) keeps `start` and climbs a step or two instead of across the hull.
   const Eigen::Vector3d& support(const Eigen::Vector3d& u, int& start) const;

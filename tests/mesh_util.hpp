@@ -104,4 +104,44 @@ inline std::vector<Triangle> u_mesh(double a, double b, double t, double hz) {
   return out;
 }
 
+/// The closed surface of a union of cubes of edge `size` on the grid (cell c spans c·size to
+/// (c + 1)·size): two triangles for each cube face whose neighbour is not in the set, outward.
+/// The cells must meet face to face (no two touching along an edge or a corner only).
+inline std::vector<Triangle> voxel_mesh(const std::vector<std::array<int, 3>>& cells, double size) {
+  const auto has = [&](std::array<int, 3> c) {
+    for (const auto& d : cells) {
+      if (d == c) return true;
+    }
+    return false;
+  };
+  std::vector<Triangle> out;
+  for (const auto& c : cells) {
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int side : {-1, 1}) {
+        std::array<int, 3> n = c;
+        n[axis] += side;
+        if (has(n)) continue;
+        const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+        std::array<Eigen::Vector3d, 4> q;
+        for (int k = 0; k < 4; ++k) {
+          Eigen::Vector3d p;
+          p[axis] = (c[axis] + (side > 0 ? 1 : 0)) * size;
+          p[u] = (c[u] + ((k == 1 || k == 2) ? 1 : 0)) * size;
+          p[v] = (c[v] + (k >= 2 ? 1 : 0)) * size;
+          q[k] = p;
+        }
+        // (u, v) is right-handed with the axis: counter-clockwise seen from +axis.
+        if (side > 0) {
+          out.push_back({q[0], q[1], q[2]});
+          out.push_back({q[0], q[2], q[3]});
+        } else {
+          out.push_back({q[0], q[2], q[1]});
+          out.push_back({q[0], q[3], q[2]});
+        }
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace nullspace::test

@@ -91,9 +91,17 @@ SelfCollisionMatrix sample_self_collisions(const RobotModel& model, const SelfCo
   for (int s = 0; s < sampling.samples; ++s) {
     for (int i = 0; i < n; ++i) {
       const Joint& j = model.joints()[i];
+      // Without a limit on one side: a range of 2π (or 2 m) from the other, or about 0.
       const double wide = j.type == JointType::Prismatic ? 1.0 : M_PI;
-      const double lo = std::isfinite(j.lower) ? j.lower : -wide;
-      const double hi = std::isfinite(j.upper) ? j.upper : wide;
+      double lo = j.lower, hi = j.upper;
+      if (!std::isfinite(lo) && !std::isfinite(hi)) {
+        lo = -wide;
+        hi = wide;
+      } else if (!std::isfinite(lo)) {
+        lo = hi - 2 * wide;
+      } else if (!std::isfinite(hi)) {
+        hi = lo + 2 * wide;
+      }
       q[i] = lo + (hi - lo) * unit();
     }
     checker.set_configuration(q);

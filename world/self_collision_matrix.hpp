@@ -55,7 +55,8 @@ struct SelfCollisionMatrix {
 };
 
 /// Samples the robot's self-collision matrix with its collision shapes (meshes as hulls, as
-/// loaded). Joints without finite limits are sampled over [−π, π] (revolute) or [−1, 1] m.
+/// loaded). Joints without finite limits are sampled over [−π, π] (revolute) or [−1, 1] m, and
+/// joints with one limit over 2π (or 2 m) from it.
 SelfCollisionMatrix sample_self_collisions(const RobotModel& model,
                                            const SelfCollisionSampling& sampling = {});
 

@@ -13,6 +13,8 @@
 
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/world/bullet_robot.hpp"
+#include "nullspace/world/collision_checker.hpp"
+#include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/depth_sensor.hpp"
 
 namespace nullspace {
@@ -425,9 +427,11 @@ struct Simulation::Impl {
     return c;
   }
 
-  // A lower bound of the distance from a robot hull piece a (through its cover, which contains
-  // the hull) to piece b (its cover too if it has one, else its bounding sphere); +inf when a
-  // has no cover.
+  // The distance between a robot hull piece a's cover (which contains the hull) and piece b (its
+  // cover too if it has one, else its bounding sphere); +inf when a has no cover. Where positive
+  // it is a lower bound of the pieces' distance (the covers are apart, so are the hulls); a
+  // negative value means only "they may touch" (a union of balls is not convex, so it does not
+  // bound a penetration depth). Every use below acts on positive values only.
   double cover_lower_bound(const Piece& a, const Piece& b) const {
     double lb = std::numeric_limits<double>::infinity();
     for (int i = a.cover_first; i < a.cover_first + a.cover_count; ++i) {
@@ -456,39 +460,22 @@ struct Simulation::Impl {
     return (ac - t * ab).length() - a.radius - b.bound;
   }
 
-  // Self pairs: bodies that are not parent and child, and whose pieces do not overlap in
-  // every one of a set of random configurations (such pairs overlap by construction).
+  // Self pairs: the pieces of the body pairs the collision checker checks (not parent and
+  // child, not ignored by the scene or its SRDF, not in contact at the reference configuration):
+  // one rule for the planner, the controller's proximity and the simulation's contacts.
   void build_self_pairs() {
-    std::vector<std::pair<int, int>> candidates;
+    if (!options.self_collision) return;
+    const CollisionSpace empty(SceneWorld{}, CollisionSpace::Options{});
+    CollisionCheckerOptions co;
+    co.ignore = options.self_ignore;
+    const CollisionChecker checker(model, empty, co);
+    const std::vector<std::pair<int, int>>& bodies = checker.self_pairs();  // sorted, a < b
     for (int i = 0; i < static_cast<int>(robot_pieces.size()); ++i) {
       for (int j = i + 1; j < static_cast<int>(robot_pieces.size()); ++j) {
-        const int a = robot_pieces[i].owner;
-        const int b = robot_pieces[j].owner;
-        if (a == b || model.bodies()[a].parent == b || model.bodies()[b].parent == a) continue;
-        candidates.emplace_back(i, j);
+        const int a = robot_pieces[i].owner, b = robot_pieces[j].owner;
+        if (std::binary_search(bodies.begin(), bodies.end(), std::make_pair(std::min(a, b), std::max(a, b))))
+          self_pairs.emplace_back(i, j);
       }
-    }
-    std::vector<int> overlaps(candidates.size(), 0);
-    std::mt19937 rng(1);
-    constexpr int kSamples = 50;
-    const int n = model.dof();
-    Eigen::VectorXd q(n), zero = Eigen::VectorXd::Zero(n);
-    for (int s = 0; s < kSamples; ++s) {
-      for (int i = 0; i < n; ++i) {
-        const double lo = std::isfinite(model.lower_limits()[i]) ? model.lower_limits()[i] : -M_PI;
-        const double hi = std::isfinite(model.upper_limits()[i]) ? model.upper_limits()[i] : M_PI;
-        q[i] = std::uniform_real_distribution<double>(lo, hi)(rng);
-      }
-      robot->set_state(q, zero);
-      update_piece_transforms();
-      for (std::size_t k = 0; k < candidates.size(); ++k) {
-        const Piece& a = robot_pieces[candidates[k].first];
-        const Piece& b = robot_pieces[candidates[k].second];
-        if (lower_bound(a, b) < 0.0 && closest(a, b).distance < 0.0) ++overlaps[k];
-      }
-    }
-    for (std::size_t k = 0; k < candidates.size(); ++k) {
-      if (overlaps[k] < kSamples) self_pairs.push_back(candidates[k]);
     }
   }
 
@@ -602,7 +589,7 @@ struct Simulation::Impl {
     truth.contacts.clear();
     const int nobs = static_cast<int>(obstacles.size());
     const int nop = static_cast<int>(obstacle_pieces.size());
-    const double influence = options.influence_distance;
+    const double influence = std::max(options.influence_distance, 1e-9);  // > 0: the bounds below rely on it
     if (coherent) {
       for (std::size_t i = 0; i < robot_pieces.size(); ++i) {
         robot_motion[i] = motion(robot_prev[i], robot_pieces[i].world, robot_pieces[i].bound);
@@ -724,8 +711,9 @@ struct Simulation::Impl {
       const Piece& a = robot_pieces[i];
       const Piece& b = robot_pieces[j];
       if (lower_bound(a, b) >= 0.0) continue;
-      if (a.cover_count > 0 && cover_lower_bound(a, b) >= 0.0) continue;
-      if (b.cover_count > 0 && cover_lower_bound(b, a) >= 0.0) continue;
+      if (a.cover_count > 0 ? cover_lower_bound(a, b) >= 0.0
+                            : b.cover_count > 0 && cover_lower_bound(b, a) >= 0.0)
+        continue;
       const Closest c = closest(a, b);
       if (c.distance < 0.0 && truth.contacts.size() < truth.contacts.capacity()) {
         truth.contacts.push_back(Contact{a.owner, -1, b.owner, -c.distance, from_bt(c.p_a)});

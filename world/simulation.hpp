@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "nullspace/models/robot_model.hpp"
@@ -28,25 +29,30 @@ enum class CommandMode {
 };
 
 struct SimulationOptions {
-  double dt = 1e-3;                   // s, fixed step (1 kHz)
+  double dt = 1e-3;  // s, fixed step (1 kHz)
   CommandMode mode = CommandMode::Velocity;
-  bool joint_limits = true;           // btMultiBodyJointLimitConstraint on bounded joints
-  bool gravity = true;                // the model's gravity
+  bool joint_limits = true;  // btMultiBodyJointLimitConstraint on bounded joints
+  bool gravity = true;       // the model's gravity
   /// m: the exact sensor reports pairs closer than this; link–obstacle distances are exact
   /// below it (lower bounds beyond), the overall minimum always exact.
   double influence_distance = 0.3;
-  double voxel_size = 0.02;           // m: edge of the boxes that stand for the points of a point file
+  double voxel_size = 0.02;  // m: edge of the boxes that stand for the points of a point file
   int solver_iterations = 10;
   /// What sense() reports: exact (default) or a depth sensor's perception (octomap).
   SensingSettings sensing;
+  /// Robot self-contacts are looked for between the body pairs the collision checker checks
+  /// (world/collision_checker.hpp): not parent and child, not in contact at the reference
+  /// configuration, and not among these link pairs (a scene's collision.ignore and robot.srdf).
+  bool self_collision = true;
+  std::vector<std::pair<std::string, std::string>> self_ignore;
 };
 
 /// One robot contact.
 struct Contact {
-  int body = -1;        // robot body
-  int obstacle = -1;    // obstacle index, −1 for a self-contact
-  int other_body = -1;  // self-contact: the other body
-  double depth = 0.0;   // penetration, m (≥ 0)
+  int body = -1;                                    // robot body
+  int obstacle = -1;                                // obstacle index, −1 for a self-contact
+  int other_body = -1;                              // self-contact: the other body
+  double depth = 0.0;                               // penetration, m (≥ 0)
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // on the robot, world frame
 };
 
@@ -54,7 +60,8 @@ struct Contact {
 struct GroundTruth {
   std::vector<Contact> contacts;  // robot–obstacle and robot–robot (non-adjacent bodies)
   /// Per (body, obstacle): the true signed distance where below the influence distance, else a
-  /// lower bound from bounding spheres. Row-major: body * num_obstacles + obstacle.
+  /// lower bound at or beyond it (bounding spheres, sphere covers, or a bound carried from the
+  /// last step). Row-major: body * num_obstacles + obstacle.
   std::vector<double> distance;
   double min_distance = 1e9;  // over all bodies and obstacles, m: always exact
   int min_body = -1;
@@ -90,10 +97,10 @@ class Simulation {
 
   /// Proximity pairs for the online controller, closer than options().influence_distance.
   /// Exact sensing: one pair per (body, obstacle), from Bullet's closest points (it sees
-  /// unknown and moving obstacles, and a moving obstacle's velocity, v_obstacle). Octomap sensing: one pair per body, to the closest
-  /// occupied voxel of the perceived map (its obstacle: the one whose surface the sensor hit
-  /// in that voxel; its shape: the body's collision shape that is closest). Allocation-free
-  /// when out has capacity.
+  /// unknown and moving obstacles, and a moving obstacle's velocity, v_obstacle). Octomap sensing: one pair
+  /// per body, to the closest occupied voxel of the perceived map (its obstacle: the one whose surface the
+  /// sensor hit in that voxel; its shape: the body's collision shape that is closest). Allocation-free when
+  /// out has capacity.
   void sense(std::vector<ProximityPair>& out) const;
 
   /// Octomap sensing: scans so far since the last reset (0 in exact mode). A scan happens at

@@ -4,6 +4,7 @@
 // per part, each with a cover that contains it.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <random>
 
@@ -75,6 +76,47 @@ TEST(ConvexDecomposition, AClosedUSplitsIntoPartsThatCoverItAndLeaveTheNotchFree
   // Same input, same parts.
   const ConvexDecomposition again = decompose_convex(mesh, 8, 0.1, "u");
   EXPECT_EQ(again.parts, dec.parts);
+}
+
+// A jack (a cube with an arm of two cubes on each of its six faces): its parts come from cuts that
+// nest three deep, where three planes meet inside the solid. Every sampled point of the solid is
+// still in some part's hull (each cut's cap goes to both halves).
+TEST(ConvexDecomposition, NestedCutsOfAJackStillCoverItsSolid) {
+  std::vector<std::array<int, 3>> cells = {{0, 0, 0}};
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int side : {-1, 1}) {
+      for (int k = 1; k <= 2; ++k) {
+        std::array<int, 3> c = {0, 0, 0};
+        c[axis] = side * k;
+        cells.push_back(c);
+      }
+    }
+  }
+  const double size = 0.02;
+  test::TempDir dir;
+  test::write_stl(dir.file("jack.stl"), test::voxel_mesh(cells, size));
+  const MeshPoints mesh = load_mesh_points(dir.file("jack.stl"), Vec3::Ones(), "jack");
+  const ConvexDecomposition dec = decompose_convex(mesh, 8, 0.1, "jack");
+  ASSERT_TRUE(dec.closed);
+  EXPECT_NEAR(dec.mesh_volume, 13 * std::pow(size, 3), 1e-6 * 13 * std::pow(size, 3));  // float STL
+  ASSERT_GE(dec.parts.size(), 4u);
+  std::vector<ConvexHull> hulls;
+  std::vector<Vec3> centres;
+  for (const auto& points : dec.parts) {
+    Vec3 c;
+    hulls.push_back(convex_hull(points, "part", c));
+    centres.push_back(c);
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, size);
+  for (const auto& c : cells) {
+    for (int i = 0; i < 400; ++i) {
+      const Vec3 p(c[0] * size + u(rng), c[1] * size + u(rng), c[2] * size + u(rng));
+      ASSERT_LE(union_distance(hulls, centres, p), 1e-9)
+          << p.transpose() << " in cell " << c[0] << " " << c[1] << " " << c[2];
+    }
+  }
+  EXPECT_LT(dec.parts_volume, 0.5 * dec.hull_volume);  // far tighter than the one hull
 }
 
 TEST(ConvexDecomposition, ConvexMeshesStayOneHull) {

@@ -200,8 +200,8 @@ TEST(MeshGeometry, TheRealPandaReportsABallTenMillimetresFromLinkFourAtTenMillim
   EXPECT_GT(std::abs(thin_checker.check(q).world_clearance - 0.010), 0.005);
 }
 
-// A concave link: a ball in the notch of a U-shaped mesh is reported at its true distance when
-// the mesh is split into convex parts, and as a contact by the single hull that fills the notch.
+// A concave link: a ball in the notch of a U-shaped mesh is reported at nearly its true distance
+// when the mesh is split into convex parts, and as a contact by the single hull that fills the notch.
 TEST(MeshGeometry, ABallInTheNotchOfAConcaveLinkIsClearOfItsParts) {
   const fs::path dir = fs::temp_directory_path() / "nullspace_mesh_geometry_u";
   fs::create_directories(dir);
@@ -228,7 +228,11 @@ TEST(MeshGeometry, ABallInTheNotchOfAConcaveLinkIsClearOfItsParts) {
   const Eigen::VectorXd q = Eigen::VectorXd::Zero(1);
   const RobotModel parts = RobotModel::from_urdf_file((dir / "r.urdf").string());
   CollisionChecker checker(parts, space);
-  EXPECT_NEAR(checker.check(q).world_clearance, a - t - r, 1e-9);
+  // Never more than the truth (the parts cover the U); within a millimetre of it (the greedy
+  // cuts and their caps may leave a part's hull a little into the notch: 0.12 mm here).
+  const double clearance = checker.check(q).world_clearance;
+  EXPECT_LE(clearance, a - t - r + 1e-9);
+  EXPECT_GT(clearance, a - t - r - 1e-3);
   ModelOptions one;
   one.convex_parts = 1;
   const RobotModel hull = RobotModel::from_urdf_file((dir / "r.urdf").string(), one);

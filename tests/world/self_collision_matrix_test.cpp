@@ -13,6 +13,7 @@
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/self_collision_matrix.hpp"
+#include "nullspace/world/simulation.hpp"
 #include "temp_dir.hpp"
 #include "test_util.hpp"
 
@@ -183,6 +184,35 @@ TEST(SelfCollisionMatrix, NoNeverPairOfTheMeshPandaTouchesInOtherSamples) {
       ASSERT_GT(checker.body_distance(p.body1, p.body2), 0.0) << p.link1 << "–" << p.link2 << " sample " << k;
     }
   }
+}
+
+// The simulation looks for self-contacts between the pairs the checker checks (one rule): at
+// q = (0, 0, π, 0) the planar arm's l3 ball lies on l0's and l4's on l2's; l0–l3 is a contact,
+// l2–l4 (in contact at the reference configuration) is not looked at, and neither is l0–l3 once
+// the scene ignores it.
+TEST(SelfCollisionMatrix, TheSimulationReportsSelfContactsOfTheCheckedPairsOnly) {
+  const RobotModel model = planar_arm();
+  const Eigen::Vector4d q(0.0, 0.0, M_PI, 0.0);
+  const auto self_contacts = [&](const SimulationOptions& o) {
+    Simulation sim(model, {}, o);
+    sim.reset(q, Eigen::VectorXd::Zero(4));
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const Contact& c : sim.ground_truth().contacts) {
+      if (c.obstacle < 0) out.emplace_back(model.bodies()[c.body].name, model.bodies()[c.other_body].name);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  SimulationOptions o;
+  o.gravity = false;
+  const auto contacts = self_contacts(o);
+  ASSERT_EQ(contacts.size(), 1u);
+  EXPECT_EQ(contacts[0], (std::pair<std::string, std::string>{"l0", "l3"}));
+  o.self_ignore = {{"l3", "l0"}};
+  EXPECT_TRUE(self_contacts(o).empty());
+  o.self_ignore.clear();
+  o.self_collision = false;
+  EXPECT_TRUE(self_contacts(o).empty());
 }
 
 }  // namespace

@@ -40,6 +40,15 @@ double union_distance(const std::vector<ConvexHull>& hulls, const std::vector<Ve
   return d;
 }
 
+// The parts' hulls and where their frames are (convex_hull re-centres each).
+void hull_parts(const ConvexDecomposition& dec, std::vector<ConvexHull>& hulls, std::vector<Vec3>& centres) {
+  for (const auto& points : dec.parts) {
+    Vec3 c;
+    hulls.push_back(convex_hull(points, "part", c));
+    centres.push_back(c);
+  }
+}
+
 TEST(ConvexDecomposition, AClosedUSplitsIntoPartsThatCoverItAndLeaveTheNotchFree) {
   test::TempDir dir;
   const MeshPoints mesh = load_u(dir);
@@ -54,11 +63,7 @@ TEST(ConvexDecomposition, AClosedUSplitsIntoPartsThatCoverItAndLeaveTheNotchFree
 
   std::vector<ConvexHull> hulls;
   std::vector<Vec3> centres;
-  for (const auto& points : dec.parts) {
-    Vec3 c;
-    hulls.push_back(convex_hull(points, "part", c));
-    centres.push_back(c);
-  }
+  hull_parts(dec, hulls, centres);
   // Every vertex of the mesh and every sampled point of the solid lies in some part's hull.
   for (const Vec3& v : mesh.points) EXPECT_LE(union_distance(hulls, centres, v), 1e-9) << v.transpose();
   std::mt19937 rng(3);
@@ -102,11 +107,7 @@ TEST(ConvexDecomposition, NestedCutsOfAJackStillCoverItsSolid) {
   ASSERT_GE(dec.parts.size(), 4u);
   std::vector<ConvexHull> hulls;
   std::vector<Vec3> centres;
-  for (const auto& points : dec.parts) {
-    Vec3 c;
-    hulls.push_back(convex_hull(points, "part", c));
-    centres.push_back(c);
-  }
+  hull_parts(dec, hulls, centres);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0.0, size);
   for (const auto& c : cells) {

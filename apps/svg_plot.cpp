@@ -7,31 +7,10 @@
 #include <cmath>
 #include <limits>
 
+#include "nullspace/models/srdf.hpp"  // xml_escape
+
 namespace nullspace::apps {
 namespace {
-
-std::string escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '&':
-        out += "&amp;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
 
 // "Nice" tick step for a range (1, 2 or 5 times a power of ten).
 double tick_step(double range, int target) {
@@ -52,7 +31,9 @@ const char* kHeader =
     R"(font-family="Helvetica, Arial, sans-serif" font-size="12">)"
     "\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
 
-std::string header(int w, int h) { return fmt::format(fmt::runtime(kHeader), fmt::arg("w", w), fmt::arg("h", h)); }
+std::string header(int w, int h) {
+  return fmt::format(fmt::runtime(kHeader), fmt::arg("w", w), fmt::arg("h", h));
+}
 
 }  // namespace
 
@@ -93,37 +74,44 @@ std::string render_line_plot(const LinePlot& plot, int width, int height) {
 
   std::string svg = header(width, height);
   svg += fmt::format("<text x=\"{}\" y=\"20\" font-size=\"14\" font-weight=\"bold\">{}</text>\n", left,
-                     escape(plot.title));
+                     xml_escape(plot.title));
   // Grid and ticks.
   const double xs = tick_step(x1 - x0, 8), ys = tick_step(y1 - y0, 6);
   for (double v = std::ceil(x0 / xs) * xs; v <= x1 + 1e-9 * xs; v += xs) {
-    svg += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1}\" x2=\"{0:.1f}\" y2=\"{2}\" stroke=\"#eeeeee\"/>", X(v), top,
-                       top + ph);
-    svg += fmt::format("<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", X(v), top + ph + 16, number(v));
+    svg += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1}\" x2=\"{0:.1f}\" y2=\"{2}\" stroke=\"#eeeeee\"/>", X(v),
+                       top, top + ph);
+    svg += fmt::format("<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", X(v), top + ph + 16,
+                       number(v));
   }
   for (double v = std::ceil(y0 / ys) * ys; v <= y1 + 1e-9 * ys; v += ys) {
-    svg += fmt::format("<line x1=\"{0}\" y1=\"{1:.1f}\" x2=\"{2}\" y2=\"{1:.1f}\" stroke=\"#eeeeee\"/>", left, Y(v),
-                       left + pw);
-    svg += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", left - 6, Y(v) + 4, number(v));
+    svg += fmt::format("<line x1=\"{0}\" y1=\"{1:.1f}\" x2=\"{2}\" y2=\"{1:.1f}\" stroke=\"#eeeeee\"/>", left,
+                       Y(v), left + pw);
+    svg += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", left - 6, Y(v) + 4,
+                       number(v));
   }
-  svg += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444444\"/>\n", left,
-                     top, pw, ph);
+  svg +=
+      fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444444\"/>\n",
+                  left, top, pw, ph);
   svg += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", left + pw / 2, height - 10,
-                     escape(plot.x_label));
+                     xml_escape(plot.x_label));
   svg += fmt::format("<text transform=\"translate(16,{}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
-                     top + ph / 2, escape(plot.y_label));
-  svg += fmt::format("<clipPath id=\"plot\"><rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"/></clipPath>\n", left,
-                     top, pw, ph);
+                     top + ph / 2, xml_escape(plot.y_label));
+  svg +=
+      fmt::format("<clipPath id=\"plot\"><rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"/></clipPath>\n",
+                  left, top, pw, ph);
   int legend_row = 0;
   auto legend = [&](const std::string& color, const std::string& text, bool dashed) {
     const double ly = top + 10 + 18 * legend_row++;
-    svg += fmt::format("<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{}\" stroke-width=\"2\"{}/>", left + pw + 12,
-                       ly, left + pw + 36, ly, color, dashed ? " stroke-dasharray=\"6 4\"" : "");
-    svg += fmt::format("<text x=\"{}\" y=\"{}\">{}</text>\n", left + pw + 42, ly + 4, escape(text));
+    svg +=
+        fmt::format("<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{}\" stroke-width=\"2\"{}/>",
+                    left + pw + 12, ly, left + pw + 36, ly, color, dashed ? " stroke-dasharray=\"6 4\"" : "");
+    svg += fmt::format("<text x=\"{}\" y=\"{}\">{}</text>\n", left + pw + 42, ly + 4, xml_escape(text));
   };
   for (const HorizontalLine& l : plot.lines) {
-    svg += fmt::format("<line x1=\"{0}\" y1=\"{1:.1f}\" x2=\"{2}\" y2=\"{1:.1f}\" stroke=\"{3}\" stroke-dasharray=\"4 3\"/>\n",
-                       left, Y(l.y), left + pw, l.color);
+    svg += fmt::format(
+        "<line x1=\"{0}\" y1=\"{1:.1f}\" x2=\"{2}\" y2=\"{1:.1f}\" stroke=\"{3}\" stroke-dasharray=\"4 "
+        "3\"/>\n",
+        left, Y(l.y), left + pw, l.color);
     legend(l.color, l.label, true);
   }
   for (std::size_t k = 0; k < plot.series.size(); ++k) {
@@ -137,8 +125,10 @@ std::string render_line_plot(const LinePlot& plot, int width, int height) {
       if (!std::isfinite(s.y[i])) continue;
       points += fmt::format("{:.1f},{:.1f} ", X(s.x[i]), Y(std::clamp(s.y[i], y0, y1)));
     }
-    svg += fmt::format("<polyline clip-path=\"url(#plot)\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.6\"{} points=\"{}\"/>\n",
-                       color, s.dashed ? " stroke-dasharray=\"6 4\"" : "", points);
+    svg += fmt::format(
+        "<polyline clip-path=\"url(#plot)\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.6\"{} "
+        "points=\"{}\"/>\n",
+        color, s.dashed ? " stroke-dasharray=\"6 4\"" : "", points);
     legend(color, s.label, s.dashed);
   }
   svg += "</svg>\n";
@@ -146,7 +136,8 @@ std::string render_line_plot(const LinePlot& plot, int width, int height) {
 }
 
 std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
-  std::sort(p.begin(), p.end(), [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  std::sort(p.begin(), p.end(),
+            [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
   if (p.size() < 3) return p;
   auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
@@ -168,7 +159,7 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
 namespace {
 
 std::string class_attr(const std::string& css_class) {
-  return css_class.empty() ? std::string() : fmt::format(" class=\"{}\"", escape(css_class));
+  return css_class.empty() ? std::string() : fmt::format(" class=\"{}\"", xml_escape(css_class));
 }
 
 // The id of the hatch pattern of a colour ("#ff9800" → "hatch-ff9800").
@@ -256,25 +247,29 @@ std::string render_drawing(const Drawing& d, int width, int height) {
     for (const auto& c : hatches) svg += hatch_pattern(c);
     svg += "</defs>\n";
   }
-  svg += fmt::format("<text x=\"{}\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n", margin, escape(d.title));
+  svg += fmt::format("<text x=\"{}\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n", margin,
+                     xml_escape(d.title));
   // Axes with metre ticks.
   const double step = tick_step(std::max(x1 - x0, y1 - y0), 6);
   for (double v = std::ceil(x0 / step) * step; v <= x1; v += step) {
-    svg += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#f0f0f0\"/>", X(v), Y(y0),
-                       Y(y1));
-    svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\" fill=\"#666\">{}</text>\n", X(v),
-                       Y(y0) + 14, number(v));
+    svg +=
+        fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#f0f0f0\"/>",
+                    X(v), Y(y0), Y(y1));
+    svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\" fill=\"#666\">{}</text>\n",
+                       X(v), Y(y0) + 14, number(v));
   }
   for (double v = std::ceil(y0 / step) * step; v <= y1; v += step) {
-    svg += fmt::format("<line x1=\"{1:.1f}\" y1=\"{0:.1f}\" x2=\"{2:.1f}\" y2=\"{0:.1f}\" stroke=\"#f0f0f0\"/>", Y(v), X(x0),
-                       X(x1));
-    svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\" fill=\"#666\">{}</text>\n", X(x0) - 4,
-                       Y(v) + 4, number(v));
+    svg +=
+        fmt::format("<line x1=\"{1:.1f}\" y1=\"{0:.1f}\" x2=\"{2:.1f}\" y2=\"{0:.1f}\" stroke=\"#f0f0f0\"/>",
+                    Y(v), X(x0), X(x1));
+    svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\" fill=\"#666\">{}</text>\n",
+                       X(x0) - 4, Y(v) + 4, number(v));
   }
   svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\">{}</text>\n", X(0.5 * (x0 + x1)),
-                     Y(y0) + 30, escape(d.x_label));
-  svg += fmt::format("<text transform=\"translate({:.1f},{:.1f}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
-                     X(x0) - 34, Y(0.5 * (y0 + y1)), escape(d.y_label));
+                     Y(y0) + 30, xml_escape(d.x_label));
+  svg += fmt::format(
+      "<text transform=\"translate({:.1f},{:.1f}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
+      X(x0) - 34, Y(0.5 * (y0 + y1)), xml_escape(d.y_label));
   auto outline = [](const std::string& stroke, bool dashed, double px) {
     if (stroke.empty()) return std::string(" stroke=\"none\"");
     return fmt::format(" stroke=\"{}\" stroke-width=\"{:.2f}\"{}", stroke, px,
@@ -326,13 +321,13 @@ std::string render_drawing(const Drawing& d, int width, int height) {
     }
     for (const auto& m : d.markers) {
       if (m.layer != layer) continue;
-      svg += fmt::format("<g{}><title>{}</title>{}</g>\n", class_attr(m.css_class), escape(m.title),
+      svg += fmt::format("<g{}><title>{}</title>{}</g>\n", class_attr(m.css_class), xml_escape(m.title),
                          symbol_svg(m.symbol, X(m.at.x()), Y(m.at.y()), m.size_px, m.color));
     }
   }
   for (const auto& l : d.labels) {
-    svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" fill=\"#333\">{}</text>\n", X(l.at.x()) + 4, Y(l.at.y()) - 4,
-                       escape(l.text));
+    svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" fill=\"#333\">{}</text>\n", X(l.at.x()) + 4,
+                       Y(l.at.y()) - 4, xml_escape(l.text));
   }
   double ly = height + 4;
   for (const auto& e : d.legend) {
@@ -365,7 +360,7 @@ std::string render_drawing(const Drawing& d, int width, int height) {
         break;
     }
     svg += fmt::format("<g class=\"legend\">{}<text x=\"{}\" y=\"{:.1f}\">{}</text></g>\n", key, margin + 20,
-                       ly + 9, escape(e.text));
+                       ly + 9, xml_escape(e.text));
     ly += 18;
   }
   svg += "</svg>\n";

@@ -13,4 +13,7 @@ namespace nullspace {
 /// <disable_collisions> without both link names.
 std::vector<std::pair<std::string, std::string>> read_srdf_disabled_collisions(const std::string& path);
 
+/// Text made safe for XML (element text and double-quoted attributes): & < > " as entities.
+std::string xml_escape(const std::string& text);
+
 }  // namespace nullspace

@@ -8,6 +8,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "nullspace/models/srdf.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
 
@@ -126,28 +127,6 @@ SelfCollisionMatrix sample_self_collisions(const RobotModel& model, const SelfCo
 }
 
 std::string srdf_disable_collisions(const SelfCollisionMatrix& matrix, const std::string& robot_name) {
-  const auto xml = [](const std::string& text) {
-    std::string out;
-    for (char c : text) {
-      switch (c) {
-        case '&':
-          out += "&amp;";
-          break;
-        case '<':
-          out += "&lt;";
-          break;
-        case '>':
-          out += "&gt;";
-          break;
-        case '"':
-          out += "&quot;";
-          break;
-        default:
-          out += c;
-      }
-    }
-    return out;
-  };
   const auto reason = [](SelfPairVerdict v) {
     switch (v) {
       case SelfPairVerdict::Adjacent:
@@ -168,11 +147,11 @@ std::string srdf_disable_collisions(const SelfCollisionMatrix& matrix, const std
       "in all of them (the closest approach is given beside each). -->\n",
       matrix.sampling.samples, matrix.sampling.seed, 100.0 * matrix.sampling.always_fraction,
       1e3 * matrix.sampling.never_margin);
-  out += fmt::format("<robot name=\"{}\">\n", xml(robot_name));
+  out += fmt::format("<robot name=\"{}\">\n", xml_escape(robot_name));
   for (const SelfCollisionPair& p : matrix.pairs) {
     if (p.verdict == SelfPairVerdict::Checked) continue;
-    out += fmt::format("  <disable_collisions link1=\"{}\" link2=\"{}\" reason=\"{}\"/>", xml(p.link1),
-                       xml(p.link2), reason(p.verdict));
+    out += fmt::format("  <disable_collisions link1=\"{}\" link2=\"{}\" reason=\"{}\"/>", xml_escape(p.link1),
+                       xml_escape(p.link2), reason(p.verdict));
     if (p.verdict == SelfPairVerdict::Never)
       out += fmt::format(" <!-- closest {:.1f} mm -->", 1e3 * p.min_distance);
     out += "\n";

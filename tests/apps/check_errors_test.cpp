@@ -1,5 +1,5 @@
-// Every bad-scene case of docs/scenes.md ("What a bad scene gets") through the binary: `nullspace check` (and `map`)
-// print exactly one line "error: FILE:LINE:COL: ..." naming the offending node, write nothing to
+// Every bad-scene case of docs/scenes.md ("What a bad scene gets") through the binary: `nullspace check` (and
+// `map`) print exactly one line "error: FILE:LINE:COL: ..." naming the offending node, write nothing to
 // standard output, and exit with status 2.
 #include <gtest/gtest.h>
 

@@ -62,11 +62,12 @@ add_subdirectory(models)
 add_subdirectory(reactive)
 add_subdirectory(world)
 add_subdirectory(planning)
+add_subdirectory(episode)
 
 # nullspace::nullspace: every module.
 add_library(nullspace_all INTERFACE)
 target_link_libraries(nullspace_all INTERFACE nullspace::models nullspace::reactive nullspace::world
-                                              nullspace::planning)
+                                              nullspace::planning nullspace::episode)
 set_target_properties(nullspace_all PROPERTIES EXPORT_NAME nullspace)
 add_library(nullspace::nullspace ALIAS nullspace_all)
 install(TARGETS nullspace_all EXPORT nullspace-all-targets)
@@ -79,7 +80,7 @@ if(NULLSPACE_TESTS)
   add_subdirectory(tests)
 endif()
 
-# Installed package: find_package(nullspace [COMPONENTS models reactive world planning]), then link
+# Installed package: find_package(nullspace [COMPONENTS models reactive world planning episode]), then link
 # nullspace::<component>, or nullspace::nullspace for all of them (cmake/nullspaceConfig.cmake.in).
 configure_package_config_file(cmake/nullspaceConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/nullspaceConfig.cmake
                               INSTALL_DESTINATION ${NULLSPACE_CMAKE_DIR})

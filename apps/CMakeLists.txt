@@ -1,17 +1,13 @@
 # The command line's own helpers (parsing, reports, plots), shared with the tests; not installed.
 add_library(nullspace_app_support STATIC
   cli_util.cpp
-  extra_tasks.cpp
-  goal_states.cpp
   path_json.cpp
-  reference.cpp
-  run_record.cpp
-  run_settings.cpp
+  run_outputs.cpp
   scene_validation.cpp
   svg_plot.cpp
 )
 target_include_directories(nullspace_app_support PUBLIC ${PROJECT_SOURCE_DIR})  # "apps/..."
-target_link_libraries(nullspace_app_support PUBLIC nullspace::nullspace fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11
+target_link_libraries(nullspace_app_support PUBLIC nullspace::nullspace nullspace::episode fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE nullspace_warnings)
 
 add_executable(nullspace

@@ -32,7 +32,7 @@ int run_check(const CheckOptions& opt) {
       opt.collision.empty()
           ? std::nullopt
           : std::optional(opt.collision == "octomap" ? CollisionMode::Octomap : CollisionMode::Exact);
-  SceneValidation validation(scene, mode, plan_section_from_scene(scene).seed.value_or(1));
+  SceneValidation validation(scene, mode, episode::plan_section_from_scene(scene).seed.value_or(1));
   const CollisionSpace& space = validation.space();
   CollisionChecker& checker = validation.collision();
   const SceneStates& states = validation.states();

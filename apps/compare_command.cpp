@@ -17,8 +17,8 @@
 
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
-#include "apps/run_record.hpp"
-#include "apps/run_settings.hpp"
+#include "nullspace/episode/run_record.hpp"
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/world/scene.hpp"
 
@@ -53,10 +53,10 @@ std::string quote(const std::string& s) {
 }
 
 pid_t start(const Job& job, const std::string& binary, std::uint32_t seed) {
-  const std::string cmd = fmt::format(
-      "{} run {} --strategy {} --controller {} --avoidance {} --seed {} -o {} >{} 2>{}", quote(binary),
-      quote(job.scene_path), job.strategy, job.controller, job.avoidance, seed, quote(job.dir),
-      quote(job.dir + "/run.log"), quote(job.dir + "/run.err"));
+  const std::string cmd =
+      fmt::format("{} run {} --strategy {} --controller {} --avoidance {} --seed {} -o {} >{} 2>{}",
+                  quote(binary), quote(job.scene_path), job.strategy, job.controller, job.avoidance, seed,
+                  quote(job.dir), quote(job.dir + "/run.log"), quote(job.dir + "/run.err"));
   const pid_t pid = fork();
   if (pid == 0) {
     execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
@@ -112,7 +112,8 @@ double deepest_depth(const nlohmann::json& m) {
 
 std::string verdict(const nlohmann::json& m) {
   if (m.contains("error")) return "error";
-  if (m.value("collided", false)) return fmt::format("collided ({} deep)", depth_text(deepest_depth(m)));
+  if (m.value("collided", false))
+    return fmt::format("collided ({} deep)", episode::depth_text(deepest_depth(m)));
   if (m.value("protective_stop", false)) return "stopped";
   if (m.value("success", false)) return "success";
   return "not reached";
@@ -162,7 +163,8 @@ int run_compare(const CompareArgs& a) {
   for (const auto& path : a.scenes) names.push_back(load_scene(path).name);
   for (const auto& s : a.strategies) {
     if (s != "global" && s != "local" && s != "hybrid") {
-      throw InputError(fmt::format("--strategies: unknown strategy '{}' (expected global, local, hybrid)", s));
+      throw InputError(
+          fmt::format("--strategies: unknown strategy '{}' (expected global, local, hybrid)", s));
     }
   }
   for (const auto& c : a.controllers) {
@@ -170,11 +172,14 @@ int run_compare(const CompareArgs& a) {
       throw InputError(fmt::format("--controller: unknown controller '{}' (expected kinematic, dynamic)", c));
     }
   }
-  const std::set<std::string> known_avoidance = {"exact", "redefined", "approximate", "virtual-force", "impedance", "none"};
+  const std::set<std::string> known_avoidance = {"exact",         "redefined", "approximate",
+                                                 "virtual-force", "impedance", "none"};
   for (const auto& m : a.avoidance) {
     if (!known_avoidance.count(m)) {
-      throw InputError(fmt::format("--avoidance: unknown method '{}' (expected exact, redefined, approximate, "
-                                   "virtual-force, impedance, none)", m));
+      throw InputError(
+          fmt::format("--avoidance: unknown method '{}' (expected exact, redefined, approximate, "
+                      "virtual-force, impedance, none)",
+                      m));
     }
   }
   if (a.jobs < 1) throw InputError("--jobs must be at least 1");
@@ -182,10 +187,10 @@ int run_compare(const CompareArgs& a) {
   // that belong to it. A controller left without a method for local or hybrid is an error.
   std::map<std::string, std::vector<std::string>> methods_of;
   const bool reactive_strategy =
-      std::find_if(a.strategies.begin(), a.strategies.end(), [](const std::string& s) { return s != "global"; }) !=
-      a.strategies.end();
+      std::find_if(a.strategies.begin(), a.strategies.end(),
+                   [](const std::string& s) { return s != "global"; }) != a.strategies.end();
   for (const auto& controller : a.controllers) {
-    const std::vector<std::string>& own = avoidance_methods(controller);
+    const std::vector<std::string>& own = episode::avoidance_methods(controller);
     std::vector<std::string>& methods = methods_of[controller];
     if (a.avoidance.empty()) {
       methods.assign(own.begin(), own.end() - 1);  // "none" is last
@@ -197,8 +202,8 @@ int run_compare(const CompareArgs& a) {
     if (methods.empty() && reactive_strategy) {
       std::string list;
       for (const auto& m : own) list += (list.empty() ? "" : ", ") + m;
-      throw InputError(fmt::format("--avoidance: no method of the {} controller given (its methods: {})", controller,
-                                   list));
+      throw InputError(fmt::format("--avoidance: no method of the {} controller given (its methods: {})",
+                                   controller, list));
     }
   }
   for (std::size_t i = 0; i < a.scenes.size(); ++i) {
@@ -233,9 +238,11 @@ int run_compare(const CompareArgs& a) {
     j.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
     running.erase(it);
     ++done;
-    std::cerr << fmt::format("compare: [{}/{}] {} {} {} {}: {}\n", done, jobs.size(), j.scene_name, j.strategy,
-                             j.controller, j.avoidance,
-                             j.status == 0 ? "success" : j.status == 3 ? "not achieved" : "error");
+    std::cerr << fmt::format("compare: [{}/{}] {} {} {} {}: {}\n", done, jobs.size(), j.scene_name,
+                             j.strategy, j.controller, j.avoidance,
+                             j.status == 0   ? "success"
+                             : j.status == 3 ? "not achieved"
+                                             : "error");
   }
 
   nlohmann::json all = nlohmann::json::array();
@@ -321,14 +328,15 @@ int run_compare(const CompareArgs& a) {
       continue;
     }
     const bool collided = m.value("collided", false);
-    report += fmt::format(
-        "| [{}]({}) | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.1f} | {} |\n", j.strategy, rel,
-        j.controller, j.avoidance, cell(m, "success", ""),
-        collided ? fmt::format("yes ({} deep)", depth_text(deepest_depth(m))) : cell(m, "collided", ""),
-        cell(m, "protective_stop", ""), clearance_cell(m), cell(m, "final_position_error_m", "{:.4f}"),
-        cell(m, "duration_s", "{:.2f}"), cell(m, "plan_time_s", "{:.3f}"),
-        m["control_step_us"]["mean"].get<double>(), m["control_step_us"]["p99"].get<double>(),
-        table_text(end_cause(m)));
+    report +=
+        fmt::format("| [{}]({}) | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.1f} | {} |\n",
+                    j.strategy, rel, j.controller, j.avoidance, cell(m, "success", ""),
+                    collided ? fmt::format("yes ({} deep)", episode::depth_text(deepest_depth(m)))
+                             : cell(m, "collided", ""),
+                    cell(m, "protective_stop", ""), clearance_cell(m),
+                    cell(m, "final_position_error_m", "{:.4f}"), cell(m, "duration_s", "{:.2f}"),
+                    cell(m, "plan_time_s", "{:.3f}"), m["control_step_us"]["mean"].get<double>(),
+                    m["control_step_us"]["p99"].get<double>(), table_text(episode::end_cause(m)));
   }
   // Plots side by side, per scene.
   current.clear();
@@ -338,8 +346,8 @@ int run_compare(const CompareArgs& a) {
       report += fmt::format("\n### {}: top views and clearance\n\n", current);
     }
     const std::string rel = std::filesystem::relative(j.dir, a.out).string();
-    report += fmt::format("**{} / {} / {}**\n\n![top]({}/top_view.svg) ![clearance]({}/clearance.svg)\n\n", j.strategy,
-                          j.controller, j.avoidance, rel, rel);
+    report += fmt::format("**{} / {} / {}**\n\n![top]({}/top_view.svg) ![clearance]({}/clearance.svg)\n\n",
+                          j.strategy, j.controller, j.avoidance, rel, rel);
   }
   {
     std::ofstream f(a.out + "/compare.json");
@@ -350,8 +358,8 @@ int run_compare(const CompareArgs& a) {
   // The verdicts and the tables on standard output.
   const std::size_t verdicts = report.find("\n## Verdicts");
   std::cout << report.substr(verdicts + 1, report.find("\n### ") - verdicts - 1) << "\n";
-  std::cout << fmt::format("compare: {} runs; report in {}/report.md, metrics in {}/compare.json\n", jobs.size(), a.out,
-                           a.out);
+  std::cout << fmt::format("compare: {} runs; report in {}/report.md, metrics in {}/compare.json\n",
+                           jobs.size(), a.out, a.out);
   return kExitOk;
 }
 
@@ -359,13 +367,16 @@ int run_compare(const CompareArgs& a) {
 
 Command add_compare_command(CLI::App& app) {
   auto a = std::make_shared<CompareArgs>();
-  CLI::App* cmd = app.add_subcommand("compare", "Run every strategy and avoidance method on every scene; write a "
-                                                "table (report.md), compare.json and the per-run folders");
+  CLI::App* cmd = app.add_subcommand("compare",
+                                     "Run every strategy and avoidance method on every scene; write a "
+                                     "table (report.md), compare.json and the per-run folders");
   cmd->add_option("scenes", a->scenes, "scene files")->required();
-  cmd->add_option("--strategies", a->strategies, "strategies to run (default: global local hybrid)")->delimiter(',');
-  cmd->add_option("--avoidance", a->avoidance,
-                  "avoidance methods for local and hybrid, each run with the controllers it belongs to (default: "
-                  "exact,redefined,approximate for kinematic; virtual-force,impedance for dynamic)")
+  cmd->add_option("--strategies", a->strategies, "strategies to run (default: global local hybrid)")
+      ->delimiter(',');
+  cmd->add_option(
+         "--avoidance", a->avoidance,
+         "avoidance methods for local and hybrid, each run with the controllers it belongs to (default: "
+         "exact,redefined,approximate for kinematic; virtual-force,impedance for dynamic)")
       ->delimiter(',');
   cmd->add_option("--controller", a->controllers, "controllers: kinematic, dynamic (default: kinematic)")
       ->delimiter(',');

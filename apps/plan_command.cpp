@@ -12,8 +12,8 @@
 
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
-#include "apps/run_settings.hpp"
 #include "apps/scene_validation.hpp"
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/planning/collision_space_checker.hpp"
 #include "nullspace/planning/ik.hpp"
@@ -72,7 +72,7 @@ void write_path(const std::string& file, const Scene& scene, const PlanResult& r
 int run_plan(const PlanCommandOptions& given) {
   const Scene scene = load_scene(given.scene);
   // The scene's plan: section, then the command-line flags over it.
-  const PlanSection section = plan_section_from_scene(scene);
+  const episode::PlanSection section = episode::plan_section_from_scene(scene);
   PlanCommandOptions opt = given;
   if (!opt.planner_given && section.planner) opt.planner = *section.planner;
   if (!opt.time_given && section.time) opt.time = *section.time;

@@ -1,34 +1,21 @@
 // nullspace run SCENE [--strategy global|local|hybrid] [--path PATH.json] [--controller ...]
 //                     [--avoidance ...] [--seed N] [-o DIR]
+// Parses, checks the scene and the output folder before any work, runs the episode
+// (episode/episode.hpp) and writes its files.
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <chrono>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <span>
 
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
-#include "apps/extra_tasks.hpp"
-#include "apps/goal_states.hpp"
 #include "apps/path_json.hpp"
-#include "apps/reference.hpp"
-#include "apps/run_record.hpp"
-#include "apps/run_settings.hpp"
+#include "apps/run_outputs.hpp"
 #include "apps/scene_validation.hpp"
-#include "nullspace/models/dynamics.hpp"
+#include "nullspace/episode/episode.hpp"
 #include "nullspace/models/error.hpp"
-#include "nullspace/models/kinematics.hpp"
-#include "nullspace/planning/ik.hpp"
 #include "nullspace/planning/planner.hpp"
-#include "nullspace/planning/simulation_state_checker.hpp"
-#include "nullspace/planning/time_parameterization.hpp"
-#include "nullspace/reactive/dynamic_controller.hpp"
-#include "nullspace/reactive/kinematic_controller.hpp"
-#include "nullspace/world/simulation.hpp"
 
 namespace nullspace::apps {
 namespace {
@@ -37,246 +24,12 @@ struct RunArgs {
   std::string scene;
   std::string path;
   std::string out;
-  std::optional<std::string> strategy, controller, avoidance, priority, planner;
-  std::optional<std::uint32_t> seed;
-  std::optional<double> time_limit, plan_time, model_error;
+  episode::RunOverrides overrides;
 };
-
-using Clock = std::chrono::steady_clock;
-
-reactive::DynamicAvoidance dynamic_avoidance(const std::string& name) {
-  if (name == "virtual-force") return reactive::DynamicAvoidance::VirtualForce;
-  if (name == "impedance") return reactive::DynamicAvoidance::Impedance;
-  return reactive::DynamicAvoidance::None;
-}
-
-reactive::AvoidancePriority avoidance_priority(const std::string& name) {
-  if (name == "higher") return reactive::AvoidancePriority::Higher;
-  if (name == "blended") return reactive::AvoidancePriority::Blended;
-  return reactive::AvoidancePriority::Lower;
-}
-
-// ---------------------------------------------------------------------------------------------
-// The controller in the loop: one interface for the kinematic joint tracker (global), the
-// kinematic controller (local, hybrid) and the dynamic controller (every strategy).
-
-/// What a controller gets each tick (pointers and spans into the loop's own buffers).
-struct TickInput {
-  const RobotState* state = nullptr;
-  reactive::PoseReference pose;            // the controller frame's reference
-  Vector6d A_WD = Vector6d::Zero();        // its acceleration feed-forward (dynamic)
-  const Eigen::VectorXd* q_ref = nullptr;  // the plan's joints at t (global, hybrid), else null
-  const Eigen::VectorXd* qd_ref = nullptr;
-  const Eigen::VectorXd* qdd_ref = nullptr;
-  std::span<const ProximityPair> pairs;
-  double t_ref = 0.0;  // the reference clock (see the loop) and its rate σ
-  double rate = 1.0;
-};
-
-/// What the loop records of a tick.
-struct TickReport {
-  int active_pairs = 0;
-  bool limited = false;     // scaled to respect velocity or torque limits
-  bool saturated = false;   // torque clipped (dynamic: h + g alone beyond a limit)
-  bool invalid = false;     // the controller refused its input
-  double time_scale = 1.0;  // how far the task part was scaled into the limits (kinematic), 1 otherwise
-  const Eigen::VectorXd* expected_qdd = nullptr;  // torque mode: the controller's commanded q̈
-};
-
-class LoopController {
- public:
-  virtual ~LoopController() = default;
-  virtual CommandMode mode() const = 0;
-  /// Takes the exact sensor's proximity pairs.
-  virtual bool senses() const = 0;
-  /// The command (velocities or torques, by mode()). Never allocates.
-  virtual const Eigen::VectorXd& update(const TickInput& in, TickReport& report) = 0;
-  virtual bool protective_stop_latched() const = 0;
-  /// While latched: the pair that latched the stop, an index into that tick's TickInput::pairs.
-  virtual int protective_stop_pair() const = 0;
-};
-
-/// Kinematic global: q̇ = q̇_ref + K_q (q_ref − q), scaled into the velocity and position bounds
-/// and ramped within the acceleration limits (reactive::JointVelocityLimits).
-class JointTracker final : public LoopController {
- public:
-  JointTracker(const RobotModel& model, double kp, const RunSettings& s)
-      : kp_(kp),
-        limits_(model, s.velocity_scale, s.dt, s.max_deceleration, acceleration_limits(s, model.dof())),
-        task_(model.dof()),
-        zero_(Eigen::VectorXd::Zero(model.dof())),
-        cmd_(Eigen::VectorXd::Zero(model.dof())) {}
-  CommandMode mode() const override { return CommandMode::Velocity; }
-  bool senses() const override { return false; }
-  bool protective_stop_latched() const override { return false; }
-  int protective_stop_pair() const override { return -1; }
-  const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
-    task_ = *in.qd_ref + kp_ * (*in.q_ref - in.state->q);
-    limits_.set_bounds(in.state->q);
-    const reactive::JointVelocityLimits::Fit fit = limits_.fit(task_, zero_, cmd_);
-    limits_.accept(cmd_);
-    report.limited = fit.limited;
-    return cmd_;
-  }
-
- private:
-  double kp_;
-  reactive::JointVelocityLimits limits_;
-  Eigen::VectorXd task_, zero_, cmd_;
-};
-
-/// Kinematic local and hybrid: reactive::KinematicController, the plan's joints (if any) as the
-/// posture task's reference.
-class KinematicLoop final : public LoopController {
- public:
-  KinematicLoop(const RobotModel& model, const reactive::KinematicControllerOptions& o)
-      : controller_(model, o) {}
-  CommandMode mode() const override { return CommandMode::Velocity; }
-  bool senses() const override { return true; }
-  bool protective_stop_latched() const override { return controller_.protective_stop_latched(); }
-  int protective_stop_pair() const override { return controller_.protective_stop_pair(); }
-  const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
-    if (in.q_ref) controller_.set_posture_reference(*in.q_ref, *in.qd_ref);
-    const reactive::ControlOutput& o = controller_.update(*in.state, in.pose, in.pairs);
-    report.active_pairs = o.active_pairs;
-    report.time_scale = o.task_scale;
-    report.limited = o.status == reactive::ControlStatus::Limited;
-    report.invalid = o.status == reactive::ControlStatus::InvalidInput;
-    return o.qd;
-  }
-
- private:
-  reactive::KinematicController controller_;
-};
-
-/// Torque level: reactive::DynamicController. With a plan (global, hybrid) the plan's joints
-/// guide the self-motion: the null-space torque N̄ᵀ H (K_post (q_ref − q) + K_n q̇_ref + q̈_ref),
-/// which with the controller's own damping K_n (φ̇ − q̇) makes the self-motion track q_ref(t);
-/// it is scaled (never clipped) into what the torque limits leave. Global takes no pairs.
-/// Kinematic local and hybrid with `control.tasks`: the multi-task controller (apps/extra_tasks.hpp).
-class MultiTaskLoop final : public LoopController {
- public:
-  explicit MultiTaskLoop(MultiTaskController& c) : c_(c) {}
-  CommandMode mode() const override { return CommandMode::Velocity; }
-  bool senses() const override { return true; }
-  bool protective_stop_latched() const override { return c_.protective_stop_latched(); }
-  int protective_stop_pair() const override { return c_.protective_stop_pair(); }
-  const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
-    MultiTaskController::Report r;
-    const Eigen::VectorXd& qd = c_.update(*in.state, in.pose, {in.t_ref, in.rate}, in.pairs, in.q_ref, r);
-    report.active_pairs = r.active_pairs;
-    report.limited = r.limited;
-    report.invalid = r.invalid;
-    report.time_scale = r.time_scale;
-    return qd;
-  }
-
- private:
-  MultiTaskController& c_;
-};
-
-class DynamicLoop final : public LoopController {
- public:
-  DynamicLoop(const RobotModel& controller_model, const reactive::DynamicControllerOptions& o, bool sense,
-              double posture_stiffness)
-      : model_(controller_model),
-        controller_(controller_model, o),
-        data_(controller_model),
-        sense_(sense),
-        posture_stiffness_(posture_stiffness),
-        cmd_(controller_model.dof()),
-        a_(controller_model.dof()),
-        x_(controller_model.dof()),
-        tau_posture_(controller_model.dof()) {}
-  CommandMode mode() const override { return CommandMode::Torque; }
-  bool senses() const override { return sense_; }
-  bool protective_stop_latched() const override { return controller_.protective_stop_latched(); }
-  int protective_stop_pair() const override { return controller_.protective_stop_pair(); }
-  const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
-    using reactive::DynamicStatus;
-    const reactive::DynamicOutput& o = controller_.update(*in.state, in.pose, in.A_WD, in.pairs);
-    cmd_ = o.tau;
-    report.active_pairs = o.active_pairs;
-    report.limited = o.status == DynamicStatus::Limited;
-    report.saturated = o.status == DynamicStatus::Saturated;
-    report.invalid = o.status == DynamicStatus::InvalidInput;
-    const bool solved = o.status != DynamicStatus::ProtectiveStop && o.status != DynamicStatus::InvalidInput;
-    if (solved && in.q_ref && posture_stiffness_ > 0.0) {
-      const Eigen::VectorXd& q = in.state->q;
-      const Eigen::MatrixXd& H = mass_matrix(model_, data_, q);
-      a_ = posture_stiffness_ * (*in.q_ref - q) + controller_.options().null_space.damping * *in.qd_ref +
-           *in.qdd_ref;
-      x_.noalias() = H * a_;
-      controller_.project_null_torque(x_, tau_posture_);
-      // Scaled into the torque and joint limits the controller kept (never clipped).
-      const double beta = controller_.add_torque(tau_posture_);
-      cmd_ = o.tau;
-      report.limited = report.limited || (beta < 1.0 && tau_posture_.squaredNorm() > 0.0);
-    }
-    report.expected_qdd = &o.qdd;
-    return cmd_;
-  }
-
- private:
-  const RobotModel& model_;
-  reactive::DynamicController controller_;
-  RobotData data_;
-  bool sense_;
-  double posture_stiffness_;
-  Eigen::VectorXd cmd_, a_, x_, tau_posture_;
-};
-
-void check_choice(const std::string& flag, const std::string& value,
-                  std::initializer_list<const char*> allowed) {
-  std::string list;
-  for (const char* a : allowed) {
-    if (value == a) return;
-    list += (list.empty() ? "" : ", ") + std::string(a);
-  }
-  throw InputError(fmt::format("{} '{}': unknown value (expected one of: {})", flag, value, list));
-}
 
 int run(const RunArgs& args) {
   const Scene scene = load_scene(args.scene);
-  RunSettings s = settings_from_scene(scene);
-  if (args.strategy) s.strategy = *args.strategy;
-  if (args.controller) s.controller = *args.controller;
-  if (args.avoidance) s.avoidance = *args.avoidance;
-  if (args.priority) s.priority = *args.priority;
-  if (args.planner) s.planner = *args.planner;
-  if (args.seed) s.seed = *args.seed;
-  if (args.time_limit) s.time_limit = *args.time_limit;
-  if (args.plan_time) s.plan_time = *args.plan_time;
-  check_choice("--strategy", s.strategy, {"global", "local", "hybrid"});
-  check_choice("--controller", s.controller, {"kinematic", "dynamic"});
-  check_choice("--avoidance", s.avoidance.empty() ? std::string("none") : s.avoidance,
-               {"exact", "redefined", "approximate", "virtual-force", "impedance", "none"});
-  check_choice("--priority", s.priority, {"lower", "higher", "blended"});
-  const std::vector<std::string>& methods = avoidance_methods(s.controller);
-  if (s.avoidance.empty()) s.avoidance = methods.front();
-  if (std::find(methods.begin(), methods.end(), s.avoidance) == methods.end()) {
-    std::string list;
-    for (const auto& m : methods) list += (list.empty() ? "" : ", ") + m;
-    throw InputError(fmt::format("{} {}: not a method of the {} controller (expected one of: {})",
-                                 args.avoidance ? "--avoidance" : scene.path + ": control.avoidance",
-                                 s.avoidance, s.controller, list));
-  }
-  if (args.model_error) {
-    if (!(*args.model_error > 0.0))
-      throw InputError("--model-error must be positive (a factor of the inertias)");
-    s.dynamic.model_error = *args.model_error;
-  }
-  if (s.controller != "dynamic" && s.dynamic.model_error != 1.0) {
-    throw InputError("--model-error: only the dynamic controller uses a model of the inertias");
-  }
-  if (s.strategy == "global") s.avoidance = "none";
-  if (s.arc_center && s.strategy != "local") {
-    throw InputError(fmt::format("--strategy {}: {}: control.path is the local strategy's reference",
-                                 s.strategy, scene.path));
-  }
-  const MultiTaskSettings multi = multi_task_settings(scene, s);  // control.tasks (validated)
-  const RobotModel& model = scene.model;
-  const int n = model.dof();
+  const episode::RunSettings s = episode::resolve_settings(scene, args.overrides);
   const std::string out = args.out.empty() ? fmt::format("out/run-{}-{}", scene.name, s.strategy) : args.out;
   // Before any work: the scene as `check` and `plan` validate it (every strategy: a pose goal
   // beyond reach is refused here, not after simulating), the path to track, the output folder.
@@ -285,384 +38,26 @@ int run(const RunArgs& args) {
     throw InputError("--path: the local strategy tracks no plan (expected --strategy global or hybrid)");
   }
   const JointTrajectory given_path =
-      args.path.empty() ? JointTrajectory{} : read_path_json(args.path, model, scene.robot.start);
+      args.path.empty() ? JointTrajectory{} : read_path_json(args.path, scene.model, scene.robot.start);
   const OutputFolder output_folder(out, "-o");
 
-  const auto wall_start = Clock::now();
-  RunRecord rec;
-  rec.scene = scene.name;
-  rec.strategy = s.strategy;
-  rec.controller = s.controller;
-  rec.avoidance = s.avoidance;
-  rec.safety_distance = s.safety_distance;
-  rec.influence_distance = s.influence_distance;
-
-  // The plan (global, hybrid).
-  JointTrajectory plan;
-  // Hybrid: the clearance the plan keeps from the known obstacles (below, the planner's margin).
-  double plan_clearance = s.safety_distance + s.plan_margin;
-  if (s.strategy != "local") {
-    if (!args.path.empty()) {
-      plan = given_path;
-    } else {
-      if (!seed_ompl(s.seed)) std::cerr << "warning: OMPL's seed was already set in this process\n";
-      // Plan with room for the controller: the margin keeps the plan beyond the safety
-      // distance, and the timing leaves velocity headroom for tracking.
-      // The margin is capped below the start's (and a joint goal's) own clearance, so that a
-      // scene whose start is closer than that to an obstacle can still be planned.
-      double margin = s.safety_distance + s.plan_margin;
-      {
-        SimulationStateChecker probe(scene);
-        const double start = probe.clearance(scene.robot.start, margin);
-        margin = capped_plan_margin(margin, start,
-                                    scene.goal.kind == GoalKind::Joints
-                                        ? std::optional(probe.clearance(scene.goal.joints, margin))
-                                        : std::nullopt);
-      }
-      plan_clearance = margin;
-      SimulationStateChecker checker(scene, margin);
-      PlannerOptions po;
-      po.timing = default_timing(model, s.plan_velocity_scale);
-      po.planner = s.planner;
-      po.time = s.plan_time;
-      po.seed = s.seed;
-      po.objective = s.plan_objective == "clearance" ? PlanObjective::Clearance : PlanObjective::Length;
-      Planner planner(model, checker, po);
-      const std::vector<Eigen::VectorXd> goals =
-          goal_states(scene, checker, planner.valid_threshold(), s.seed);
-      const PlanResult r = planner.plan(scene.robot.start, goals);
-      if (r.status == PlanStatus::InvalidStart || r.status == PlanStatus::InvalidGoal) {
-        throw InputError(fmt::format("{}: {}", scene.path, r.message));
-      }
-      if (r.status != PlanStatus::Solved) {
-        std::cerr << fmt::format("run: no plan found ({}); nothing executed\n", r.message);
-        return kExitNotAchieved;
-      }
-      plan = r.trajectory;
-      rec.plan_time_s = r.total_time_s;
-    }
+  const episode::Episode e = episode::run_episode(scene, s, args.path.empty() ? nullptr : &given_path);
+  if (e.status == episode::EpisodeStatus::NoPlan) {
+    std::cerr << fmt::format("run: no plan found ({}); nothing executed\n", e.message);
+    return kExitNotAchieved;
   }
-
-  // The reference.
-  RobotData data(model);
-  forward_kinematics(model, data, scene.robot.start);
-  const Transform X_start = scene.operational_point(data);
-  std::unique_ptr<TaskReference> reference;
-  std::unique_ptr<PlanReference> plan_reference;
-  if (s.strategy == "local" && s.arc_center) {
-    reference = std::make_unique<ArcReference>(X_start, scene.goal.X_WG, *s.arc_center, *s.arc_axis,
-                                               s.max_speed, s.max_angular_speed);
-  } else if (s.strategy == "local") {
-    reference = std::make_unique<LineReference>(X_start, scene.goal.X_WG, s.max_speed, s.max_angular_speed);
-  } else {
-    plan_reference = std::make_unique<PlanReference>(model, plan, scene.robot.tip_frame, scene.robot.X_TO.p);
-    Transform X;
-    Vector6d V;
-    for (const auto& point : plan.points) {
-      plan_reference->at(point.t, X, V);
-      rec.planned_op_path.push_back(X.p);
-    }
-  }
-  TaskReference& ref = reference ? *reference : *plan_reference;
-  const double time_limit = s.time_limit > 0 ? s.time_limit : ref.duration() + s.settle_time_limit;
-
-  // Hybrid: the plan keeps the known static obstacles at plan_clearance, so their pairs are
-  // admitted only closer than that (the loop below) and their activation ramps from 0 there (to 1
-  // halfway down to the safety distance), as every pair's does from d_o, instead of entering at
-  // λ ≈ 1 (and the default d_m's speed or force) once closer. Both levels use it.
-  auto planned_obstacle_activation = [&](const reactive::ActivationParams& base) {
-    std::vector<reactive::ActivationParams> per_obstacle;
-    if (!(plan_clearance > 0.0)) return per_obstacle;
-    reactive::ActivationParams planned = base;
-    planned.influence_distance = plan_clearance;
-    planned.unity_gain_distance = plan_clearance > s.safety_distance
-                                      ? 0.5 * (plan_clearance + s.safety_distance)
-                                      : 0.5 * plan_clearance;
-    per_obstacle.assign(scene.world.obstacles.size(), base);
-    for (std::size_t i = 0; i < scene.world.obstacles.size(); ++i) {
-      const Obstacle& o = scene.world.obstacles[i];
-      if (o.known && !o.moving()) per_obstacle[i] = planned;
-    }
-    return per_obstacle;
-  };
-
-  // The controller.
-  reactive::AxesMask axes;
-  axes.fill(false);
-  for (int a : scene.goal.axes) axes[a] = true;
-  std::unique_ptr<RobotModel> wrong_model;  // the dynamic controller's model under --model-error
-  std::unique_ptr<LoopController> controller;
-  std::unique_ptr<MultiTaskController> multi_controller;  // with control.tasks
-  if (s.controller == "dynamic") {
-    const DynamicSettings& d = s.dynamic;
-    if (d.model_error != 1.0)
-      wrong_model = std::make_unique<RobotModel>(model.with_scaled_inertia(d.model_error));
-    reactive::DynamicControllerOptions o;
-    o.pose.frame = scene.robot.tip_frame;
-    o.pose.p_F = scene.robot.X_TO.p;
-    o.pose.axes = axes;
-    o.kp_position = d.kp_position;
-    o.kv_position = d.kv_position;
-    o.kp_orientation = d.kp_orientation;
-    o.kv_orientation = d.kv_orientation;
-    o.ki_position = d.ki_position;
-    o.ki_orientation = d.ki_orientation;
-    static_cast<reactive::NullSpaceObjective&>(o.null_space) = null_space_objective(s);
-    o.null_space.damping = d.null_damping;
-    // With a plan, the plan's joints hold the self-motion (DynamicLoop), not the controller's φ.
-    o.null_space.stiffness = plan_reference ? 0.0 : d.null_stiffness;
-    o.avoidance = dynamic_avoidance(s.avoidance);
-    o.activation = activation_params(s);
-    if (s.strategy == "hybrid") o.obstacle_activation = planned_obstacle_activation(o.activation);
-    o.virtual_force.nominal_force = d.virtual_force;
-    o.virtual_force.max_force = d.max_force;
-    o.impedance.stiffness = d.impedance_stiffness;
-    o.impedance.damping = d.impedance_damping;
-    o.impedance.max_acceleration = d.impedance_max_acceleration;
-    o.dt = s.dt;
-    o.safety_distance = s.safety_distance;
-    o.yield = s.yield;
-    o.yield_margin = s.yield_margin;
-    o.torque_scale = d.torque_scale;
-    o.max_deceleration = s.max_deceleration;
-    o.max_acceleration = acceleration_limits(s, model.dof());
-    o.velocity_scale = s.velocity_scale;
-    o.brake_bandwidth = d.brake_bandwidth;
-    controller = std::make_unique<DynamicLoop>(wrong_model ? *wrong_model : model, o, s.strategy != "global",
-                                               plan_reference ? d.posture_stiffness : 0.0);
-  } else if (multi.active()) {
-    multi_controller = std::make_unique<MultiTaskController>(scene, s, multi);
-    if (s.strategy == "hybrid") {
-      multi_controller->set_obstacle_activation(planned_obstacle_activation(activation_params(s)));
-    }
-    controller = std::make_unique<MultiTaskLoop>(*multi_controller);
-  } else if (s.strategy == "global") {
-    controller = std::make_unique<JointTracker>(model, s.kp_joint, s);
-  } else {
-    reactive::KinematicControllerOptions ko;
-    ko.pose.frame = scene.robot.tip_frame;
-    ko.pose.p_F = scene.robot.X_TO.p;
-    ko.pose.axes = axes;
-    ko.pose.kp_position = s.kp_position;
-    ko.pose.kp_orientation = s.kp_orientation;
-    ko.avoidance.method = avoidance_method(s.avoidance);
-    ko.avoidance.priority = avoidance_priority(s.priority);
-    ko.avoidance.activation = activation_params(s);
-    ko.dt = s.dt;
-    ko.safety_distance = s.safety_distance;
-    ko.yield = s.yield;
-    ko.yield_margin = s.yield_margin;
-    ko.velocity_scale = s.velocity_scale;
-    ko.max_deceleration = s.max_deceleration;
-    ko.max_acceleration = acceleration_limits(s, model.dof());
-    ko.objective = null_space_objective(s);
-    if (s.strategy == "hybrid") {
-      ko.posture_task = true;
-      ko.posture_gain = s.posture_gain;
-      ko.obstacle_activation = planned_obstacle_activation(ko.avoidance.activation);
-    }
-    controller = std::make_unique<KinematicLoop>(model, ko);
-  }
-
-  // The simulation: every obstacle, known or not.
-  SimulationOptions so;
-  so.dt = s.dt;
-  so.mode = controller->mode();
-  so.influence_distance = s.influence_distance;
-  so.sensing = sensing_from_scene(scene);              // the scene's sensing: section (exact by default)
-  so.self_collision = scene.collision.self_collision;  // the planner's self pairs, the same rule
-  so.self_ignore = scene.collision.ignore;
-  Simulation sim(model, scene.world.obstacles, so);
-  sim.reset(scene.robot.start, Eigen::VectorXd::Zero(n));
-
-  // What tells this run apart from another (metrics.json): the effective settings.
-  rec.identity.seed = s.seed;
-  if (plan_reference && args.path.empty()) rec.identity.planner = s.planner;
-  rec.identity.sensing = std::string(to_string(so.sensing.mode));
-  rec.identity.priority = priority_json(s, multi);
-  rec.identity.settings_digest =
-      settings_digest({{"run", to_json(s)}, {"sensing", to_json(so.sensing)}, {"tasks", to_json(multi)}});
-
-  // Everything a tick touches is sized here: nothing allocates inside the loop but the record.
-  std::vector<ProximityPair> pairs;
-  pairs.reserve(256);
-  Eigen::VectorXd q_ref = Eigen::VectorXd::Zero(n), qd_ref = Eigen::VectorXd::Zero(n),
-                  qdd_ref = Eigen::VectorXd::Zero(n);
-  const Eigen::Matrix3d R_TO = scene.robot.X_TO.R;
-  // The goal's axes in the task frame: the world's, or (task_frame: path) the arc's, which
-  // travels with the reference; the goal is judged in its frame at the end of the path.
-  const bool path_frame = s.task_frame == "path";
-  const Eigen::Matrix3d R_WT_goal = path_frame ? ref.task_frame(ref.duration()) : Eigen::Matrix3d::Identity();
-  const bool torque_mode = controller->mode() == CommandMode::Torque;
-  const Eigen::VectorXd& effort = model.effort_limits();
-  TickInput in;
-  int settled = 0;
-  rec.task_names = {"tracking", "avoidance"};
-  rec.ended_by = "time limit";
-  Eigen::Vector3d p_op_tick = X_start.p;  // the operational point at the state a tick sees
-  rec.torque_mode = torque_mode;
-  const std::size_t expected = static_cast<std::size_t>(time_limit / s.dt) + 2;
-  rec.samples.reserve(expected);
-  // The references run on their own clock t_ref, which advances by dt·σ per step: σ is how far
-  // the controller had to scale its task velocity into the joint limits on the last tick (1 when
-  // it did not), so a reference the robot cannot follow at full speed slows down instead of
-  // running away from it (path-time scaling). Velocities are scaled by σ with it.
-  double t_ref = 0.0, sigma = 1.0;
-  // The commanded joint accelerations against a_max: velocity mode (q̇_cmd − q̇_cmd,prev)/dt from
-  // the start's velocity on, torque mode the q̈ the controller expects of its command.
-  const Eigen::VectorXd max_acceleration = acceleration_limits(s, n);
-  rec.max_acceleration = max_acceleration;
-  Eigen::VectorXd previous_command = sim.state().qd;
-  const int num_obstacles = static_cast<int>(scene.world.obstacles.size());
-  const bool hybrid = s.strategy == "hybrid";
-  while (sim.time() < time_limit - 0.5 * s.dt) {
-    const RobotState& state = sim.state();
-    const double t_tick = state.t;
-    const double t = t_ref;
-    Transform X_WD;
-    Vector6d V_WD;
-    ref.at(t, X_WD, V_WD);
-    in.state = &state;
-    in.t_ref = t;
-    in.rate = sigma;
-    in.pose.X_WD = Transform(X_WD.R * R_TO.transpose(), X_WD.p);
-    if (path_frame) in.pose.R_WT = ref.task_frame(t);
-    in.pose.V_WD = sigma * V_WD;
-    if (torque_mode) ref.acceleration(t, in.A_WD);
-    if (plan_reference) {
-      plan_reference->joints_at(t, q_ref, qd_ref);
-      qd_ref *= sigma;
-      if (torque_mode) plan_reference->joint_acceleration_at(t, qdd_ref);
-      in.q_ref = &q_ref;
-      in.qd_ref = &qd_ref;
-      in.qdd_ref = &qdd_ref;
-    }
-    pairs.clear();
-    if (controller->senses()) {
-      sim.sense(pairs);  // exact sensing includes the obstacles' velocities
-      // Hybrid: the plan already keeps the known static obstacles at plan_clearance; the online
-      // avoidance takes them up only where the robot has come closer than that (it left the
-      // plan's shape, e.g. avoiding an unknown one). Unknown and moving obstacles always count.
-      // Every controller ramps the known static pairs' λ from 0 at plan_clearance
-      // (obstacle_activation), so a pair admitted here enters at λ = 0.
-      // Pairs left out here are also left out of the protective stop's check, as before.
-      if (hybrid) {
-        std::erase_if(pairs, [&](const ProximityPair& pr) {
-          if (pr.obstacle < 0 || pr.obstacle >= num_obstacles) return false;
-          const Obstacle& o = scene.world.obstacles[pr.obstacle];
-          return o.known && !o.moving() && pr.distance >= plan_clearance;
-        });
-      }
-    }
-    in.pairs = pairs;
-    TickReport report;
-    const auto tick_start = Clock::now();
-    const Eigen::VectorXd& cmd = controller->update(in, report);
-    const double tick_us = std::chrono::duration<double, std::micro>(Clock::now() - tick_start).count();
-    double torque_ratio = 0.0;
-    if (torque_mode) {
-      for (int i = 0; i < n; ++i) {
-        if (std::isfinite(effort[i]) && effort[i] > 0.0)
-          torque_ratio = std::max(torque_ratio, std::abs(cmd[i]) / effort[i]);
-      }
-    }
-    double acceleration_ratio = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double a = torque_mode ? (report.expected_qdd ? (*report.expected_qdd)[i] : 0.0)
-                                   : (cmd[i] - previous_command[i]) / s.dt;
-      acceleration_ratio = std::max(acceleration_ratio, std::abs(a) / max_acceleration[i]);
-    }
-    if (!torque_mode) previous_command = cmd;
-    if (!rec.stop && controller->protective_stop_latched()) {
-      // The tick that latched it: the pair it named, as sensed (the pairs are this tick's).
-      StopEvent e;
-      e.t = t_tick;
-      e.p_op = p_op_tick;
-      const int k = controller->protective_stop_pair();
-      if (k >= 0 && k < static_cast<int>(pairs.size())) {
-        const ProximityPair& pr = pairs[k];
-        e.body = pr.body;
-        e.obstacle = pr.obstacle;
-        e.other_body = pr.other_body;
-        e.distance = pr.distance;
-        e.point = pr.p_robot;
-      }
-      rec.stop = e;
-    }
-    sim.set_command(cmd);
-    sim.step();
-    sigma = std::clamp(report.time_scale, 0.0, 1.0);
-    t_ref += sigma * s.dt;
-
-    // Record the state reached.
-    const RobotState& now = sim.state();
-    forward_kinematics(model, data, now.q);
-    const Transform X = scene.operational_point(data);
-    RunSample sample;
-    sample.t = now.t;
-    sample.q = now.q;
-    sample.qd = now.qd;
-    sample.p_op = X.p;
-    sample.p_ref = X_WD.p;
-    pose_errors(X_WD, X, scene.goal.axes, in.pose.R_WT, sample.position_error, sample.orientation_error);
-    double ep = 0.0, eo = 0.0;
-    pose_errors(scene.goal.X_WG, X, scene.goal.axes, R_WT_goal, ep, eo);
-    sample.goal_position_error = ep;
-    sample.goal_orientation_error = eo;
-    p_op_tick = X.p;
-    const GroundTruth& g = sim.ground_truth();
-    sample.min_clearance = g.min_distance;
-    sample.closest_body = g.min_body;
-    sample.closest_obstacle = g.min_obstacle;
-    for (const Contact& c : g.contacts) (c.obstacle >= 0 ? sample.contacts : sample.self_contacts) += 1;
-    rec.note_contacts(now.t, g);
-    sample.tick_us = tick_us;
-    sample.torque_ratio = torque_ratio;
-    sample.acceleration_ratio = acceleration_ratio;
-    sample.limited = report.limited;
-    sample.saturated = report.saturated;
-    sample.invalid_input = report.invalid;
-    sample.activations = {1.0, report.active_pairs > 0 ? 1.0 : 0.0};
-    rec.samples.push_back(std::move(sample));
-
-    if (controller->protective_stop_latched()) {
-      rec.protective_stop = true;
-      if (now.qd.cwiseAbs().maxCoeff() < 1e-3) {
-        rec.ended_by = "protective stop";
-        break;
-      }
-    }
-    const bool at_goal = ep <= scene.goal.position_tolerance && eo <= scene.goal.orientation_tolerance;
-    settled = (t_ref >= ref.duration() && at_goal && now.qd.cwiseAbs().maxCoeff() < 0.05) ? settled + 1 : 0;
-    if (settled >= static_cast<int>(0.2 / s.dt)) {
-      rec.ended_by = "goal reached";
-      break;
-    }
-  }
-  {
-    forward_kinematics(model, data, sim.state().q);
-    const Transform X = scene.operational_point(data);
-    pose_errors(scene.goal.X_WG, X, scene.goal.axes, R_WT_goal, rec.final_position_error,
-                rec.final_orientation_error);
-    rec.goal_reached = rec.final_position_error <= scene.goal.position_tolerance &&
-                       rec.final_orientation_error <= scene.goal.orientation_tolerance;
-  }
-  rec.wall_time_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
-
   std::filesystem::create_directories(out);
-  nlohmann::json metrics = run_metrics(rec, scene);
-  add_extra_metrics(metrics, scene, sim.state().q, R_WT_goal, multi_controller.get());
   {
     std::ofstream f(out + "/metrics.json");
-    f << metrics.dump(2) << "\n";
+    f << e.metrics.dump(2) << "\n";
   }
-  write_time_series_csv(out + "/timeseries.csv", rec, scene);
-  write_run_plots(out, rec, scene);
-  if (!plan.points.empty())
-    write_path_json(out + "/path.json", plan, s.planner, rec.plan_time_s.value_or(0.0), s.seed);
-  std::cout << run_summary(metrics) << "\n";
+  write_time_series_csv(out + "/timeseries.csv", e.record, scene);
+  write_run_plots(out, e.record, scene);
+  if (!e.plan.points.empty())
+    write_path_json(out + "/path.json", e.plan, s.planner, e.record.plan_time_s.value_or(0.0), s.seed);
+  std::cout << episode::run_summary(e.metrics) << "\n";
   std::cout << fmt::format("run: outputs in {}/ (metrics.json, timeseries.csv, *.svg)\n", out);
-  return metrics["success"].get<bool>() ? kExitOk : kExitNotAchieved;
+  return e.success() ? kExitOk : kExitNotAchieved;
 }
 
 }  // namespace
@@ -674,26 +69,29 @@ Command add_run_command(CLI::App& app) {
                          "Simulate a scene under a strategy and controller; write metrics, a time "
                          "series and plots");
   cmd->add_option("scene", a->scene, "scene file (YAML, see docs/scenes.md)")->required();
-  cmd->add_option("--strategy", a->strategy, "global | local | hybrid (default hybrid, or control.strategy)");
+  cmd->add_option("--strategy", a->overrides.strategy,
+                  "global | local | hybrid (default hybrid, or control.strategy)");
   cmd->add_option("--path", a->path,
                   "PATH.json from `nullspace plan` to track instead of planning (global, hybrid)");
-  cmd->add_option("--controller", a->controller, "kinematic | dynamic (default kinematic)");
+  cmd->add_option("--controller", a->overrides.controller, "kinematic | dynamic (default kinematic)");
   cmd->add_option(
-      "--avoidance", a->avoidance,
+      "--avoidance", a->overrides.avoidance,
       "kinematic: exact | redefined | approximate | none (default exact); dynamic: virtual-force | "
       "impedance | none (default virtual-force)");
-  cmd->add_option("--priority", a->priority, "avoidance priority against tracking: lower | higher | blended");
-  cmd->add_option("--planner", a->planner, "OMPL planner for global and hybrid (default rrtconnect)")
+  cmd->add_option("--priority", a->overrides.priority,
+                  "avoidance priority against tracking: lower | higher | blended");
+  cmd->add_option("--planner", a->overrides.planner,
+                  "OMPL planner for global and hybrid (default rrtconnect)")
       ->check(CLI::IsMember(planner_names()));
-  cmd->add_option("--plan-time", a->plan_time, "planning budget, s (default 2)")
+  cmd->add_option("--plan-time", a->overrides.plan_time, "planning budget, s (default 2)")
       ->check(positive_number("seconds"));
-  cmd->add_option("--time-limit", a->time_limit,
+  cmd->add_option("--time-limit", a->overrides.time_limit,
                   "simulated time limit, s (default: reference duration + 10 s)")
       ->check(positive_number("seconds"));
-  cmd->add_option("--model-error", a->model_error,
+  cmd->add_option("--model-error", a->overrides.model_error,
                   "dynamic: the controller's model has masses and inertias times this factor (default 1)")
       ->check(positive_number("a factor of the inertias"));
-  cmd->add_option("--seed", a->seed, "seed of the planner (default 1)")->check(seed_number());
+  cmd->add_option("--seed", a->overrides.seed, "seed of the planner (default 1)")->check(seed_number());
   cmd->add_option("-o,--output", a->out, "output folder (default out/run-SCENE-STRATEGY)");
   return [a] { return run(*a); };
 }

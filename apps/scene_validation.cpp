@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "apps/goal_states.hpp"
+#include "nullspace/episode/goal_states.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/planner.hpp"
 #include "nullspace/world/yaml_reader.hpp"
@@ -14,9 +14,9 @@ namespace nullspace::apps {
 
 SceneSections validate_scene_sections(const Scene& scene) {
   SceneSections s;
-  s.plan = plan_section_from_scene(scene);
-  s.settings = settings_from_scene(scene);
-  s.multi = multi_task_settings(scene, s.settings);
+  s.plan = episode::plan_section_from_scene(scene);
+  s.settings = episode::settings_from_scene(scene);
+  s.multi = episode::multi_task_settings(scene, s.settings);
   s.sensing = sensing_from_scene(scene);
   return s;
 }
@@ -88,7 +88,7 @@ SceneValidation::SceneValidation(const Scene& scene, std::optional<CollisionMode
   checker_ = std::make_unique<CollisionSpaceChecker>(*collision_);
   // The planner's own validity threshold: a goal valid here is valid for `plan`.
   const double threshold = std::max(checker_->margin(), kMinStateClearance);
-  goals_ = goal_states(scene, *checker_, threshold, seed);
+  goals_ = episode::goal_states(scene, *checker_, threshold, seed);
 }
 
 }  // namespace nullspace::apps

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "apps/extra_tasks.hpp"
-#include "apps/run_settings.hpp"
+#include "nullspace/episode/extra_tasks.hpp"
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/planning/collision_space_checker.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
@@ -24,9 +24,9 @@ namespace nullspace::apps {
 /// The optional sections, read and validated: `control:` (settings_from_scene with
 /// multi_task_settings for the scene's own strategy and controller), `plan:`, `sensing:`.
 struct SceneSections {
-  RunSettings settings;  // control: and plan:
-  MultiTaskSettings multi;
-  PlanSection plan;
+  episode::RunSettings settings;  // control: and plan:
+  episode::MultiTaskSettings multi;
+  episode::PlanSection plan;
   SensingSettings sensing;
 };
 SceneSections validate_scene_sections(const Scene& scene);

@@ -8,11 +8,6 @@ nullspace_add_test(apps_svg_plot_test
   SOURCES svg_plot_test.cpp
   LIBS nullspace_app_support PkgConfig::TINYXML)
 
-# The local strategy's references: velocities against differences of the poses, the arc's frame.
-nullspace_add_test(apps_reference_test
-  SOURCES reference_test.cpp
-  LIBS nullspace_app_support)
-
 # The command line's shared helpers: numeric-flag validators, option suggestions, output checks.
 nullspace_add_test(apps_cli_util_test
   SOURCES cli_util_test.cpp

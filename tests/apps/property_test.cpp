@@ -54,7 +54,7 @@
 #include <thread>
 #include <vector>
 
-#include "apps/run_settings.hpp"
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/problem_generator.hpp"
 #include "run_command.hpp"
@@ -182,7 +182,7 @@ bool outrun_at_contact(const GeneratedProblem& g, const nlohmann::json& contact,
   const Eigen::Vector3d n = (p - c).normalized();
   Matrix6Xd J(6, model.dof());
   point_jacobian(model, data, body, p, J);
-  const apps::RunSettings defaults;
+  const episode::RunSettings defaults;
   double escape = 0.0;
   for (int i = 0; i < model.dof(); ++i)
     escape += std::abs(n.dot(J.col(i).head<3>())) * model.joints()[i].velocity * defaults.velocity_scale;

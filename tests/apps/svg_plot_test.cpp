@@ -7,12 +7,13 @@
 #include <random>
 #include <set>
 
-#include "apps/run_record.hpp"
+#include "apps/run_outputs.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "test_util.hpp"
 
 namespace nullspace::apps {
 namespace {
+using namespace episode;  // the record under test
 
 TEST(SvgPlot, ConvexHullOfASquareWithInteriorPoints) {
   std::vector<Eigen::Vector2d> pts = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0.5, 0.5}, {0.2, 0.7}, {1, 0.5}};

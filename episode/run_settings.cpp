@@ -1,4 +1,4 @@
-#include "apps/run_settings.hpp"
+#include "nullspace/episode/run_settings.hpp"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,7 @@
 #include "nullspace/planning/planner.hpp"
 #include "nullspace/world/yaml_reader.hpp"
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 
 const std::vector<std::string>& avoidance_methods(const std::string& controller) {
   static const std::vector<std::string> kinematic = {"exact", "redefined", "approximate", "none"};
@@ -147,7 +147,7 @@ RunSettings settings_from_scene(const Scene& scene) {
                 "velocity_scale", "manipulability_weight", "joint_limit_weight", "condition_number_weight",
                 "condition_measure", "gravity_torque_weight", "posture_gain", "planner", "plan_time",
                 "plan_margin", "plan_velocity_scale", "max_deceleration", "max_acceleration", "dynamic",
-                // read by multi_task_settings (apps/extra_tasks.hpp)
+                // read by multi_task_settings (extra_tasks.hpp)
                 "tasks", "tracking_priority", "avoidance_priority", "scheme", "path", "task_frame"});
   auto choice = [&](const char* key, std::string& out, std::initializer_list<const char*> allowed) {
     const YAML::Node n = YamlReader::optional(c, key);
@@ -340,4 +340,4 @@ std::string settings_digest(const nlohmann::json& settings) {
   return fmt::format("{:016x}", h);
 }
 
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

@@ -1,4 +1,4 @@
-#include "apps/goal_states.hpp"
+#include "nullspace/episode/goal_states.hpp"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include "nullspace/planning/ik.hpp"
 #include "nullspace/world/yaml_reader.hpp"
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 
 std::vector<Eigen::VectorXd> goal_states(const Scene& scene, StateChecker& checker, double valid_threshold,
                                          std::uint32_t seed) {
@@ -32,4 +32,4 @@ std::vector<Eigen::VectorXd> goal_states(const Scene& scene, StateChecker& check
                   ik.collision.obstacle, 1e3 * ik.collision.distance));
 }
 
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

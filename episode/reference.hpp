@@ -9,7 +9,7 @@
 #include "nullspace/models/robot_model.hpp"
 #include "nullspace/models/types.hpp"
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 
 /// X_WD(t) and V_WD(t) = [ṗ; ω] (world) of the operational point.
 class TaskReference {
@@ -104,4 +104,4 @@ class PlanReference : public TaskReference {
   Matrix6Xd J_;
 };
 
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

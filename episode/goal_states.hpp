@@ -9,7 +9,7 @@
 #include "nullspace/planning/state_checker.hpp"
 #include "nullspace/world/scene.hpp"
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 
 /// The joint goal, or several valid IK solutions of the pose goal (damped least squares from many
 /// seeds, the first from the start). No solution: InputError at the goal's position in the file,
@@ -18,4 +18,4 @@ namespace nullspace::apps {
 std::vector<Eigen::VectorXd> goal_states(const Scene& scene, StateChecker& checker, double valid_threshold,
                                          std::uint32_t seed);
 
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

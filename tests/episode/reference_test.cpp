@@ -1,4 +1,4 @@
-// The local strategy's references (apps/reference.hpp) against their definitions: the velocity
+// The local strategy's references (episode/reference.hpp) against their definitions: the velocity
 // V_WD is the time derivative of X_WD (central differences of the position and of the
 // orientation), both ends are met at rest, and the arc's task frame is orthonormal, right-handed,
 // with y along the direction of travel and x pointing away from the axis.
@@ -7,10 +7,10 @@
 #include <Eigen/Geometry>
 #include <random>
 
-#include "apps/reference.hpp"
+#include "nullspace/episode/reference.hpp"
 #include "nullspace/models/spatial.hpp"
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 namespace {
 
 Eigen::Matrix3d random_rotation(std::mt19937& rng) {
@@ -108,4 +108,4 @@ TEST(References, ArcRefusesAZeroAxisAndAStartOnTheAxis) {
 }
 
 }  // namespace
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "apps/reference.hpp"
-#include "apps/run_settings.hpp"
+#include "nullspace/episode/reference.hpp"
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/robot_data.hpp"
 #include "nullspace/models/types.hpp"
 #include "nullspace/reactive/measures.hpp"
@@ -26,7 +26,7 @@
 #include "nullspace/reactive/velocity_limits.hpp"
 #include "nullspace/world/scene.hpp"
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 
 enum class ExtraTaskKind { Com, Pose, Posture };
 
@@ -150,4 +150,4 @@ nlohmann::json priority_json(const RunSettings& settings, const MultiTaskSetting
 void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen::VectorXd& q_final,
                        const Eigen::Matrix3d& R_WT, MultiTaskController* multi);
 
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

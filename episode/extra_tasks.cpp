@@ -1,4 +1,4 @@
-#include "apps/extra_tasks.hpp"
+#include "nullspace/episode/extra_tasks.hpp"
 
 #include <fmt/format.h>
 
@@ -11,7 +11,7 @@
 #include "nullspace/reactive/velocity_strategy.hpp"
 #include "nullspace/world/yaml_reader.hpp"
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 namespace {
 
 constexpr double kLowPriorityWeight = 50.0;  // p of the extended-priority DLS per level below the first
@@ -578,4 +578,4 @@ void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen:
   if (multi) metrics["tasks"] = multi->task_metrics(q_final);
 }
 
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

@@ -1,4 +1,4 @@
-#include "apps/reference.hpp"
+#include "nullspace/episode/reference.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "nullspace/models/kinematics.hpp"
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 
 namespace {
 constexpr double kDifferenceStep = 5e-4;  // s, half-width of the central differences
@@ -169,4 +169,4 @@ void PlanReference::at(double t, Transform& X_WD, Vector6d& V_WD) {
   V_WD.noalias() = J_ * qd_;
 }
 
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

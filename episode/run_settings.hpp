@@ -15,7 +15,7 @@
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/sensing.hpp"
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 
 /// The dynamic-level controller's settings (`control.dynamic:`; reactive/dynamic_controller.hpp).
 struct DynamicSettings {
@@ -77,7 +77,7 @@ struct RunSettings {
   std::string condition_measure = "rho";  // rho = √(σmax/σmin) (the lecture's) | kappa = σmax/σmin
   double gravity_torque_weight = 0.0;
   // The local reference's path: a straight line (default) or, with `control.path.arc`, an arc
-  // about an axis (apps/reference.hpp, ArcReference); `task_frame: path` takes the goal's axes in
+  // about an axis (episode/reference.hpp, ArcReference); `task_frame: path` takes the goal's axes in
   // the frame that travels with it (x radial, y tangent, z along the axis) instead of the world's.
   std::optional<Eigen::Vector3d> arc_center, arc_axis;
   std::string task_frame = "world";       // world | path
@@ -135,4 +135,4 @@ nlohmann::json to_json(const SensingSettings& sensing);
 /// 16 lowercase hex digits: equal settings give equal digests on every platform.
 std::string settings_digest(const nlohmann::json& settings);
 
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

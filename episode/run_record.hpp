@@ -1,6 +1,6 @@
-// What one `nullspace run` records, and everything written from it: metrics.json, the CSV time
-// series and the SVG plots (clearance, tracking error, joints against limits, top and side
-// views of the scene with the robot drawn at several instants).
+// What one episode records (every tick's state, contacts, the protective stop's latch) and the
+// metrics computed from it (metrics.json, docs/commands.md). The files written from a record
+// (time series, plots) are the command line's: apps/run_outputs.hpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "apps/svg_plot.hpp"
 #include "nullspace/models/robot_model.hpp"
 #include "nullspace/models/types.hpp"
 #include "nullspace/world/scene.hpp"
@@ -19,7 +18,7 @@ namespace nullspace {
 struct GroundTruth;
 }
 
-namespace nullspace::apps {
+namespace nullspace::episode {
 
 struct RunSample {
   double t = 0.0;
@@ -118,19 +117,9 @@ inline constexpr double kStallOrientation = 1e-2;  // rad
 /// "time limit"; `end_detail` names it (docs/commands.md).
 nlohmann::json run_metrics(const RunRecord& record, const Scene& scene);
 
-/// time, q_i, qd_i, operational point and reference, errors, clearance and the closest pair
-/// (link, obstacle, distance), contacts, activations.
-void write_time_series_csv(const std::string& path, const RunRecord& record, const Scene& scene);
-
-/// clearance.svg, tracking_error.svg, joints.svg, top_view.svg, side_view.svg in dir.
-void write_run_plots(const std::string& dir, const RunRecord& record, const Scene& scene);
-
-/// The top (x–y) or side (x–z) view of a run: obstacles (unknown ones hatched and outlined on
-/// top of the robot, moving ones at several instants along their dashed path), the robot at
-/// six instants, the executed and (on top) the planned operational-point path, the goal, and
-/// markers at the first contact and at the protective stop. Every element has a class
-/// (Drawing's `css_class`) that names what it is.
-Drawing scene_view(const RunRecord& record, const Scene& scene, bool top);
+/// The names the simulation's and the sensor's indices refer to (empty for −1 or out of range).
+std::string link_name(const Scene& scene, int body);
+std::string obstacle_name(const Scene& scene, int obstacle);
 
 /// A penetration depth for people: "3.1 mm" from 0.1 mm on, else in metres ("3.7e-11 m": Bullet
 /// keeps resting contacts that shallow), never rounded to zero.
@@ -143,4 +132,4 @@ std::string end_cause(const nlohmann::json& metrics);
 /// A one-paragraph summary for people.
 std::string run_summary(const nlohmann::json& metrics);
 
-}  // namespace nullspace::apps
+}  // namespace nullspace::episode

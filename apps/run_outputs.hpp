@@ -1,0 +1,30 @@
+// The files `nullspace run` writes from an episode's record: the CSV time series and the SVG plots
+// (clearance, tracking error, joints against limits, top and side views of the scene with the
+// robot drawn at several instants).
+#pragma once
+
+#include <string>
+
+#include "apps/svg_plot.hpp"
+#include "nullspace/episode/run_record.hpp"
+#include "nullspace/world/scene.hpp"
+
+namespace nullspace::apps {
+
+using episode::RunRecord;
+
+/// time, q_i, qd_i, operational point and reference, errors, clearance and the closest pair
+/// (link, obstacle, distance), contacts, activations.
+void write_time_series_csv(const std::string& path, const RunRecord& record, const Scene& scene);
+
+/// clearance.svg, tracking_error.svg, joints.svg, top_view.svg, side_view.svg in dir.
+void write_run_plots(const std::string& dir, const RunRecord& record, const Scene& scene);
+
+/// The top (x–y) or side (x–z) view of a run: obstacles (unknown ones hatched and outlined on
+/// top of the robot, moving ones at several instants along their dashed path), the robot at
+/// six instants, the executed and (on top) the planned operational-point path, the goal, and
+/// markers at the first contact and at the protective stop. Every element has a class
+/// (Drawing's `css_class`) that names what it is.
+Drawing scene_view(const RunRecord& record, const Scene& scene, bool top);
+
+}  // namespace nullspace::apps

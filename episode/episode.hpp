@@ -1,0 +1,54 @@
+// One episode as a library call: a scene and its settings → the plan (global, hybrid) → the
+// Bullet simulation with the controller in the loop → the record and its metrics. `nullspace run`,
+// `compare` and `study` call it; so can a test or a binding, without the command line. It writes
+// no file (apps/run_outputs.hpp writes the time series and plots from the record).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "nullspace/episode/run_record.hpp"
+#include "nullspace/episode/run_settings.hpp"
+#include "nullspace/models/types.hpp"
+#include "nullspace/world/scene.hpp"
+
+namespace nullspace::episode {
+
+/// What a caller may set over the scene's own `control:` and `plan:` sections (each unset field
+/// keeps the scene's value). These are `nullspace run`'s flags, and its error messages name them.
+struct RunOverrides {
+  std::optional<std::string> strategy, controller, avoidance, priority, planner;
+  std::optional<std::uint32_t> seed;
+  std::optional<double> time_limit, plan_time, model_error;
+};
+
+/// The effective settings of a run: the scene's, then the overrides, checked (an unknown
+/// strategy, controller, avoidance or priority, a method the controller does not have, a model
+/// error without the dynamic controller, control.path outside `local`: InputError). The
+/// avoidance defaults to the controller's first method and is "none" under `global`.
+RunSettings resolve_settings(const Scene& scene, const RunOverrides& overrides);
+
+enum class EpisodeStatus {
+  Finished,  // simulated to the goal, a protective stop at rest, or the time limit
+  NoPlan,    // global or hybrid: the planner found no path within its time; nothing simulated
+};
+
+struct Episode {
+  EpisodeStatus status = EpisodeStatus::Finished;
+  std::string message;     // NoPlan: the planner's reason
+  RunSettings settings;    // what ran
+  JointTrajectory plan;    // global, hybrid: the plan tracked (planned, or the given path)
+  RunRecord record;        // every tick
+  nlohmann::json metrics;  // run_metrics plus the multi-task controller's (docs/commands.md)
+  bool success() const { return status == EpisodeStatus::Finished && metrics.value("success", false); }
+};
+
+/// Runs one episode of `scene` under `settings` (from resolve_settings). `path`: global and hybrid
+/// track it instead of planning. The start or the goal in collision or beyond reach for the
+/// planner is an InputError naming the scene. Deterministic: the same scene, settings and path
+/// give the same record and metrics (but `wall_time_s` and the tick times), in any process and
+/// on any thread.
+Episode run_episode(const Scene& scene, const RunSettings& settings, const JointTrajectory* path = nullptr);
+
+}  // namespace nullspace::episode

@@ -1,0 +1,4 @@
+# The local strategy's references: velocities against differences of the poses, the arc's frame.
+nullspace_add_test(episode_reference_test
+  SOURCES reference_test.cpp
+  LIBS nullspace::episode)

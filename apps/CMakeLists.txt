@@ -18,6 +18,7 @@ add_executable(nullspace
   map_command.cpp
   run_command.cpp
   compare_command.cpp
+  study_command.cpp
 )
 target_link_libraries(nullspace PRIVATE nullspace_app_support nullspace_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
                                         fmt::fmt)

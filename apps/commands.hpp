@@ -20,5 +20,6 @@ Command add_plan_command(CLI::App& app);
 Command add_map_command(CLI::App& app);
 Command add_run_command(CLI::App& app);
 Command add_compare_command(CLI::App& app);
+Command add_study_command(CLI::App& app);
 
 }  // namespace nullspace::apps

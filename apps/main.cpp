@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
   add(&add_plan_command);
   add(&add_run_command);
   add(&add_compare_command);
+  add(&add_study_command);
   std::string names;
   bool known = false;
   for (const auto& c : commands) {

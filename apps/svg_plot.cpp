@@ -43,6 +43,63 @@ const char* palette(int i) {
   return kColors[((i % 10) + 10) % 10];
 }
 
+std::string render_bar_chart(const BarChart& chart, int width, int height) {
+  const double left = 70, right = 230, top = 34, bottom = 46;
+  const double pw = width - left - right, ph = height - top - bottom;
+  const double y0 = chart.y_min, y1 = chart.y_max > chart.y_min ? chart.y_max : chart.y_min + 1.0;
+  auto Y = [&](double y) { return top + (1.0 - (std::clamp(y, y0, y1) - y0) / (y1 - y0)) * ph; };
+  std::string svg = header(width, height);
+  svg += fmt::format("<text x=\"{}\" y=\"20\" font-size=\"14\" font-weight=\"bold\">{}</text>\n", left,
+                     xml_escape(chart.title));
+  const double ys = tick_step(y1 - y0, 5);
+  for (double v = std::ceil(y0 / ys) * ys; v <= y1 + 1e-9 * ys; v += ys) {
+    svg += fmt::format("<line x1=\"{0}\" y1=\"{1:.1f}\" x2=\"{2}\" y2=\"{1:.1f}\" stroke=\"#eeeeee\"/>", left,
+                       Y(v), left + pw);
+    svg += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", left - 6, Y(v) + 4,
+                       number(v));
+  }
+  svg +=
+      fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444444\"/>\n",
+                  left, top, pw, ph);
+  svg += fmt::format("<text transform=\"translate(16,{}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
+                     top + ph / 2, xml_escape(chart.y_label));
+  const std::size_t groups = std::max<std::size_t>(1, chart.categories.size());
+  const std::size_t bars = std::max<std::size_t>(1, chart.series.size());
+  const double group_w = pw / static_cast<double>(groups), bar_w = 0.8 * group_w / static_cast<double>(bars);
+  for (std::size_t g = 0; g < chart.categories.size(); ++g) {
+    const double gx = left + group_w * static_cast<double>(g) + 0.1 * group_w;
+    svg += fmt::format("<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", gx + 0.4 * group_w,
+                       top + ph + 16, xml_escape(chart.categories[g]));
+    for (std::size_t k = 0; k < chart.series.size(); ++k) {
+      const auto& s = chart.series[k];
+      if (g >= s.value.size() || !std::isfinite(s.value[g])) continue;
+      const double x = gx + bar_w * static_cast<double>(k), yv = Y(s.value[g]);
+      svg += fmt::format(
+          "<rect class=\"bar\" x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" "
+          "fill=\"{}\"><title>{}: "
+          "{}</title></rect>\n",
+          x, yv, 0.9 * bar_w, Y(y0) - yv, palette(static_cast<int>(k)), xml_escape(s.label),
+          number(s.value[g]));
+      if (g < s.low.size() && g < s.high.size() && std::isfinite(s.low[g]) && std::isfinite(s.high[g])) {
+        const double cx = x + 0.45 * bar_w, lo = Y(s.low[g]), hi = Y(s.high[g]);
+        svg += fmt::format(
+            "<path class=\"error-bar\" "
+            "d=\"M{0:.1f},{1:.1f}V{2:.1f}M{3:.1f},{1:.1f}H{4:.1f}M{3:.1f},{2:.1f}H{4:.1f}\" "
+            "stroke=\"#222222\" fill=\"none\"/>\n",
+            cx, lo, hi, cx - 0.2 * bar_w, cx + 0.2 * bar_w);
+      }
+    }
+  }
+  for (std::size_t k = 0; k < chart.series.size(); ++k) {
+    const double ly = top + 10 + 18 * static_cast<double>(k);
+    svg += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"14\" height=\"10\" fill=\"{}\"/>", left + pw + 12,
+                       ly - 6, palette(static_cast<int>(k)));
+    svg += fmt::format("<text x=\"{}\" y=\"{}\">{}</text>\n", left + pw + 32, ly + 4,
+                       xml_escape(chart.series[k].label));
+  }
+  return svg + "</svg>\n";
+}
+
 std::string render_line_plot(const LinePlot& plot, int width, int height) {
   const double left = 70, right = 170, top = 34, bottom = 46;
   const double pw = width - left - right, ph = height - top - bottom;

@@ -32,6 +32,22 @@ struct LinePlot {
 /// The plot as a standalone SVG document.
 std::string render_line_plot(const LinePlot& plot, int width = 760, int height = 360);
 
+/// Grouped bars with error bars: one group per category (a family), one bar per series (a
+/// method) in each, value and interval in [y_min, y_max].
+struct BarChart {
+  std::string title, y_label;
+  std::vector<std::string> categories;
+  struct BarSeries {
+    std::string label;
+    std::vector<double> value, low, high;  // one per category; NaN: no bar
+  };
+  std::vector<BarSeries> series;
+  double y_min = 0.0, y_max = 1.0;
+};
+
+/// The chart as a standalone SVG document (bars of class "bar", error bars of class "error-bar").
+std::string render_bar_chart(const BarChart& chart, int width = 860, int height = 380);
+
 /// A 2-D drawing in metres; the view fits its content with equal axis scales. Elements are
 /// drawn by increasing `layer` (within a layer: polygons, circles, strokes, markers), labels
 /// last; a non-empty `css_class` becomes the element's class attribute.

@@ -8,6 +8,7 @@ add_library(nullspace_episode
   reference.cpp
   run_record.cpp
   run_settings.cpp
+  study.cpp
 )
 nullspace_module(episode)
 target_link_libraries(nullspace_episode

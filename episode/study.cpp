@@ -1,0 +1,290 @@
+#include "nullspace/episode/study.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include "nullspace/episode/run_settings.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/models/robot_model.hpp"
+#include "nullspace/world/yaml_reader.hpp"
+
+namespace nullspace::episode {
+namespace {
+
+namespace fs = std::filesystem;
+
+int count_value(const YamlReader& r, const YAML::Node& node, const std::string& context) {
+  const double x = r.number(node, context);
+  if (x < 0.0 || x != std::floor(x) || x > 100000.0)
+    r.fail(node, context, "expected a whole number 0–100000");
+  return static_cast<int>(x);
+}
+
+std::vector<std::string> names(const YamlReader& r, const YAML::Node& node, const std::string& context,
+                               const std::vector<std::string>& allowed) {
+  std::vector<std::string> out;
+  for (const YAML::Node& item : r.sequence(node, context)) {
+    const std::string v = r.string(item, context);
+    if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      r.fail(item, context,
+             fmt::format("unknown value '{}' (expected one of: {})", v, YamlReader::join(allowed)));
+    }
+    if (std::find(out.begin(), out.end(), v) != out.end())
+      r.fail(item, context, fmt::format("'{}' twice", v));
+    out.push_back(v);
+  }
+  if (out.empty()) r.fail(node, context, "expected a list of at least one name");
+  return out;
+}
+
+// A default depth sensor for `sensing: octomap` without a pose: in front of the robot at twice
+// its reach (bounded by the sum of its joint offsets), at the height of that reach, looking back
+// at the base.
+std::string default_octomap_sensing(const RobotModel& model) {
+  double reach = 0.0;
+  for (const auto& b : model.bodies()) reach += b.X_PJ.p.norm();
+  reach = std::max(0.5, reach);
+  const double d = 2.0 * reach, h = reach;
+  return fmt::format(
+      "sensing:\n  mode: octomap\n  sensor: {{xyz: [{:.3f}, 0, {:.3f}], rpy: [0, {:.4f}, 3.14159]}}\n", d, h,
+      std::atan2(h, d));
+}
+
+}  // namespace
+
+StudySpec load_study_spec(const std::string& path) {
+  const YamlReader r(path);
+  const YAML::Node root = r.load_file();
+  r.expect_map(root, "study spec",
+               {"name", "seed", "robot", "families", "strategies", "methods", "sensing", "time_limit"});
+  StudySpec s;
+  s.file = path;
+  const YAML::Node name = r.required(root, "name", "study spec");
+  s.name = r.string(name, "name");
+  if (s.name.empty() ||
+      s.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-") !=
+          std::string::npos) {
+    r.fail(name, "name", "expected letters, digits, '_', '.' or '-' (it names the problem files)");
+  }
+  if (const YAML::Node seed = YamlReader::optional(root, "seed")) {
+    const double x = r.number(seed, "seed");
+    if (x < 0.0 || x != std::floor(x) || x > 4294967295.0)
+      r.fail(seed, "seed", "expected a whole number 0–4294967295");
+    s.seed = static_cast<std::uint64_t>(x);
+  }
+  const YAML::Node robot = r.required(root, "robot", "study spec");
+  r.expect_map(robot, "robot", {"urdf", "tip"});
+  const YAML::Node urdf = r.required(robot, "urdf", "robot");
+  const fs::path spec_dir = fs::absolute(fs::path(path)).parent_path();
+  s.urdf = (spec_dir / r.string(urdf, "robot.urdf")).lexically_normal().string();
+  RobotModel model;
+  try {
+    model = RobotModel::from_urdf_file(s.urdf);
+  } catch (const std::exception& e) {
+    r.fail(urdf, "robot.urdf", fmt::format("cannot load '{}': {}", s.urdf, e.what()));
+  }
+  if (const YAML::Node tip = YamlReader::optional(robot, "tip")) {
+    s.tip = r.string(tip, "robot.tip");
+    if (model.frame_index(s.tip) < 0)
+      r.fail(tip, "robot.tip", fmt::format("no link '{}' in the URDF", s.tip));
+  } else if (model.default_tip_frame() < 0) {
+    r.fail(robot, "robot", "the robot has no unique end link: name one with tip");
+  }
+
+  const YAML::Node families = r.required(root, "families", "study spec");
+  r.expect_map(families, "families", problem_family_names());
+  for (const std::string& f : problem_family_names()) {
+    if (const YAML::Node n = YamlReader::optional(families, f)) {
+      const int count = count_value(r, n, "families." + f);
+      if (count > 0) s.families.emplace_back(problem_family(f), count);
+    }
+  }
+  if (s.families.empty()) r.fail(families, "families", "expected at least one family with a count above 0");
+
+  if (const YAML::Node st = YamlReader::optional(root, "strategies"))
+    s.strategies = names(r, st, "strategies", {"global", "local", "hybrid"});
+  if (const YAML::Node m = YamlReader::optional(root, "methods")) {
+    r.expect_map(m, "methods", {"kinematic", "dynamic"});
+    s.methods.clear();
+    for (const std::string controller : {"kinematic", "dynamic"}) {
+      const YAML::Node list = YamlReader::optional(m, controller);
+      if (!list) continue;
+      std::vector<std::string> allowed = avoidance_methods(controller);
+      std::erase(allowed, std::string("none"));
+      s.methods.emplace_back(controller, names(r, list, "methods." + controller, allowed));
+    }
+    if (s.methods.empty()) r.fail(m, "methods", "expected kinematic, dynamic or both");
+  }
+  if (const YAML::Node sensing = YamlReader::optional(root, "sensing")) {
+    if (sensing.IsScalar()) {
+      s.sensing = r.string(sensing, "sensing");
+      if (s.sensing == "octomap") {
+        s.sensing_yaml = default_octomap_sensing(model);
+      } else if (s.sensing != "exact") {
+        r.fail(sensing, "sensing",
+               fmt::format("unknown value '{}' (expected exact, octomap or a sensing: section)", s.sensing));
+      }
+    } else if (sensing.IsMap()) {
+      // A whole `sensing:` section (docs/simulation.md); each problem's scene checks it on load.
+      const YAML::Node mode = YamlReader::optional(sensing, "mode");
+      s.sensing = mode ? r.string(mode, "sensing.mode") : "exact";
+      YAML::Emitter out;
+      out << YAML::Flow << sensing;
+      s.sensing_yaml = fmt::format("sensing: {}\n", out.c_str());
+    } else {
+      r.fail(sensing, "sensing", "expected exact, octomap or a map (a scene's sensing: section)");
+    }
+  }
+  if (const YAML::Node t = YamlReader::optional(root, "time_limit"))
+    s.time_limit = r.positive(t, "time_limit");
+
+  nlohmann::json canonical = {
+      {"name", s.name},
+      {"seed", s.seed},
+      {"urdf", s.urdf},
+      {"tip", s.tip},
+      {"strategies", s.strategies},
+      {"sensing", s.sensing_yaml},
+      {"time_limit", s.time_limit ? nlohmann::json(*s.time_limit) : nlohmann::json()}};
+  for (const auto& [f, n] : s.families) canonical["families"][std::string(to_string(f))] = n;
+  for (const auto& [c, m] : s.methods) canonical["methods"][c] = m;
+  s.digest = settings_digest(canonical);
+  return s;
+}
+
+std::vector<StudyProblem> study_problems(const StudySpec& spec) {
+  std::vector<StudyProblem> out;
+  for (const auto& [family, count] : spec.families) {
+    for (int k = 0; k < count; ++k) {
+      StudyProblem p;
+      p.index = static_cast<int>(out.size());
+      p.family = family;
+      p.k = k;
+      p.id = fmt::format("{}-{:04d}", to_string(family), k);
+      p.seed = (spec.seed << 32) + (static_cast<std::uint64_t>(k) << 16);
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
+std::string StudyMethod::id() const {
+  return fmt::format("{}-{}-{}", strategy, controller, avoidance);
+}
+
+std::vector<StudyMethod> study_methods(const StudySpec& spec) {
+  std::vector<StudyMethod> out;
+  for (const std::string& strategy : spec.strategies) {
+    for (const auto& [controller, methods] : spec.methods) {
+      if (strategy == "global") {
+        out.push_back({strategy, controller, "none"});
+        continue;
+      }
+      for (const std::string& m : methods) out.push_back({strategy, controller, m});
+    }
+  }
+  return out;
+}
+
+ProblemSpec problem_spec(const StudySpec& spec, ProblemFamily family, const std::string& scene_dir) {
+  ProblemSpec p;
+  p.urdf = spec.urdf;
+  p.tip = spec.tip;
+  p.scene_dir = scene_dir;
+  p.name = spec.name;
+  p.family = family;
+  return p;
+}
+
+std::string study_scene_yaml(const StudySpec& spec, const GeneratedProblem& problem) {
+  return problem.yaml + spec.sensing_yaml;
+}
+
+Interval wilson_interval(int successes, int n, double z) {
+  if (n <= 0) return {0.0, 1.0};
+  const double p = static_cast<double>(successes) / n, z2 = z * z, nn = static_cast<double>(n);
+  const double centre = (p + z2 / (2.0 * nn)) / (1.0 + z2 / nn);
+  const double half = z * std::sqrt(p * (1.0 - p) / nn + z2 / (4.0 * nn * nn)) / (1.0 + z2 / nn);
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+const std::vector<std::string>& wall_clock_keys() {
+  static const std::vector<std::string> keys{"plan_time_s", "wall_time_s", "control_step_us"};
+  return keys;
+}
+
+double quantile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double idx = std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(idx));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+nlohmann::json study_aggregates(const nlohmann::json& runs, const StudySpec& spec) {
+  struct Cell {
+    int n = 0, successes = 0, collisions = 0, stops = 0, time_limits = 0, no_plan = 0;
+    std::vector<double> clearance, duration;
+  };
+  const std::vector<StudyMethod> methods = study_methods(spec);
+  std::map<std::pair<std::string, std::string>, Cell> cells;  // (family, method id)
+  for (const nlohmann::json& run : runs) {
+    const std::string method =
+        fmt::format("{}-{}-{}", run.at("strategy").get<std::string>(),
+                    run.at("controller").get<std::string>(), run.at("avoidance").get<std::string>());
+    for (const std::string& family : {run.at("family").get<std::string>(), std::string("all")}) {
+      Cell& c = cells[{family, method}];
+      c.n += 1;
+      c.successes += run.value("success", false) ? 1 : 0;
+      c.collisions += run.value("collided", false) ? 1 : 0;
+      c.stops += run.value("protective_stop", false) ? 1 : 0;
+      const std::string reason = run.value("end_reason", std::string());
+      c.time_limits += reason == "time limit" ? 1 : 0;
+      c.no_plan += reason == "no plan" ? 1 : 0;
+      if (run.contains("min_clearance_m") && run["min_clearance_m"].is_number())
+        c.clearance.push_back(run["min_clearance_m"].get<double>());
+      if (run.contains("duration_s") && run["duration_s"].is_number())
+        c.duration.push_back(run["duration_s"].get<double>());
+    }
+  }
+  nlohmann::json out = nlohmann::json::array();
+  std::vector<std::string> families;
+  for (const auto& [f, n] : spec.families) families.emplace_back(to_string(f));
+  families.emplace_back("all");
+  for (const std::string& family : families) {
+    for (const StudyMethod& m : methods) {
+      const auto it = cells.find({family, m.id()});
+      if (it == cells.end()) continue;
+      const Cell& c = it->second;
+      const Interval ci = wilson_interval(c.successes, c.n);
+      out.push_back({{"family", family},
+                     {"strategy", m.strategy},
+                     {"controller", m.controller},
+                     {"avoidance", m.avoidance},
+                     {"n", c.n},
+                     {"successes", c.successes},
+                     {"success_rate", static_cast<double>(c.successes) / c.n},
+                     {"ci_low", ci.low},
+                     {"ci_high", ci.high},
+                     {"collisions", c.collisions},
+                     {"protective_stops", c.stops},
+                     {"time_limits", c.time_limits},
+                     {"no_plan", c.no_plan},
+                     {"min_clearance_p5_m",
+                      c.clearance.empty() ? nlohmann::json() : nlohmann::json(quantile(c.clearance, 0.05))},
+                     {"min_clearance_median_m",
+                      c.clearance.empty() ? nlohmann::json() : nlohmann::json(quantile(c.clearance, 0.5))},
+                     {"duration_median_s",
+                      c.duration.empty() ? nlohmann::json() : nlohmann::json(quantile(c.duration, 0.5))}});
+    }
+  }
+  return out;
+}
+
+}  // namespace nullspace::episode

@@ -241,9 +241,12 @@ nlohmann::json run_problem(const StudySpec& spec, const StudyProblem& p,
       o.strategy = m.strategy;
       o.controller = m.controller;
       o.avoidance = m.avoidance;
-      if (spec.time_limit) o.time_limit = *spec.time_limit;
       const episode::RunSettings settings = episode::resolve_settings(scene, o);
-      const episode::Episode e = episode::run_episode(scene, settings);
+      // The generator's plan is the one this scene's plan: section gives (planning/problem_generator.hpp;
+      // tests/apps/study_test.cpp replays runs with `nullspace run`, which plans): one plan per problem.
+      const bool planned = m.strategy != "local";
+      const episode::Episode e = planned ? episode::run_episode(scene, settings, &g.plan, g.plan_time_s)
+                                         : episode::run_episode(scene, settings);
       if (e.status == episode::EpisodeStatus::NoPlan) {
         metrics = failed_run("no plan", e.message);
       } else {

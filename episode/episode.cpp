@@ -260,7 +260,8 @@ RunSettings resolve_settings(const Scene& scene, const RunOverrides& o) {
   return s;
 }
 
-Episode run_episode(const Scene& scene, const RunSettings& s, const JointTrajectory* path) {
+Episode run_episode(const Scene& scene, const RunSettings& s, const JointTrajectory* path,
+                    std::optional<double> path_plan_time_s) {
   const MultiTaskSettings multi = multi_task_settings(scene, s);  // control.tasks (validated)
   const RobotModel& model = scene.model;
   const int n = model.dof();
@@ -284,24 +285,25 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   // Hybrid: the clearance the plan keeps from the known obstacles (below, the planner's margin).
   double plan_clearance = s.safety_distance + s.plan_margin;
   if (s.strategy != "local") {
+    // Plan with room for the controller: the margin keeps the plan beyond the safety distance,
+    // and the timing leaves velocity headroom for tracking. The margin is capped below the
+    // start's (and a joint goal's) own clearance, so that a scene whose start is closer than that
+    // to an obstacle can still be planned. (A given path of the scene's own plan kept the same.)
+    double margin = s.safety_distance + s.plan_margin;
+    if (!path || path_plan_time_s) {
+      SimulationStateChecker probe(scene);
+      const double start = probe.clearance(scene.robot.start, margin);
+      margin = capped_plan_margin(margin, start,
+                                  scene.goal.kind == GoalKind::Joints
+                                      ? std::optional(probe.clearance(scene.goal.joints, margin))
+                                      : std::nullopt);
+      plan_clearance = margin;
+    }
     if (path) {
       plan = *path;
+      if (path_plan_time_s) rec.plan_time_s = *path_plan_time_s;
     } else {
       seed_ompl(s.seed);  // once per process; the planner's own draws are seeded per plan
-      // Plan with room for the controller: the margin keeps the plan beyond the safety
-      // distance, and the timing leaves velocity headroom for tracking.
-      // The margin is capped below the start's (and a joint goal's) own clearance, so that a
-      // scene whose start is closer than that to an obstacle can still be planned.
-      double margin = s.safety_distance + s.plan_margin;
-      {
-        SimulationStateChecker probe(scene);
-        const double start = probe.clearance(scene.robot.start, margin);
-        margin = capped_plan_margin(margin, start,
-                                    scene.goal.kind == GoalKind::Joints
-                                        ? std::optional(probe.clearance(scene.goal.joints, margin))
-                                        : std::nullopt);
-      }
-      plan_clearance = margin;
       SimulationStateChecker checker(scene, margin);
       PlannerOptions po;
       po.timing = default_timing(model, s.plan_velocity_scale);
@@ -460,7 +462,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
 
   // What tells this run apart from another (metrics.json): the effective settings.
   rec.identity.seed = s.seed;
-  if (plan_reference && !path) rec.identity.planner = s.planner;
+  if (plan_reference && (!path || path_plan_time_s)) rec.identity.planner = s.planner;
   rec.identity.sensing = std::string(to_string(so.sensing.mode));
   rec.identity.priority = priority_json(s, multi);
   rec.identity.settings_digest =
@@ -468,7 +470,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
 
   // Everything a tick touches is sized here: nothing allocates inside the loop but the record.
   std::vector<ProximityPair> pairs;
-  pairs.reserve(256);
+  pairs.reserve(static_cast<std::size_t>(sim.max_pairs()));  // every pair the sensor can give
   Eigen::VectorXd q_ref = Eigen::VectorXd::Zero(n), qd_ref = Eigen::VectorXd::Zero(n),
                   qdd_ref = Eigen::VectorXd::Zero(n);
   const Eigen::Matrix3d R_TO = scene.robot.X_TO.R;
@@ -630,6 +632,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     rec.goal_reached = rec.final_position_error <= scene.goal.position_tolerance &&
                        rec.final_orientation_error <= scene.goal.orientation_tolerance;
   }
+  rec.dropped_pairs = sim.dropped_pairs();
   rec.wall_time_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
 
   episode.metrics = run_metrics(rec, scene);

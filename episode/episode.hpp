@@ -45,10 +45,13 @@ struct Episode {
 };
 
 /// Runs one episode of `scene` under `settings` (from resolve_settings). `path`: global and hybrid
-/// track it instead of planning. The start or the goal in collision or beyond reach for the
-/// planner is an InputError naming the scene. Deterministic: the same scene, settings and path
-/// give the same record and metrics (but `wall_time_s` and the tick times), in any process and
-/// on any thread.
-Episode run_episode(const Scene& scene, const RunSettings& settings, const JointTrajectory* path = nullptr);
+/// track it instead of planning. With `path_plan_time_s` the path is the plan this scene's own
+/// `plan:` section and seed give (as the problem generator computed it), and the run records it
+/// as planned (planner, plan_time_s): its metrics are those of a run that planned. The start or the goal in
+/// collision or beyond reach for the planner is an InputError naming the scene. Deterministic: the same
+/// scene, settings and path give the same record and metrics (but `wall_time_s` and the tick times), in any
+/// process and on any thread.
+Episode run_episode(const Scene& scene, const RunSettings& settings, const JointTrajectory* path = nullptr,
+                    std::optional<double> path_plan_time_s = std::nullopt);
 
 }  // namespace nullspace::episode

@@ -191,6 +191,7 @@ nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
   m["sensing"] = r.identity.sensing;
   m["priority"] = r.identity.priority;
   m["settings_digest"] = r.identity.settings_digest;
+  m["sensed_pairs_dropped"] = r.dropped_pairs;
   return m;
 }
 namespace {

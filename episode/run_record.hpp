@@ -88,7 +88,8 @@ struct RunRecord {
   double final_position_error = 0.0;
   double final_orientation_error = 0.0;
   double wall_time_s = 0.0;
-  double safety_distance = 0.0;      // drawn on the clearance plot
+  long dropped_pairs = 0;        // sensed pairs that did not fit the loop's buffer (0: it holds every pair)
+  double safety_distance = 0.0;  // drawn on the clearance plot
   double influence_distance = 0.0;   // drawn on the clearance plot
   Eigen::VectorXd max_acceleration;  // a_max per joint the run was held to
   /// What ended the loop: "goal reached", "protective stop" (at rest), "time limit". The

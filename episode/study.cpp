@@ -202,7 +202,14 @@ ProblemSpec problem_spec(const StudySpec& spec, ProblemFamily family, const std:
 }
 
 std::string study_scene_yaml(const StudySpec& spec, const GeneratedProblem& problem) {
-  return problem.yaml + spec.sensing_yaml;
+  std::string y = problem.yaml;
+  if (spec.time_limit) {
+    // In the scene, so that `nullspace run` replays the run as the study ran it.
+    if (y.find("\ncontrol:") != std::string::npos)
+      throw std::logic_error("study_scene_yaml: the generator wrote a control: section");
+    y += fmt::format("control: {{time_limit: {}}}\n", *spec.time_limit);
+  }
+  return y + spec.sensing_yaml;
 }
 
 Interval wilson_interval(int successes, int n, double z) {

@@ -66,7 +66,8 @@ std::vector<StudyMethod> study_methods(const StudySpec& spec);
 /// The generator's spec for one family, scenes meant for `scene_dir` (robot.urdf relative to it).
 ProblemSpec problem_spec(const StudySpec& spec, ProblemFamily family, const std::string& scene_dir);
 
-/// The problem's scene file text: the generator's YAML with the spec's `sensing:` section.
+/// The problem's scene file text: the generator's YAML with the spec's time limit (`control:`)
+/// and `sensing:` section, so that `nullspace run` on it replays the study's runs.
 std::string study_scene_yaml(const StudySpec& spec, const GeneratedProblem& problem);
 
 /// Wilson's score interval for a binomial proportion (z = 1.96: 95 %); [0, 1] for n = 0.

@@ -714,6 +714,7 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
     g.yaml = scene_yaml(c, d);
     g.scene = load_scene_from_string(g.yaml, scene_path);
     g.plan = traj;
+    g.plan_time_s = plan.total_time_s;
     return out;
   };
 

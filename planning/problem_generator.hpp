@@ -115,6 +115,7 @@ struct GeneratedProblem {
   std::string yaml;      // the scene file's text
   Scene scene;           // that text, loaded (path: scene_dir/name.yaml)
   JointTrajectory plan;  // the plan over the known obstacles (what `nullspace run` computes)
+  double plan_time_s = 0.0;  // the planner's total time for it (wall clock)
   /// surprise, crossing: where the unknown ball meets the planned motion: the plan's time, the robot at that
   /// time, the link and the point on it (world) where the ball's centre is then.
   double meet_time = 0.0;

@@ -59,6 +59,21 @@ struct Closest {
   btVector3 p_a, p_b, normal;  // normal from b to a
 };
 
+// Bullet's pools of contact manifolds and collision algorithms, sized from the scene: at most one
+// of each per pair of colliders (robot shapes against obstacles and against each other), twice
+// over for headroom. Bullet's default (4096 each) costs a few milliseconds of clearing per
+// simulation built (a study builds one per run); past its pool Bullet would allocate, so the
+// pool holds every pair there can be.
+btDefaultCollisionConstructionInfo pool_sizes(const RobotModel& model,
+                                              const std::vector<Obstacle>& obstacles) {
+  const std::size_t shapes = model.collision_shapes().size();
+  const std::size_t pairs = shapes * (obstacles.size() + shapes);
+  btDefaultCollisionConstructionInfo info;
+  info.m_defaultMaxPersistentManifoldPoolSize = static_cast<int>(std::min<std::size_t>(4096, 2 * pairs + 64));
+  info.m_defaultMaxCollisionAlgorithmPoolSize = info.m_defaultMaxPersistentManifoldPoolSize;
+  return info;
+}
+
 }  // namespace
 
 struct Simulation::Impl {
@@ -66,7 +81,7 @@ struct Simulation::Impl {
   std::vector<Obstacle> obstacles;
   SimulationOptions options;
 
-  btDefaultCollisionConfiguration config;
+  btDefaultCollisionConfiguration config{pool_sizes(model, obstacles)};
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
@@ -80,6 +95,7 @@ struct Simulation::Impl {
   std::vector<double> cover_radius;
   std::vector<Piece> obstacle_pieces;
   std::vector<std::pair<int, int>> self_pairs;  // robot piece index pairs that are checked
+  mutable long dropped_pairs = 0;               // sensed pairs that did not fit the caller's buffer
   mutable btVoronoiSimplexSolver simplex;
   mutable btGjkEpaPenetrationDepthSolver epa;
 
@@ -232,7 +248,6 @@ struct Simulation::Impl {
     drive_A = Eigen::MatrixXd::Zero(n, n);
     truth.distance.assign(static_cast<std::size_t>(model.num_bodies()) * obstacles.size(), 1e9);
     scratch.resize(truth.distance.size());
-    truth.contacts.reserve(64);
     order.reserve(robot_pieces.size() * obstacle_pieces.size());
     carried.assign(robot_pieces.size() * obstacle_pieces.size(), kNoBound);
     robot_prev.resize(robot_pieces.size());
@@ -240,6 +255,8 @@ struct Simulation::Impl {
     robot_motion.assign(robot_pieces.size(), 0.0);
     obstacle_motion.assign(obstacle_pieces.size(), 0.0);
     build_self_pairs();
+    // At most one contact per checked piece pair: the list never has to drop one.
+    truth.contacts.reserve(robot_pieces.size() * obstacle_pieces.size() + self_pairs.size());
     if (options.sensing.mode == SensingMode::Octomap) {
       // The field must reach every piece's bounding sphere plus the influence distance and
       // the field's own quantization (see sense_perceived).
@@ -569,7 +586,12 @@ struct Simulation::Impl {
       }
     }
     for (const ProximityPair& p : perceived) {
-      if (p.distance < influence && out.size() < out.capacity()) out.push_back(p);
+      if (p.distance >= influence) continue;
+      if (out.size() == out.capacity()) {
+        ++dropped_pairs;
+        continue;
+      }
+      out.push_back(p);
     }
   }
 
@@ -803,6 +825,15 @@ void Simulation::step() {
   if (m.sensor) m.maybe_scan();
 }
 
+int Simulation::max_pairs() const {
+  return impl_->sensor ? impl_->model.num_bodies()
+                       : impl_->model.num_bodies() * static_cast<int>(impl_->obstacles.size());
+}
+
+long Simulation::dropped_pairs() const {
+  return impl_->dropped_pairs;
+}
+
 int Simulation::sensor_scans() const {
   return impl_->sensor ? impl_->sensor->scans() : 0;
 }
@@ -826,7 +857,11 @@ void Simulation::sense(std::vector<ProximityPair>& out) const {
   for (int b = 0; b < m.model.num_bodies(); ++b) {
     for (int o = 0; o < nobs; ++o) {
       const Closest& c = m.scratch[static_cast<std::size_t>(b) * nobs + o];
-      if (c.distance >= m.options.influence_distance || out.size() == out.capacity()) continue;
+      if (c.distance >= m.options.influence_distance) continue;
+      if (out.size() == out.capacity()) {
+        ++m.dropped_pairs;
+        continue;
+      }
       ProximityPair p;
       p.body = b;
       p.obstacle = o;

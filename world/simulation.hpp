@@ -100,8 +100,12 @@ class Simulation {
   /// unknown and moving obstacles, and a moving obstacle's velocity, v_obstacle). Octomap sensing: one pair
   /// per body, to the closest occupied voxel of the perceived map (its obstacle: the one whose surface the
   /// sensor hit in that voxel; its shape: the body's collision shape that is closest). Allocation-free when
-  /// out has capacity.
+  /// out has capacity (max_pairs()). A pair that does not fit is dropped and counted (dropped_pairs).
   void sense(std::vector<ProximityPair>& out) const;
+  /// The most pairs sense() can give: bodies × obstacles (exact), bodies (octomap).
+  int max_pairs() const;
+  /// Pairs sense() dropped since construction because `out` was full (0 when it had max_pairs()).
+  long dropped_pairs() const;
 
   /// Octomap sensing: scans so far since the last reset (0 in exact mode). A scan happens at
   /// reset and then every 1/rate_hz of simulated time, at the end of the step that reaches it.

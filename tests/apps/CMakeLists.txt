@@ -73,3 +73,10 @@ nullspace_add_test(apps_contract_test
   LABELS e2e
   CLI
   DEFINES NULLSPACE_EXPECTED_VERSION="${PROJECT_VERSION}")
+
+# nullspace study: outputs, determinism across --jobs and shards, resume, replay, bad input.
+nullspace_add_test(apps_study_test
+  SOURCES study_test.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS e2e
+  CLI)

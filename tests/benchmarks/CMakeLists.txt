@@ -42,3 +42,9 @@ target_compile_definitions(planning_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${PR
 target_include_directories(planning_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(planning_benchmark PRIVATE nullspace::planning nullspace::world fcl benchmark::benchmark
                                                  nullspace_warnings)
+
+# Whole episodes as the study runs them (docs/benchmarks.md, "Episodes").
+add_executable(episode_benchmark episode_benchmark.cpp)
+target_compile_definitions(episode_benchmark PRIVATE NULLSPACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(episode_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(episode_benchmark PRIVATE nullspace::episode benchmark::benchmark nullspace_warnings)

@@ -2,3 +2,8 @@
 nullspace_add_test(episode_reference_test
   SOURCES reference_test.cpp
   LIBS nullspace::episode)
+
+# The study's spec, problems, run configurations, Wilson intervals and aggregates.
+nullspace_add_test(episode_study_test
+  SOURCES study_test.cpp
+  LIBS nullspace::episode)

@@ -1,0 +1,204 @@
+// `nullspace study` end to end (docs/study.md): the same spec gives byte-identical study.json
+// whatever --jobs, and however it is sharded and merged; a re-run resumes; each run replays with
+// `nullspace run` on the problem's scene file to the same metrics; the outputs hold what the
+// contract lists; bad input is one positioned error line and exit status 2.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+
+#include "run_command.hpp"
+#include "temp_dir.hpp"
+
+namespace nullspace::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The planar 4R (fast) over four families, kinematic and dynamic methods: 5 problems × 6 runs
+// (global with each controller, local and hybrid with each method).
+const char* kSpec = R"(name: planar
+seed: 4
+robot: {urdf: URDF}
+families: {surprise: 2, crossing: 1, trap: 1, window: 1}
+strategies: [global, local, hybrid]
+methods: {kinematic: [exact], dynamic: [virtual-force]}
+time_limit: 12
+)";
+
+class StudyCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string spec = kSpec;
+    spec.replace(spec.find("URDF"), 4, std::string(NULLSPACE_SOURCE_DIR) + "/models/urdf/planar4r.urdf");
+    spec_ = dir_.write("spec.yaml", spec);
+  }
+  CommandResult study(const std::string& out, const std::string& flags = "") {
+    return run_nullspace("study '" + spec_ + "' -o '" + dir_.file(out) + "' " + flags);
+  }
+  std::string text(const std::string& file) { return read_file(dir_.file(file)); }
+  nlohmann::json json(const std::string& file) { return nlohmann::json::parse(text(file)); }
+
+  TempDir dir_;
+  std::string spec_;
+};
+
+TEST_F(StudyCommand, WritesEveryOutputWithTheContractsKeys) {
+  const CommandResult r = study("s", "--jobs 2");
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f :
+       {"study.json", "study.csv", "timing.json", "report.md", "success.svg", "clearance.svg"})
+    EXPECT_TRUE(fs::exists(dir_.file(std::string("s/") + f))) << f;
+  const nlohmann::json s = json("s/study.json");
+  ASSERT_EQ(s["runs"].size(), 30u);
+  EXPECT_TRUE(s["problems_missing"].empty());
+  std::set<std::string> scene_files;
+  for (const auto& run : s["runs"]) {
+    for (const char* key : {"problem", "family", "strategy", "controller", "avoidance", "scene_file",
+                            "success", "collided", "min_clearance_m", "end_reason",
+                            "max_joint_velocity_ratio", "max_joint_acceleration_ratio", "duration_s"})
+      EXPECT_TRUE(run.contains(key)) << key;
+    for (const char* key : {"wall_time_s", "plan_time_s", "control_step_us"})  // wall clock: timing.json
+      EXPECT_FALSE(run.contains(key)) << key;
+    EXPECT_NE(run["end_reason"], "invalid") << run.dump();
+    scene_files.insert(run["scene_file"].get<std::string>());
+  }
+  EXPECT_EQ(scene_files.size(), 5u);
+  for (const std::string& f : scene_files) EXPECT_TRUE(fs::exists(dir_.file("s/" + f))) << f;
+  // Aggregates: 4 families and "all", 6 methods each, counts that add up to the runs.
+  ASSERT_EQ(s["aggregates"].size(), 30u);
+  int n_all = 0;
+  for (const auto& a : s["aggregates"]) {
+    for (const char* key :
+         {"n", "successes", "success_rate", "ci_low", "ci_high", "collisions", "protective_stops",
+          "time_limits", "min_clearance_p5_m", "min_clearance_median_m", "duration_median_s"})
+      EXPECT_TRUE(a.contains(key)) << key;
+    EXPECT_LE(a["ci_low"].get<double>(), a["success_rate"].get<double>());
+    EXPECT_GE(a["ci_high"].get<double>(), a["success_rate"].get<double>());
+    if (a["family"] == "all") n_all += a["n"].get<int>();
+  }
+  EXPECT_EQ(n_all, 30);
+  // Global hits the unknown ball of surprise and crossing: never a success there.
+  for (const auto& a : s["aggregates"]) {
+    if (a["strategy"] == "global" && (a["family"] == "surprise" || a["family"] == "crossing")) {
+      EXPECT_EQ(a["successes"], 0) << a.dump();
+    }
+  }
+  // The CSV: a header and one row per run.
+  const std::string csv = text("s/study.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 31);
+  EXPECT_EQ(csv.rfind("problem,family,strategy,controller,avoidance,scene_file,success", 0), 0u);
+  const nlohmann::json t = json("s/timing.json");
+  EXPECT_EQ(t["runs"].size(), 30u);
+  const std::string report = text("s/report.md");
+  EXPECT_NE(report.find("## Success rate per family"), std::string::npos);
+  EXPECT_NE(report.find("## Failures by cause"), std::string::npos);
+  EXPECT_NE(report.find("problems/"), std::string::npos);  // failures name their scene files
+  const std::string svg = text("s/success.svg");
+  EXPECT_NE(svg.find("class=\"error-bar\""), std::string::npos);
+}
+
+TEST_F(StudyCommand, SameBytesWhateverTheJobsAndTheShards) {
+  ASSERT_EQ(study("one", "--jobs 1").status, 0);
+  ASSERT_EQ(study("two", "--jobs 2").status, 0);
+  EXPECT_EQ(text("one/study.json"), text("two/study.json"));
+  // Three shards: one by flag, one as a Slurm array task, one as a Kubernetes indexed job.
+  ASSERT_EQ(study("k0", "--shard 0/3").status, 0);
+  const CommandResult slurm =
+      run_shell("SLURM_ARRAY_TASK_ID=11 SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_MAX=12 '" +
+                std::string(NULLSPACE_BINARY) + "' study '" + spec_ + "' -o '" + dir_.file("k1") + "'");
+  ASSERT_EQ(slurm.status, 0) << slurm.err;
+  EXPECT_NE(slurm.err.find("shard 1/3 from SLURM_ARRAY_TASK_ID"), std::string::npos) << slurm.err;
+  const CommandResult k8s =
+      run_shell("JOB_COMPLETION_INDEX=2 NULLSPACE_SHARDS=3 '" + std::string(NULLSPACE_BINARY) + "' study '" +
+                spec_ + "' -o '" + dir_.file("k2") + "'");
+  ASSERT_EQ(k8s.status, 0) << k8s.err;
+  EXPECT_FALSE(fs::exists(dir_.file("k0/study.json")));  // a shard writes its results only
+  const CommandResult merged =
+      run_nullspace("study merge '" + dir_.file("k0") + "' '" + dir_.file("k1") + "' '" + dir_.file("k2") +
+                    "' -o '" + dir_.file("merged/deeper") + "'");
+  ASSERT_EQ(merged.status, 0) << merged.err;
+  EXPECT_EQ(text("merged/deeper/study.json"), text("one/study.json"));
+  // The merged folder's scene files still find the URDF (their paths are rebased).
+  const CommandResult check =
+      run_nullspace("check '" + dir_.file("merged/deeper/problems/trap-0000.yaml") + "'");
+  EXPECT_EQ(check.status, 0) << check.err;
+}
+
+TEST_F(StudyCommand, AReRunSkipsTheProblemsWithResults) {
+  ASSERT_EQ(study("s").status, 0);
+  const std::string first = text("s/study.json");
+  fs::remove(dir_.file("s/results/crossing-0000.json"));
+  const CommandResult again = study("s");
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_NE(again.err.find("1 to run, 4 done before"), std::string::npos) << again.err;
+  EXPECT_EQ(text("s/study.json"), first);
+  // Another spec in the same folder is refused before any work.
+  std::ofstream(spec_, std::ios::app) << "seed: 5\n";
+  std::string changed = text("spec.yaml");
+  changed.replace(changed.find("seed: 4\n"), 8, "");
+  std::ofstream(spec_) << changed;
+  const CommandResult other = study("s");
+  EXPECT_EQ(other.status, 2);
+  EXPECT_NE(other.err.find("holds another study"), std::string::npos) << other.err;
+}
+
+TEST_F(StudyCommand, EveryRunReplaysWithNullspaceRunToTheSameMetrics) {
+  ASSERT_EQ(study("s", "--jobs 2 --keep failures").status, 0);
+  const nlohmann::json s = json("s/study.json");
+  int replayed = 0, kept = 0;
+  for (const auto& run : s["runs"]) {
+    // Every hybrid run and every failure's kept folder.
+    const std::string method = run["strategy"].get<std::string>() + "-" +
+                               run["controller"].get<std::string>() + "-" +
+                               run["avoidance"].get<std::string>();
+    const fs::path kept_dir = fs::path(dir_.file("s/runs")) / run["problem"].get<std::string>() / method;
+    EXPECT_EQ(fs::exists(kept_dir / "metrics.json"), !run["success"].get<bool>()) << kept_dir;
+    kept += fs::exists(kept_dir / "timeseries.csv");
+    if (run["strategy"] != "hybrid" && run["success"].get<bool>()) continue;
+    const std::string out = dir_.file("replay-" + std::to_string(replayed));
+    const CommandResult r = run_nullspace(
+        "run '" + dir_.file("s/" + run["scene_file"].get<std::string>()) + "' --strategy " +
+        run["strategy"].get<std::string>() + " --controller " + run["controller"].get<std::string>() +
+        " --avoidance " + run["avoidance"].get<std::string>() + " -o '" + out + "'");
+    ASSERT_EQ(r.status, run["success"].get<bool>() ? 0 : 3) << r.err;
+    const nlohmann::json m = nlohmann::json::parse(read_file(out + "/metrics.json"));
+    for (auto it = m.begin(); it != m.end(); ++it) {
+      if (it.key() == "wall_time_s" || it.key() == "plan_time_s" || it.key() == "control_step_us") continue;
+      EXPECT_EQ(it.value(), run[it.key()]) << method << " " << run["problem"] << ": " << it.key();
+    }
+    ++replayed;
+  }
+  EXPECT_GE(replayed, 5);
+  EXPECT_GE(kept, 1);
+}
+
+TEST_F(StudyCommand, BadInputIsOneErrorLineAndExitTwo) {
+  const std::string bad =
+      dir_.write("bad.yaml", "name: x\nrobot: {urdf: nowhere.urdf}\nfamilies: {surprise: 1}\n");
+  struct Case {
+    std::string args, expected;
+  };
+  const std::vector<Case> cases{
+      {"study '" + bad + "' -o '" + dir_.file("o1") + "'", "bad.yaml:2:15: robot.urdf: cannot load"},
+      {"study '" + spec_ + "' -o '" + dir_.file("o2") + "' --shard 3/3", "--shard '3/3'"},
+      {"study '" + spec_ + "' -o '" + dir_.file("o3") + "' --keep some", "--keep"},
+      {"study '" + spec_ + "'", "-o DIR is required"},
+      {"study merge '" + dir_.path() + "' -o '" + dir_.file("o4") + "'", "not a study folder"},
+  };
+  for (const Case& c : cases) {
+    const CommandResult r = run_nullspace(c.args);
+    EXPECT_EQ(r.status, 2) << c.args;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_.file("o1")));  // nothing half-written
+  EXPECT_FALSE(fs::exists(dir_.file("o2")));
+}
+
+}  // namespace
+}  // namespace nullspace::test

@@ -1,0 +1,214 @@
+// The study's library part (episode/study.hpp): the spec's validation, the problems and their
+// seeds, the run configurations, Wilson's interval and the aggregates.
+#include "nullspace/episode/study.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <string>
+
+#include "nullspace/models/error.hpp"
+#include "temp_dir.hpp"
+
+namespace nullspace::episode {
+namespace {
+
+const std::string kPanda = std::string(NULLSPACE_SOURCE_DIR) + "/models/urdf/panda.urdf";
+
+// A folder of this test process's own (ctest runs each test as a process of its own).
+const test::TempDir& temp() {
+  static const test::TempDir dir;
+  return dir;
+}
+
+std::string write_spec(const std::string& name, const std::string& text) {
+  return temp().write(name, text);
+}
+
+std::string minimal(const std::string& extra = "") {
+  return "name: t\nrobot: {urdf: " + kPanda + ", tip: panda_link8}\nfamilies: {crossing: 2, surprise: 3}\n" +
+         extra;
+}
+
+// The message of the InputError that loading `text` throws ("" if none).
+std::string error_of(const std::string& text) {
+  try {
+    load_study_spec(write_spec("bad_spec.yaml", text));
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(WilsonInterval, MatchesTheScoreIntervalAtKnownValues) {
+  // Wilson (1927); the same values as statsmodels' proportion_confint(method="wilson").
+  const Interval a = wilson_interval(0, 10), b = wilson_interval(5, 10), c = wilson_interval(10, 10),
+                 d = wilson_interval(18, 30);
+  EXPECT_NEAR(a.low, 0.0, 1e-12);
+  EXPECT_NEAR(a.high, 0.2775328, 1e-7);
+  EXPECT_NEAR(b.low, 0.2365931, 1e-7);
+  EXPECT_NEAR(b.high, 0.7634069, 1e-7);
+  EXPECT_NEAR(c.low, 0.7224672, 1e-7);
+  EXPECT_NEAR(c.high, 1.0, 1e-12);
+  EXPECT_NEAR(d.low, 0.4232036, 1e-7);
+  EXPECT_NEAR(d.high, 0.7540937, 1e-7);
+  const Interval none = wilson_interval(0, 0);
+  EXPECT_EQ(none.low, 0.0);
+  EXPECT_EQ(none.high, 1.0);
+}
+
+TEST(WilsonInterval, CoversTheTrueRateAboutNinetyFivePercentOfTheTime) {
+  // Binomial draws at p = 0.3, n = 100: the 95 % interval holds p in 93–97 % of 4000 studies
+  // (the Wilson interval's coverage at this n and p is 94.6 %, Brown, Cai & DasGupta 2001).
+  std::mt19937_64 rng(7);
+  std::binomial_distribution<int> draw(100, 0.3);
+  int covered = 0;
+  const int studies = 4000;
+  for (int i = 0; i < studies; ++i) {
+    const Interval ci = wilson_interval(draw(rng), 100);
+    covered += ci.low <= 0.3 && 0.3 <= ci.high;
+  }
+  EXPECT_GT(covered, 0.93 * studies);
+  EXPECT_LT(covered, 0.97 * studies);
+}
+
+TEST(Quantile, InterpolatesBetweenOrderStatistics) {
+  EXPECT_DOUBLE_EQ(quantile({3.0, 1.0, 2.0}, 0.5), 2.0);
+  EXPECT_DOUBLE_EQ(quantile({1.0, 2.0, 3.0, 4.0}, 0.5), 2.5);
+  EXPECT_DOUBLE_EQ(quantile({1.0, 2.0, 3.0, 4.0, 5.0}, 0.05), 1.2);
+  EXPECT_DOUBLE_EQ(quantile({}, 0.5), 0.0);
+}
+
+TEST(StudySpec, ReadsTheFileWithItsDefaults) {
+  const StudySpec s = load_study_spec(write_spec("spec.yaml", minimal()));
+  EXPECT_EQ(s.name, "t");
+  EXPECT_EQ(s.seed, 1u);
+  ASSERT_EQ(s.families.size(), 2u);  // in the families' order, not the file's
+  EXPECT_EQ(s.families[0].first, ProblemFamily::Surprise);
+  EXPECT_EQ(s.families[0].second, 3);
+  EXPECT_EQ(s.families[1].first, ProblemFamily::Crossing);
+  EXPECT_EQ(s.strategies, (std::vector<std::string>{"global", "local", "hybrid"}));
+  ASSERT_EQ(s.methods.size(), 1u);
+  EXPECT_EQ(s.methods[0].first, "kinematic");
+  EXPECT_EQ(s.sensing, "exact");
+  EXPECT_TRUE(s.sensing_yaml.empty());
+  EXPECT_EQ(s.digest.size(), 16u);
+  // Another seed, another digest (results of one are never reused for the other).
+  EXPECT_NE(load_study_spec(write_spec("spec2.yaml", minimal("seed: 2\n"))).digest, s.digest);
+}
+
+TEST(StudySpec, TheUrdfIsRelativeToTheSpecFile) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(temp().path()) / "a" / "b";
+  fs::create_directories(dir);
+  const fs::path rel = fs::path(kPanda).lexically_relative(dir);
+  std::ofstream(dir / "s.yaml") << "name: t\nrobot: {urdf: " << rel.string()
+                                << "}\nfamilies: {surprise: 1}\n";
+  const StudySpec s = load_study_spec((dir / "s.yaml").string());
+  EXPECT_TRUE(fs::equivalent(s.urdf, kPanda));
+}
+
+TEST(StudySpec, BadInputIsOnePositionedError) {
+  struct Case {
+    std::string text, expected;
+  };
+  const std::vector<Case> cases{
+      {minimal("colour: red\n"), ":4:1: study spec: unknown key 'colour'"},
+      {"name: t\nrobot: {urdf: " + kPanda + "}\nfamilies: {surprize: 3}\n",
+       ":3:12: families: unknown key 'surprize'"},
+      {"name: t\nrobot: {urdf: " + kPanda + "}\nfamilies: {surprise: -1}\n", ":3:22: families.surprise"},
+      {"name: t\nrobot: {urdf: " + kPanda + "}\nfamilies: {surprise: 0}\n", "at least one family"},
+      {minimal("methods: {kinematic: [exact, virtual-force]}\n"), "unknown value 'virtual-force'"},
+      {minimal("strategies: [hybrid, hybrid]\n"), "'hybrid' twice"},
+      {minimal("sensing: lidar\n"), ":4:10: sensing: unknown value 'lidar'"},
+      {"name: a/b\nrobot: {urdf: " + kPanda + "}\nfamilies: {surprise: 1}\n", ":1:7: name"},
+      {"name: t\nrobot: {urdf: nowhere.urdf}\nfamilies: {surprise: 1}\n", ":2:15: robot.urdf: cannot load"},
+      {"name: t\nrobot: {urdf: " + kPanda + ", tip: hand}\nfamilies: {surprise: 1}\n", "no link 'hand'"},
+      {minimal("time_limit: 0\n"), ":4:13: time_limit"},
+      {"name: t\nfamilies: {surprise: 1}\n", "robot"},
+  };
+  for (const Case& c : cases) {
+    const std::string e = error_of(c.text);
+    EXPECT_NE(e.find("bad_spec.yaml"), std::string::npos) << c.text << "\n→ " << e;
+    EXPECT_NE(e.find(c.expected), std::string::npos) << c.text << "\n→ " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  }
+}
+
+TEST(StudyProblems, EachFamilyHasItsCountAndProblemKSharesItsSeedAcrossFamilies) {
+  const StudySpec s = load_study_spec(write_spec("spec.yaml", minimal("seed: 3\n")));
+  const std::vector<StudyProblem> p = study_problems(s);
+  ASSERT_EQ(p.size(), 5u);
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_EQ(p[i].index, static_cast<int>(i));
+    ids.insert(p[i].id);
+    EXPECT_EQ(p[i].seed, (3ull << 32) + (static_cast<std::uint64_t>(p[i].k) << 16));
+  }
+  EXPECT_EQ(ids.size(), 5u);
+  EXPECT_EQ(p[0].id, "surprise-0000");
+  EXPECT_EQ(p[3].id, "crossing-0000");
+  EXPECT_EQ(p[3].seed, p[0].seed);  // paired: same start, goal and known boxes
+  EXPECT_NE(p[1].seed, p[0].seed);
+}
+
+TEST(StudyMethods, GlobalOncePerControllerTheOthersWithEveryMethod) {
+  const StudySpec s = load_study_spec(
+      write_spec("spec.yaml", minimal("methods: {dynamic: [impedance], kinematic: [redefined, exact]}\n")));
+  std::vector<std::string> ids;
+  for (const StudyMethod& m : study_methods(s)) ids.push_back(m.id());
+  EXPECT_EQ(ids, (std::vector<std::string>{"global-kinematic-none", "global-dynamic-none",
+                                           "local-kinematic-redefined", "local-kinematic-exact",
+                                           "local-dynamic-impedance", "hybrid-kinematic-redefined",
+                                           "hybrid-kinematic-exact", "hybrid-dynamic-impedance"}));
+}
+
+TEST(StudyAggregates, CountsEachCellAndAllFamilies) {
+  const StudySpec s = load_study_spec(
+      write_spec("spec.yaml", minimal("strategies: [hybrid]\nmethods: {kinematic: [exact]}\n")));
+  nlohmann::json runs = nlohmann::json::array();
+  auto run = [&](const char* family, bool success, const char* reason, double clearance, double duration) {
+    runs.push_back({{"family", family},
+                    {"strategy", "hybrid"},
+                    {"controller", "kinematic"},
+                    {"avoidance", "exact"},
+                    {"success", success},
+                    {"collided", std::string(reason) == "collision"},
+                    {"protective_stop", std::string(reason) == "protective stop"},
+                    {"end_reason", reason},
+                    {"min_clearance_m", clearance},
+                    {"duration_s", duration}});
+  };
+  run("surprise", true, "goal reached", 0.02, 3.0);
+  run("surprise", false, "collision", -0.001, 2.0);
+  run("surprise", false, "time limit", 0.03, 10.0);
+  run("crossing", true, "goal reached", 0.01, 4.0);
+  run("crossing", false, "protective stop", 0.005, 1.0);
+  const nlohmann::json a = study_aggregates(runs, s);
+  ASSERT_EQ(a.size(), 3u);  // surprise, crossing, all
+  EXPECT_EQ(a[0]["family"], "surprise");
+  EXPECT_EQ(a[0]["n"], 3);
+  EXPECT_EQ(a[0]["successes"], 1);
+  EXPECT_EQ(a[0]["collisions"], 1);
+  EXPECT_EQ(a[0]["time_limits"], 1);
+  EXPECT_DOUBLE_EQ(a[0]["min_clearance_median_m"].get<double>(), 0.02);
+  EXPECT_DOUBLE_EQ(a[0]["duration_median_s"].get<double>(), 3.0);
+  EXPECT_EQ(a[1]["family"], "crossing");
+  EXPECT_EQ(a[1]["protective_stops"], 1);
+  EXPECT_EQ(a[2]["family"], "all");
+  EXPECT_EQ(a[2]["n"], 5);
+  EXPECT_EQ(a[2]["successes"], 2);
+  EXPECT_DOUBLE_EQ(a[2]["success_rate"].get<double>(), 0.4);
+  const Interval ci = wilson_interval(2, 5);
+  EXPECT_DOUBLE_EQ(a[2]["ci_low"].get<double>(), ci.low);
+  EXPECT_DOUBLE_EQ(a[2]["ci_high"].get<double>(), ci.high);
+  EXPECT_DOUBLE_EQ(a[2]["min_clearance_p5_m"].get<double>(),
+                   quantile({0.02, -0.001, 0.03, 0.01, 0.005}, 0.05));
+}
+
+}  // namespace
+}  // namespace nullspace::episode

@@ -1,8 +1,10 @@
 #include "apps/cli_util.hpp"
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -186,7 +188,9 @@ void check_output_file(const std::string& file, const std::string& flag) {
 }
 
 void write_file_atomically(const std::string& file, const std::string& flag, const std::string& text) {
-  const std::string tmp = file + ".partial";
+  // A name of this writer's own: processes (a study's shards) may write the same file at once.
+  static std::atomic<unsigned> counter{0};
+  const std::string tmp = fmt::format("{}.partial.{}.{}", file, static_cast<long>(getpid()), counter++);
   bool written = false;
   {
     std::ofstream out(tmp, std::ios::binary);

@@ -40,7 +40,7 @@ std::string nearest_name(const std::string& word, const std::vector<std::string>
 /// FILE.partial can be created there (it is removed again). InputError naming `flag` otherwise.
 void check_output_file(const std::string& file, const std::string& flag);
 
-/// Writes `text` to FILE.partial and renames it to `file`, so that a reader never sees half a
+/// Writes `text` to FILE.partial.PID.N and renames it to `file`, so that a reader never sees half a
 /// file and a failure leaves none. InputError naming `flag` when it cannot be written.
 void write_file_atomically(const std::string& file, const std::string& flag, const std::string& text);
 

@@ -10,6 +10,7 @@ nullspace_packages=(
   libbullet-dev liboctomap-dev libdynamicedt3d-dev libassimp-dev
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev
   liborocos-kdl-dev libfcl-dev
+  slurm-wlm munge
 )
 
 nullspace_install_packages() {

@@ -61,6 +61,14 @@ if(NULLSPACE_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
 
+# A study on a real one-node Slurm cluster started from Debian's packages (munge, slurm-wlm):
+# an array of shards and a dependent merge job give the unsharded study.json. Root only (slurmd).
+if(NOT NULLSPACE_SANITIZE)
+  add_test(NAME slurm_study
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_study_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:nullspace>)
+  set_tests_properties(slurm_study PROPERTIES LABELS "e2e;slurm" TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL ON)
+endif()
+
 # The installed package works for another CMake project (not under sanitizers: the consumer
 # is built without them).
 if(NOT NULLSPACE_SANITIZE)

@@ -16,7 +16,7 @@
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/planner.hpp"
-#include "nullspace/planning/simulation_state_checker.hpp"
+#include "nullspace/planning/planning_world.hpp"
 #include "nullspace/planning/time_parameterization.hpp"
 #include "nullspace/reactive/dynamic_controller.hpp"
 #include "nullspace/reactive/kinematic_controller.hpp"
@@ -289,14 +289,11 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     // and the timing leaves velocity headroom for tracking. The margin is capped below the
     // start's (and a joint goal's) own clearance, so that a scene whose start is closer than that
     // to an obstacle can still be planned. (A given path of the scene's own plan kept the same.)
-    double margin = s.safety_distance + s.plan_margin;
+    std::optional<PlanningWorld> world;
     if (!path || path_plan_time_s) {
-      SimulationStateChecker probe(scene);
-      const double start = probe.clearance(scene.robot.start, margin);
-      margin = capped_plan_margin(margin, start,
-                                  scene.goal.kind == GoalKind::Joints
-                                      ? std::optional(probe.clearance(scene.goal.joints, margin))
-                                      : std::nullopt);
+      world.emplace(scene);
+      const double margin = run_plan_margin(*world, scene, s.safety_distance + s.plan_margin);
+      world->set_margin(margin);
       plan_clearance = margin;
     }
     if (path) {
@@ -304,7 +301,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
       if (path_plan_time_s) rec.plan_time_s = *path_plan_time_s;
     } else {
       seed_ompl(s.seed);  // once per process; the planner's own draws are seeded per plan
-      SimulationStateChecker checker(scene, margin);
+      StateChecker& checker = world->checker();
       PlannerOptions po;
       po.timing = default_timing(model, s.plan_velocity_scale);
       po.planner = s.planner;

@@ -9,6 +9,7 @@ add_library(nullspace_planning
   motion_certifier.cpp
   ompl_adapter.cpp
   planner.cpp
+  planning_world.cpp
   problem_generator.cpp
   simulation_state_checker.cpp
   time_parameterization.cpp

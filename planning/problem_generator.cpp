@@ -15,7 +15,8 @@
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/ik.hpp"
 #include "nullspace/planning/planner.hpp"
-#include "nullspace/planning/simulation_state_checker.hpp"
+#include "nullspace/planning/planning_world.hpp"
+#include "nullspace/planning/simulation_state_checker.hpp"  // simulated_clearance: the unknown ball
 #include "nullspace/planning/time_parameterization.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
@@ -387,6 +388,27 @@ Eigen::Vector3d body_point(const RobotModel& model, RobotData& data, const Eigen
   return data.X_WB[body] * p_B;
 }
 
+// How fast a point can move across a line of direction `dir` (unit), at most: the largest, over
+// 32 directions w across the line, of Σ_i |wᵀ J_i| v_max,i (J: the point's 3 × n position
+// Jacobian; each joint at its own velocity limit, its sign the one that helps).
+constexpr double kEscapeSpeedRatio = 2.0;
+double lateral_speed_capacity(const Eigen::Ref<const Eigen::Matrix3Xd>& J, const Eigen::VectorXd& v_max,
+                              const Eigen::Vector3d& dir) {
+  const Eigen::Vector3d a = dir.unitOrthogonal(), b = dir.cross(a);
+  double best = 0.0;
+  for (int k = 0; k < 32; ++k) {
+    const double th = std::numbers::pi * k / 32.0;  // w and −w give the same sum
+    const Eigen::Vector3d w = std::cos(th) * a + std::sin(th) * b;
+    double s = 0.0;
+    for (int i = 0; i < J.cols(); ++i) {
+      const double v = std::isfinite(v_max[i]) ? v_max[i] : 1e3;
+      s += std::abs(w.dot(J.col(i))) * v;
+    }
+    best = std::max(best, s);
+  }
+  return best;
+}
+
 Obstacle ball_obstacle(const Ball& b) {
   Obstacle o;
   o.name = b.name;
@@ -628,13 +650,16 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
     return reject("scene does not load");
   }
 
-  // Start and goal: clear of the known obstacles (and of the robot itself) in the simulation...
-  SimulationStateChecker probe(scene);
-  const double start_clearance = probe.clearance(scene.robot.start, 0.0);
-  if (start_clearance < spec.known_clearance) return reject("start near a known obstacle or itself");
+  // Start and goal: clear of the known obstacles (and of the robot itself) in the planner's
+  // collision model (planning/planning_world.hpp)...
   const Eigen::VectorXd goal_q = spec.goal_form == GoalForm::Joints ? scene.goal.joints : d.goal;
-  const double goal_clearance = probe.clearance(goal_q, 0.0);
-  if (goal_clearance < spec.known_clearance) return reject("goal near a known obstacle or itself");
+  {
+    PlanningWorld probe(scene, 0.0);
+    if (probe.checker().clearance(scene.robot.start, spec.known_clearance) < spec.known_clearance)
+      return reject("start near a known obstacle or itself");
+    if (probe.checker().clearance(goal_q, spec.known_clearance) < spec.known_clearance)
+      return reject("goal near a known obstacle or itself");
+  }
   // ... and valid for `nullspace check` (its collision space, self pairs by distance).
   auto invalid_for_check = [&]() -> std::optional<std::string> {
     try {
@@ -651,7 +676,6 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
 
   // The family's own draws: a stream of their own.
   Rng frng(seed ^ (0xa5a5a5a5ULL * (1 + static_cast<std::uint64_t>(spec.family))));
-  double start_clearance_all = start_clearance, goal_clearance_all = goal_clearance;
   std::vector<std::string> structure_names;
   if (structure_family(spec.family)) {
     std::vector<Box> structure;
@@ -667,18 +691,17 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
       return reject("start or goal invalid in the collision space");
     }
     if (const auto invalid = invalid_for_check()) return reject(*invalid);
-    SimulationStateChecker all(scene);
-    start_clearance_all = all.clearance(scene.robot.start, 0.0);
-    goal_clearance_all = all.clearance(goal_q, 0.0);
-    if (std::min(start_clearance_all, goal_clearance_all) < spec.known_clearance)
+    PlanningWorld all(scene, 0.0);
+    if (all.checker().clearance(scene.robot.start, spec.known_clearance) < spec.known_clearance ||
+        all.checker().clearance(goal_q, spec.known_clearance) < spec.known_clearance)
       return reject(fmt::format("no placement of the {}", family));
   }
 
-  // The plan, exactly as `nullspace run` makes it (apps/run_command.cpp).
-  const double margin = capped_plan_margin(
-      spec.safety_distance + spec.plan_margin, start_clearance_all,
-      scene.goal.kind == GoalKind::Joints ? std::optional(goal_clearance_all) : std::nullopt);
-  SimulationStateChecker checker(scene, margin);
+  // The plan, exactly as `nullspace run` makes it (episode/episode.cpp): the same collision model,
+  // margin, planner, timing and seed.
+  PlanningWorld world(scene);
+  world.set_margin(run_plan_margin(world, scene, spec.safety_distance + spec.plan_margin));
+  StateChecker& checker = world.checker();
   PlannerOptions po;
   po.timing = default_timing(model, spec.plan_velocity_scale);
   po.planner = spec.planner;
@@ -811,6 +834,18 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
           }
         }
         dir = side * dir.normalized();
+      }
+      // An escape must exist: the meeting point can leave the ball's line sideways at least
+      // kEscapeSpeedRatio times as fast as the ball comes (its first-order speed capacity within
+      // the velocity limits at the meeting configuration, over the directions across the line).
+      // A ball through the shoulder of an arm, whose points there can barely move, is redrawn.
+      traj.sample(t_meet, q, qd);
+      forward_kinematics(model, data, q);
+      Matrix6Xd J(6, model.dof());
+      point_jacobian(model, data, body, P, J);
+      if (lateral_speed_capacity(J.topRows<3>(), model.velocity_limits(), dir) < kEscapeSpeedRatio * speed) {
+        last_failure = "the ball outruns the arm at the meeting point";
+        continue;
       }
       const double before = speed * t_meet;
       const double after = std::max(spec.crossing_travel, before);

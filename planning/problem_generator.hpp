@@ -5,7 +5,9 @@
 //   surprise  a static unknown ball centred on a link (middle links preferred) where the plan
 //             puts it at a random fraction 0.3–0.7 of its duration;
 //   crossing  an unknown ball moving on a straight line across the planned motion at 2–30 cm/s,
-//             through that same point at the time the plan reaches it;
+//             through that same point at the time the plan reaches it, where the arm can get
+//             out of its way: the meeting point can leave the ball's line sideways at least
+//             twice as fast as the ball comes (within the velocity limits, first order);
 //   trap      a known U across the straight line just before the goal, open toward the start
 //             (world/scenes/trap.yaml): the straight line runs into its bottom;
 //   shelf     the goal between two known horizontal boards with a back wall, the shelf opening
@@ -26,8 +28,8 @@
 // depend on the standard library's distributions).
 //
 // The plan is the one `nullspace run --strategy hybrid|global` computes for the written scene:
-// the same Bullet checker of the known obstacles, margin (the safety distance plus the plan
-// margin, capped at 0.9 × the start's and the goal's clearance), planner, timing and seed, all
+// the same collision model of the known obstacles (planning/planning_world.hpp), margin (the safety distance
+// plus the plan margin, capped at 0.9 × the start's and the goal's clearance), planner, timing and seed, all
 // pinned in the scene's `plan:` section.
 #pragma once
 
@@ -112,9 +114,9 @@ struct GeneratedProblem {
   std::map<std::string, int> rejections;
   int rejected() const;
 
-  std::string yaml;      // the scene file's text
-  Scene scene;           // that text, loaded (path: scene_dir/name.yaml)
-  JointTrajectory plan;  // the plan over the known obstacles (what `nullspace run` computes)
+  std::string yaml;          // the scene file's text
+  Scene scene;               // that text, loaded (path: scene_dir/name.yaml)
+  JointTrajectory plan;      // the plan over the known obstacles (what `nullspace run` computes)
   double plan_time_s = 0.0;  // the planner's total time for it (wall clock)
   /// surprise, crossing: where the unknown ball meets the planned motion: the plan's time, the robot at that
   /// time, the link and the point on it (world) where the ball's centre is then.

@@ -11,7 +11,7 @@ add_library(nullspace_planning
   planner.cpp
   planning_world.cpp
   problem_generator.cpp
-  simulation_state_checker.cpp
+  simulated_clearance.cpp
   time_parameterization.cpp
 )
 nullspace_module(planning PATTERN ompl_adapter.hpp EXCLUDE)

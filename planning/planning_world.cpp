@@ -1,6 +1,6 @@
 #include "nullspace/planning/planning_world.hpp"
 
-#include "nullspace/planning/simulation_state_checker.hpp"  // capped_plan_margin
+#include "nullspace/planning/simulated_clearance.hpp"  // capped_plan_margin
 
 namespace nullspace {
 

@@ -16,7 +16,7 @@
 #include "nullspace/planning/ik.hpp"
 #include "nullspace/planning/planner.hpp"
 #include "nullspace/planning/planning_world.hpp"
-#include "nullspace/planning/simulation_state_checker.hpp"  // simulated_clearance: the unknown ball
+#include "nullspace/planning/simulated_clearance.hpp"  // simulated_clearance: the unknown ball
 #include "nullspace/planning/time_parameterization.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"

@@ -1,7 +1,6 @@
-// A StateChecker on the simulation's exact (Bullet GJK/EPA) distances to a scene's known
-// obstacles, self contacts included: the planner's collision space of `nullspace run` and of the
-// problem generator (planning/problem_generator.hpp), one code so that the generator's plan is
-// the run's plan.
+// Clearances measured in the Bullet simulation (its exact GJK/EPA distances, self contacts
+// included), for the problem generator's checks of the unknown ball, and the margin rule of a
+// run's plan. Plans themselves are made on planning/planning_world.hpp's collision model.
 #pragma once
 
 #include <Eigen/Core>
@@ -9,7 +8,6 @@
 #include <string>
 #include <vector>
 
-#include "nullspace/planning/state_checker.hpp"
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/simulation.hpp"
 
@@ -28,21 +26,5 @@ double simulated_clearance(Simulation& sim, const Eigen::VectorXd& q, double t =
 /// own clearance (0.9 of the smaller), so that a scene whose start is closer than the margin to
 /// an obstacle can still be planned. Clearances ≤ 0 leave the margin as it is.
 double capped_plan_margin(double margin, double start_clearance, std::optional<double> goal_clearance);
-
-class SimulationStateChecker final : public StateChecker {
- public:
-  explicit SimulationStateChecker(const Scene& scene, double margin = 0.0);
-  int dof() const override { return model_.dof(); }
-  double clearance(const Eigen::Ref<const Eigen::VectorXd>& q, double cap) override;
-  double margin() const override { return margin_; }
-  ClosestPair closest_pair(const Eigen::Ref<const Eigen::VectorXd>& q) override;
-
- private:
-  const RobotModel& model_;
-  std::vector<std::string> names_;
-  Simulation sim_;
-  Eigen::VectorXd q_, zero_;
-  double margin_;
-};
 
 }  // namespace nullspace

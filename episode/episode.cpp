@@ -27,18 +27,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-reactive::DynamicAvoidance dynamic_avoidance(const std::string& name) {
-  if (name == "virtual-force") return reactive::DynamicAvoidance::VirtualForce;
-  if (name == "impedance") return reactive::DynamicAvoidance::Impedance;
-  return reactive::DynamicAvoidance::None;
-}
-
-reactive::AvoidancePriority avoidance_priority(const std::string& name) {
-  if (name == "higher") return reactive::AvoidancePriority::Higher;
-  if (name == "blended") return reactive::AvoidancePriority::Blended;
-  return reactive::AvoidancePriority::Lower;
-}
-
 // ---------------------------------------------------------------------------------------------
 // The controller in the loop: one interface for the kinematic joint tracker (global), the
 // kinematic controller (local, hybrid) and the dynamic controller (every strategy).
@@ -369,9 +357,6 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   };
 
   // The controller.
-  reactive::AxesMask axes;
-  axes.fill(false);
-  for (int a : scene.goal.axes) axes[a] = true;
   std::unique_ptr<RobotModel> wrong_model;  // the dynamic controller's model under --model-error
   std::unique_ptr<LoopController> controller;
   std::unique_ptr<MultiTaskController> multi_controller;  // with control.tasks
@@ -379,37 +364,9 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     const DynamicSettings& d = s.dynamic;
     if (d.model_error != 1.0)
       wrong_model = std::make_unique<RobotModel>(model.with_scaled_inertia(d.model_error));
-    reactive::DynamicControllerOptions o;
-    o.pose.frame = scene.robot.tip_frame;
-    o.pose.p_F = scene.robot.X_TO.p;
-    o.pose.axes = axes;
-    o.kp_position = d.kp_position;
-    o.kv_position = d.kv_position;
-    o.kp_orientation = d.kp_orientation;
-    o.kv_orientation = d.kv_orientation;
-    o.ki_position = d.ki_position;
-    o.ki_orientation = d.ki_orientation;
-    static_cast<reactive::NullSpaceObjective&>(o.null_space) = null_space_objective(s);
-    o.null_space.damping = d.null_damping;
     // With a plan, the plan's joints hold the self-motion (DynamicLoop), not the controller's φ.
-    o.null_space.stiffness = plan_reference ? 0.0 : d.null_stiffness;
-    o.avoidance = dynamic_avoidance(s.avoidance);
-    o.activation = activation_params(s);
+    reactive::DynamicControllerOptions o = dynamic_controller_options(s, scene, plan_reference != nullptr);
     if (s.strategy == "hybrid") o.obstacle_activation = planned_obstacle_activation(o.activation);
-    o.virtual_force.nominal_force = d.virtual_force;
-    o.virtual_force.max_force = d.max_force;
-    o.impedance.stiffness = d.impedance_stiffness;
-    o.impedance.damping = d.impedance_damping;
-    o.impedance.max_acceleration = d.impedance_max_acceleration;
-    o.dt = s.dt;
-    o.safety_distance = s.safety_distance;
-    o.yield = s.yield;
-    o.yield_margin = s.yield_margin;
-    o.torque_scale = d.torque_scale;
-    o.max_deceleration = s.max_deceleration;
-    o.max_acceleration = acceleration_limits(s, model.dof());
-    o.velocity_scale = s.velocity_scale;
-    o.brake_bandwidth = d.brake_bandwidth;
     controller = std::make_unique<DynamicLoop>(wrong_model ? *wrong_model : model, o, s.strategy != "global",
                                                plan_reference ? d.posture_stiffness : 0.0);
   } else if (multi.active()) {
@@ -421,23 +378,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   } else if (s.strategy == "global") {
     controller = std::make_unique<JointTracker>(model, s.kp_joint, s);
   } else {
-    reactive::KinematicControllerOptions ko;
-    ko.pose.frame = scene.robot.tip_frame;
-    ko.pose.p_F = scene.robot.X_TO.p;
-    ko.pose.axes = axes;
-    ko.pose.kp_position = s.kp_position;
-    ko.pose.kp_orientation = s.kp_orientation;
-    ko.avoidance.method = avoidance_method(s.avoidance);
-    ko.avoidance.priority = avoidance_priority(s.priority);
-    ko.avoidance.activation = activation_params(s);
-    ko.dt = s.dt;
-    ko.safety_distance = s.safety_distance;
-    ko.yield = s.yield;
-    ko.yield_margin = s.yield_margin;
-    ko.velocity_scale = s.velocity_scale;
-    ko.max_deceleration = s.max_deceleration;
-    ko.max_acceleration = acceleration_limits(s, model.dof());
-    ko.objective = null_space_objective(s);
+    reactive::KinematicControllerOptions ko = kinematic_controller_options(s, scene);
     if (s.strategy == "hybrid") {
       ko.posture_task = true;
       ko.posture_gain = s.posture_gain;

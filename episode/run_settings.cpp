@@ -7,6 +7,8 @@
 
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/planning/planner.hpp"
+#include "nullspace/reactive/dynamic_controller.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
 #include "nullspace/world/yaml_reader.hpp"
 
 namespace nullspace::episode {
@@ -338,6 +340,87 @@ std::string settings_digest(const nlohmann::json& settings) {
     h *= 0x100000001b3ull;
   }
   return fmt::format("{:016x}", h);
+}
+
+namespace {
+
+reactive::AxesMask goal_axes(const Scene& scene) {
+  reactive::AxesMask axes;
+  axes.fill(false);
+  for (int a : scene.goal.axes) axes[a] = true;
+  return axes;
+}
+
+reactive::DynamicAvoidance dynamic_avoidance(const std::string& name) {
+  if (name == "virtual-force") return reactive::DynamicAvoidance::VirtualForce;
+  if (name == "impedance") return reactive::DynamicAvoidance::Impedance;
+  return reactive::DynamicAvoidance::None;
+}
+
+reactive::AvoidancePriority avoidance_priority(const std::string& name) {
+  if (name == "higher") return reactive::AvoidancePriority::Higher;
+  if (name == "blended") return reactive::AvoidancePriority::Blended;
+  return reactive::AvoidancePriority::Lower;
+}
+
+}  // namespace
+
+reactive::DynamicControllerOptions dynamic_controller_options(const RunSettings& s, const Scene& scene,
+                                                              bool planned) {
+  const reactive::AxesMask axes = goal_axes(scene);
+  reactive::DynamicControllerOptions o;
+  const DynamicSettings& d = s.dynamic;
+  o.pose.frame = scene.robot.tip_frame;
+  o.pose.p_F = scene.robot.X_TO.p;
+  o.pose.axes = axes;
+  o.kp_position = d.kp_position;
+  o.kv_position = d.kv_position;
+  o.kp_orientation = d.kp_orientation;
+  o.kv_orientation = d.kv_orientation;
+  o.ki_position = d.ki_position;
+  o.ki_orientation = d.ki_orientation;
+  static_cast<reactive::NullSpaceObjective&>(o.null_space) = null_space_objective(s);
+  o.null_space.damping = d.null_damping;
+  o.null_space.stiffness = planned ? 0.0 : d.null_stiffness;
+  o.avoidance = dynamic_avoidance(s.avoidance);
+  o.activation = activation_params(s);
+  o.virtual_force.nominal_force = d.virtual_force;
+  o.virtual_force.max_force = d.max_force;
+  o.impedance.stiffness = d.impedance_stiffness;
+  o.impedance.damping = d.impedance_damping;
+  o.impedance.max_acceleration = d.impedance_max_acceleration;
+  o.dt = s.dt;
+  o.safety_distance = s.safety_distance;
+  o.yield = s.yield;
+  o.yield_margin = s.yield_margin;
+  o.torque_scale = d.torque_scale;
+  o.max_deceleration = s.max_deceleration;
+  o.max_acceleration = acceleration_limits(s, scene.model.dof());
+  o.velocity_scale = s.velocity_scale;
+  o.brake_bandwidth = d.brake_bandwidth;
+  return o;
+}
+
+reactive::KinematicControllerOptions kinematic_controller_options(const RunSettings& s, const Scene& scene) {
+  const reactive::AxesMask axes = goal_axes(scene);
+  reactive::KinematicControllerOptions ko;
+  ko.pose.frame = scene.robot.tip_frame;
+  ko.pose.p_F = scene.robot.X_TO.p;
+  ko.pose.axes = axes;
+  ko.pose.kp_position = s.kp_position;
+  ko.pose.kp_orientation = s.kp_orientation;
+  ko.avoidance.method = avoidance_method(s.avoidance);
+  ko.avoidance.priority = avoidance_priority(s.priority);
+  ko.avoidance.activation = activation_params(s);
+  ko.dt = s.dt;
+  ko.safety_distance = s.safety_distance;
+  ko.yield = s.yield;
+  ko.yield_margin = s.yield_margin;
+  ko.velocity_scale = s.velocity_scale;
+  ko.max_deceleration = s.max_deceleration;
+  ko.max_acceleration = acceleration_limits(s, scene.model.dof());
+  ko.objective = null_space_objective(s);
+  return ko;
 }
 
 }  // namespace nullspace::episode

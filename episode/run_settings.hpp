@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "nullspace/reactive/activation.hpp"
+#include "nullspace/reactive/dynamic_controller.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
 #include "nullspace/reactive/objective.hpp"
 #include "nullspace/reactive/velocity_strategy.hpp"
 #include "nullspace/world/scene.hpp"
@@ -134,5 +136,14 @@ nlohmann::json to_json(const SensingSettings& sensing);
 /// FNV-1a 64 of the JSON's compact text (keys sorted, numbers in shortest round-trip form), as
 /// 16 lowercase hex digits: equal settings give equal digests on every platform.
 std::string settings_digest(const nlohmann::json& settings);
+
+/// The controllers' options from the settings and the scene (operational point, goal axes, gains,
+/// avoidance, limits). Dynamic: `planned` when a plan's joints hold the self-motion (then the
+/// controller's own null-space stiffness is 0). What depends on the plan's clearance (hybrid's
+/// per-obstacle activation) and the posture task are the episode's to set.
+reactive::DynamicControllerOptions dynamic_controller_options(const RunSettings& settings, const Scene& scene,
+                                                              bool planned);
+reactive::KinematicControllerOptions kinematic_controller_options(const RunSettings& settings,
+                                                                  const Scene& scene);
 
 }  // namespace nullspace::episode

@@ -200,6 +200,12 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   const int n = model_.dof();
   PlanResult result;
   result.planner = options_.planner;
+  // Every return after planning began: the total wall and CPU times, then the result.
+  auto finish = [&]() -> PlanResult {
+    result.total_time_s = seconds_since(t_total);
+    result.total_cpu_s = thread_cpu_seconds() - cpu_total;
+    return result;
+  };
   const double threshold = valid_threshold();
   MotionCertifier certifier(checker_, bound_, std::max(options_.motion_margin, threshold));
   std::int64_t checks_total = 0;
@@ -297,9 +303,7 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
     }
     drain_stats();
     result.clearance_checks = checks_total;
-    result.total_time_s = seconds_since(t_total);
-    result.total_cpu_s = thread_cpu_seconds() - cpu_total;
-    return result;
+    return finish();
   }
   auto* solution = pdef->getSolutionPath()->as<og::PathGeometric>();
   for (std::size_t i = 0; i < solution->getStateCount(); ++i) {
@@ -388,9 +392,7 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
       result.message = "the planner's path failed the motion re-check";
       drain_stats();
       result.clearance_checks = checks_total;
-      result.total_time_s = seconds_since(t_total);
-      result.total_cpu_s = thread_cpu_seconds() - cpu_total;
-      return result;
+      return finish();
     }
   }
   result.simplify_time_s = seconds_since(t_simplify);
@@ -476,18 +478,14 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   if (!ok) {
     result.status = PlanStatus::NotFound;
     result.message = "the timed path failed the motion re-check";
-    result.total_time_s = seconds_since(t_total);
-    result.total_cpu_s = thread_cpu_seconds() - cpu_total;
-    return result;
+    return finish();
   }
   result.status = PlanStatus::Solved;
   result.min_clearance = final_stats.lower_bound;
   result.min_checked_clearance = final_stats.min_checked;
-  result.total_time_s = seconds_since(t_total);
-  result.total_cpu_s = thread_cpu_seconds() - cpu_total;
   result.message = fmt::format("{}: path of {} waypoints, {:.3f} rad, {:.2f} s", options_.planner,
                                result.path.size(), result.path_length, result.trajectory.duration());
-  return result;
+  return finish();
 }
 
 }  // namespace nullspace

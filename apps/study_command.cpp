@@ -330,8 +330,10 @@ std::string percent(double x) {
   return fmt::format("{:.1f} %", 100.0 * x);
 }
 
+// wall_s, jobs, runs_run: this invocation's wall time, threads and the runs it ran itself (0 for
+// merge, or a re-run that found every result).
 void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector<StudyProblem>& problems,
-                   double wall_s, int jobs) {
+                   double wall_s, int jobs, std::size_t runs_run) {
   const std::vector<StudyMethod> methods = episode::study_methods(spec);
   nlohmann::json runs = nlohmann::json::array(), timing_runs = nlohmann::json::array();
   nlohmann::json problem_list = nlohmann::json::array();
@@ -386,9 +388,12 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
          {"plan_time_median_s",
           it == plan_times.end() ? nlohmann::json() : nlohmann::json(episode::quantile(it->second, 0.5))}});
   }
-  nlohmann::json timing = {
-      {"wall_time_s", wall_s}, {"jobs", jobs}, {"runs", timing_runs}, {"aggregates", timing_agg}};
-  if (wall_s > 0.0 && !runs.empty()) timing["runs_per_second"] = static_cast<double>(runs.size()) / wall_s;
+  nlohmann::json timing = {{"wall_time_s", wall_s},
+                           {"jobs", jobs},
+                           {"runs_run", runs_run},
+                           {"runs", timing_runs},
+                           {"aggregates", timing_agg}};
+  if (wall_s > 0.0 && runs_run > 0) timing["runs_per_second"] = static_cast<double>(runs_run) / wall_s;
   write_file_atomically((dir / "timing.json").string(), "-o", timing.dump(2) + "\n");
 
   // study.csv: one row per run; the columns every run has, then the wall-clock ones.
@@ -473,6 +478,7 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
       std::sort(c.begin(), c.end());
       Series s;
       s.label = m.id();
+      s.dashed = plot.series.size() >= 10;  // past the palette's ten colours
       for (std::size_t i = 0; i < c.size(); ++i) {
         s.x.push_back(c[i]);
         s.y.push_back(static_cast<double>(i + 1) / static_cast<double>(c.size()));
@@ -557,9 +563,10 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
   }
   md += fmt::format(
       "Replay any run: `nullspace run DIR/problems/ID.yaml --strategy S --controller C --avoidance M`.\n\n");
-  if (wall_s > 0.0)
-    md += fmt::format("Wall time: {:.1f} s with {} jobs ({:.1f} runs/s); timing.json has each run's.\n",
-                      wall_s, jobs, runs.empty() ? 0.0 : runs.size() / wall_s);
+  if (wall_s > 0.0 && runs_run > 0)
+    md += fmt::format(
+        "Wall time: {:.1f} s for {} runs with {} jobs ({:.1f} runs/s); timing.json has each run's.\n", wall_s,
+        runs_run, jobs, static_cast<double>(runs_run) / wall_s);
   write_file_atomically((dir / "report.md").string(), "-o", md);
 }
 
@@ -641,7 +648,7 @@ int run_study(const StudyArgs& args) {
         shard.k, shard.n, mine.size(), args.out, wall);
     return kExitOk;
   }
-  write_outputs(dir, spec, problems, wall, args.jobs);
+  write_outputs(dir, spec, problems, wall, args.jobs, todo.size() * methods.size());
   std::cout << fmt::format(
       "study: {} problems, {} runs in {:.1f} s; report in {}/report.md (study.json, study.csv)\n",
       problems.size(), problems.size() * methods.size(), wall, args.out);
@@ -715,7 +722,7 @@ int run_merge(const MergeArgs& args) {
   }
   write_file_atomically((out / "study_spec.json").string(), "-o", spec_json(spec).dump(2) + "\n");
   const std::vector<StudyProblem> problems = episode::study_problems(spec);
-  write_outputs(out, spec, problems, 0.0, 0);
+  write_outputs(out, spec, problems, 0.0, 0, 0);
   const nlohmann::json study = read_json(out / "study.json");
   const std::size_t missing = study["problems_missing"].size();
   std::cout << fmt::format("study merge: {} shard folders, {} of {} problems; report in {}/report.md\n",

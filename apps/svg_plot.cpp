@@ -92,8 +92,9 @@ std::string render_bar_chart(const BarChart& chart, int width, int height) {
   }
   for (std::size_t k = 0; k < chart.series.size(); ++k) {
     const double ly = top + 10 + 18 * static_cast<double>(k);
-    svg += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"14\" height=\"10\" fill=\"{}\"/>", left + pw + 12,
-                       ly - 6, palette(static_cast<int>(k)));
+    // Past the palette's ten colours, the same colours lighter.
+    svg += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"14\" height=\"10\" fill=\"{}\" fill-opacity=\"{}\"/>",
+                       left + pw + 12, ly - 6, palette(static_cast<int>(k)), k < 10 ? 1.0 : 0.45);
     svg += fmt::format("<text x=\"{}\" y=\"{}\">{}</text>\n", left + pw + 32, ly + 4,
                        xml_escape(chart.series[k].label));
   }

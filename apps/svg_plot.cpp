@@ -35,6 +35,23 @@ std::string header(int w, int h) {
   return fmt::format(fmt::runtime(kHeader), fmt::arg("w", w), fmt::arg("h", h));
 }
 
+// Horizontal grid lines with their labels at about `ticks` nice values of [y0, y1], and the
+// plot area's frame; Y maps a value to its pixel row.
+template <typename ToPixel>
+void y_grid_and_frame(std::string& svg, double left, double top, double pw, double ph, double y0, double y1,
+                      int ticks, const ToPixel& Y) {
+  const double ys = tick_step(y1 - y0, ticks);
+  for (double v = std::ceil(y0 / ys) * ys; v <= y1 + 1e-9 * ys; v += ys) {
+    svg += fmt::format("<line x1=\"{0}\" y1=\"{1:.1f}\" x2=\"{2}\" y2=\"{1:.1f}\" stroke=\"#eeeeee\"/>", left,
+                       Y(v), left + pw);
+    svg += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", left - 6, Y(v) + 4,
+                       number(v));
+  }
+  svg +=
+      fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444444\"/>\n",
+                  left, top, pw, ph);
+}
+
 }  // namespace
 
 const char* palette(int i) {
@@ -51,16 +68,7 @@ std::string render_bar_chart(const BarChart& chart, int width, int height) {
   std::string svg = header(width, height);
   svg += fmt::format("<text x=\"{}\" y=\"20\" font-size=\"14\" font-weight=\"bold\">{}</text>\n", left,
                      xml_escape(chart.title));
-  const double ys = tick_step(y1 - y0, 5);
-  for (double v = std::ceil(y0 / ys) * ys; v <= y1 + 1e-9 * ys; v += ys) {
-    svg += fmt::format("<line x1=\"{0}\" y1=\"{1:.1f}\" x2=\"{2}\" y2=\"{1:.1f}\" stroke=\"#eeeeee\"/>", left,
-                       Y(v), left + pw);
-    svg += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", left - 6, Y(v) + 4,
-                       number(v));
-  }
-  svg +=
-      fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444444\"/>\n",
-                  left, top, pw, ph);
+  y_grid_and_frame(svg, left, top, pw, ph, y0, y1, 5, Y);
   svg += fmt::format("<text transform=\"translate(16,{}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
                      top + ph / 2, xml_escape(chart.y_label));
   const std::size_t groups = std::max<std::size_t>(1, chart.categories.size());
@@ -134,22 +142,14 @@ std::string render_line_plot(const LinePlot& plot, int width, int height) {
   svg += fmt::format("<text x=\"{}\" y=\"20\" font-size=\"14\" font-weight=\"bold\">{}</text>\n", left,
                      xml_escape(plot.title));
   // Grid and ticks.
-  const double xs = tick_step(x1 - x0, 8), ys = tick_step(y1 - y0, 6);
+  const double xs = tick_step(x1 - x0, 8);
   for (double v = std::ceil(x0 / xs) * xs; v <= x1 + 1e-9 * xs; v += xs) {
     svg += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1}\" x2=\"{0:.1f}\" y2=\"{2}\" stroke=\"#eeeeee\"/>", X(v),
                        top, top + ph);
     svg += fmt::format("<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", X(v), top + ph + 16,
                        number(v));
   }
-  for (double v = std::ceil(y0 / ys) * ys; v <= y1 + 1e-9 * ys; v += ys) {
-    svg += fmt::format("<line x1=\"{0}\" y1=\"{1:.1f}\" x2=\"{2}\" y2=\"{1:.1f}\" stroke=\"#eeeeee\"/>", left,
-                       Y(v), left + pw);
-    svg += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", left - 6, Y(v) + 4,
-                       number(v));
-  }
-  svg +=
-      fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444444\"/>\n",
-                  left, top, pw, ph);
+  y_grid_and_frame(svg, left, top, pw, ph, y0, y1, 6, Y);
   svg += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", left + pw / 2, height - 10,
                      xml_escape(plot.x_label));
   svg += fmt::format("<text transform=\"translate(16,{}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",

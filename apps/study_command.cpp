@@ -99,18 +99,24 @@ Shard resolve_shard(const std::string& flag) {
     return {k, n, "--shard"};
   }
   if (const int id = env_int("SLURM_ARRAY_TASK_ID"); id >= 0) {
+    // K is the task's own index; N the study's shard count: NULLSPACE_SHARDS (scripts/slurm/submit
+    // sets it, so that a resubmitted task, --array=3,7, still runs its own shard), else the array
+    // itself when it is a plain 0..N−1 range.
+    const int shards = env_int("NULLSPACE_SHARDS");
     const int count = env_int("SLURM_ARRAY_TASK_COUNT");
     const int lo = env_int("SLURM_ARRAY_TASK_MIN"), hi = env_int("SLURM_ARRAY_TASK_MAX");
-    if (lo >= 0 && hi >= lo) {
-      s = {id - lo, hi - lo + 1, "SLURM_ARRAY_TASK_ID"};
-    } else if (count > 0) {
-      s = {id, count, "SLURM_ARRAY_TASK_ID"};
+    if (shards > 0) {
+      s = {id, shards, "SLURM_ARRAY_TASK_ID"};
+    } else if (lo == 0 && hi >= 0 && (count < 0 || count == hi + 1)) {
+      s = {id, hi + 1, "SLURM_ARRAY_TASK_ID"};
     } else {
       throw InputError(
-          "SLURM_ARRAY_TASK_ID is set without SLURM_ARRAY_TASK_COUNT or SLURM_ARRAY_TASK_MIN/MAX");
+          fmt::format("SLURM_ARRAY_TASK_ID {}: the array is not 0..N−1 (MIN {}, MAX {}, COUNT {}); set "
+                      "NULLSPACE_SHARDS to the "
+                      "study's shard count",
+                      id, lo, hi, count));
     }
-    if (s.k < 0 || s.k >= s.n)
-      throw InputError(fmt::format("SLURM_ARRAY_TASK_ID {} is outside the array's range", id));
+    if (s.k >= s.n) throw InputError(fmt::format("SLURM_ARRAY_TASK_ID {} ≥ the shard count {}", id, s.n));
     return s;
   }
   if (const int id = env_int("JOB_COMPLETION_INDEX"); id >= 0) {
@@ -617,17 +623,21 @@ int run_study(const StudyArgs& args) {
       mine.size() - todo.size());
   const auto wall_start = Clock::now();
   Progress progress(runs_total, static_cast<int>((mine.size() - todo.size()) * methods.size()));
-  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> next{0}, runs_run{0};
   std::mutex error_mutex;
-  std::string first_error;
+  std::exception_ptr first_error;
   auto worker = [&] {
     for (std::size_t i = next++; i < todo.size(); i = next++) {
       try {
         const nlohmann::json r = run_problem(spec, todo[i], methods, dir, args.keep);
         write_file_atomically((dir / "results" / (todo[i].id + ".json")).string(), "-o", r.dump(1) + "\n");
-      } catch (const std::exception& e) {
+        runs_run += r["runs"].size();
+      } catch (...) {
+        // The first error ends the study: no new problem is started, and it is rethrown as it
+        // was (bad input exits 2, anything else is an internal error).
         std::lock_guard<std::mutex> lock(error_mutex);
-        if (first_error.empty()) first_error = fmt::format("{}: {}", todo[i].id, e.what());
+        if (!first_error) first_error = std::current_exception();
+        next = todo.size();
       }
       progress.step(static_cast<int>(methods.size()));
     }
@@ -638,7 +648,7 @@ int run_study(const StudyArgs& args) {
   for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
   worker();
   for (auto& t : threads) t.join();
-  if (!first_error.empty()) throw InputError(first_error);
+  if (first_error) std::rethrow_exception(first_error);
   const double wall = std::chrono::duration<double>(Clock::now() - wall_start).count();
   if (shard.n > 1) {
     std::cout << fmt::format(
@@ -648,7 +658,7 @@ int run_study(const StudyArgs& args) {
         shard.k, shard.n, mine.size(), args.out, wall);
     return kExitOk;
   }
-  write_outputs(dir, spec, problems, wall, args.jobs, todo.size() * methods.size());
+  write_outputs(dir, spec, problems, wall, jobs, runs_run);
   std::cout << fmt::format(
       "study: {} problems, {} runs in {:.1f} s; report in {}/report.md (study.json, study.csv)\n",
       problems.size(), problems.size() * methods.size(), wall, args.out);
@@ -693,29 +703,50 @@ int run_merge(const MergeArgs& args) {
     throw InputError(fmt::format("{}: the spec changed since the shards ran (digest {}, the shards' {})",
                                  *spec_path, spec.digest, digest));
   }
+  // Every shard's results read and checked before anything is written.
+  struct ShardFolder {
+    fs::path dir;
+    std::vector<std::string> ids;
+  };
+  std::vector<ShardFolder> shards;
   const fs::path out = args.out;
+  const fs::path out_abs = fs::absolute(out).lexically_normal();
+  for (const std::string& d : args.dirs) {
+    ShardFolder s{fs::absolute(d).lexically_normal(), {}};
+    const fs::path results = s.dir / "results";
+    if (!fs::is_directory(results))
+      throw InputError(fmt::format("{}: no results/ folder (not a study folder)", d));
+    for (const auto& e : fs::directory_iterator(results)) {
+      if (e.path().extension() != ".json") continue;
+      const nlohmann::json r = read_json(e.path());
+      if (r.value("spec_digest", std::string()) != digest || !r.contains("problem") || !r.contains("runs")) {
+        throw InputError(
+            fmt::format("{}: not a result of this study (spec digest {})", e.path().string(), digest));
+      }
+      s.ids.push_back(e.path().stem().string());
+    }
+    std::sort(s.ids.begin(), s.ids.end());
+    shards.push_back(std::move(s));
+  }
   const OutputFolder folder(args.out, "-o");
   fs::create_directories(out / "problems");
   fs::create_directories(out / "results");
-  const fs::path out_abs = fs::absolute(out).lexically_normal();
-  for (const std::string& d : args.dirs) {
-    const fs::path src = fs::absolute(d).lexically_normal();
-    if (src == out_abs) continue;
-    for (const auto& e : fs::directory_iterator(src / "results")) {
-      if (e.path().extension() != ".json") continue;
-      const std::string id = e.path().stem().string();
-      fs::copy_file(e.path(), out / "results" / e.path().filename(), fs::copy_options::overwrite_existing);
-      const fs::path scene = src / "problems" / (id + ".yaml");
+  for (const ShardFolder& s : shards) {
+    if (s.dir == out_abs) continue;
+    for (const std::string& id : s.ids) {
+      fs::copy_file(s.dir / "results" / (id + ".json"), out / "results" / (id + ".json"),
+                    fs::copy_options::overwrite_existing);
+      const fs::path scene = s.dir / "problems" / (id + ".yaml");
       if (fs::exists(scene)) {
         std::ifstream in(scene);
         std::stringstream text;
         text << in.rdbuf();
         write_file_atomically((out / "problems" / (id + ".yaml")).string(), "-o",
-                              rebase_scene(text.str(), src / "problems", out / "problems"));
+                              rebase_scene(text.str(), s.dir / "problems", out / "problems"));
       }
-      if (fs::exists(src / "runs" / id)) {
+      if (fs::exists(s.dir / "runs" / id)) {
         fs::create_directories(out / "runs");
-        fs::copy(src / "runs" / id, out / "runs" / id,
+        fs::copy(s.dir / "runs" / id, out / "runs" / id,
                  fs::copy_options::recursive | fs::copy_options::overwrite_existing);
       }
     }

@@ -11,6 +11,9 @@
 #include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/robot_model.hpp"
+#include "nullspace/world/collision_checker.hpp"  // reference_configuration
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/sensing.hpp"
 #include "nullspace/world/yaml_reader.hpp"
 
 namespace nullspace::episode {
@@ -53,6 +56,36 @@ std::string default_octomap_sensing(const RobotModel& model) {
   return fmt::format(
       "sensing:\n  mode: octomap\n  sensor: {{xyz: [{:.3f}, 0, {:.3f}], rpy: [0, {:.4f}, 3.14159]}}\n", d, h,
       std::atan2(h, d));
+}
+
+// A `sensing:` section given as a map is checked now, as a scene would check it (world/sensing),
+// not when the first problem loads: its error is the spec's, at the section's position.
+void check_sensing_section(const YamlReader& r, const YAML::Node& node, const RobotModel& model,
+                           const std::string& urdf, const std::string& section) {
+  const Eigen::VectorXd q = reference_configuration(model);
+  std::string joints = "[";
+  for (int i = 0; i < q.size(); ++i) joints += fmt::format("{}{:.17g}", i ? ", " : "", q[i]);
+  joints += "]";
+  const std::string stub = "(the spec's sensing section)";
+  const std::string text = fmt::format(
+      "name: sensing-check\nrobot: {{urdf: '{}', start: {}}}\ngoal: {{joints: {}}}\n"
+      "world: {{bounds: {{min: [-2, -2, -2], max: [2, 2, 2]}}, obstacles: []}}\n{}",
+      urdf, joints, joints, section);
+  try {
+    const Scene scene = load_scene_from_string(text, stub);
+    sensing_from_scene(scene);
+  } catch (const InputError& e) {
+    std::string what = e.what();
+    // "STUB:LINE:COL: what" → "what".
+    if (what.rfind(stub, 0) == 0) {
+      std::size_t at = stub.size();
+      for (int colons = 1; colons < 3 && at != std::string::npos; ++colons) at = what.find(':', at + 1);
+      if (at != std::string::npos) what = what.substr(at + 1 + (at + 1 < what.size() && what[at + 1] == ' '));
+    }
+    // The inner message names its own key (sensing, sensing.sensor, ...): only the position is the spec's.
+    if (what.rfind("sensing", 0) == 0) throw InputError(r.where(node) + ": " + what);
+    r.fail(node, "sensing", what);
+  }
 }
 
 }  // namespace
@@ -136,6 +169,7 @@ StudySpec load_study_spec(const std::string& path) {
       YAML::Emitter out;
       out << YAML::Flow << sensing;
       s.sensing_yaml = fmt::format("sensing: {}\n", out.c_str());
+      check_sensing_section(r, sensing, model, s.urdf, s.sensing_yaml);
     } else {
       r.fail(sensing, "sensing", "expected exact, octomap or a map (a scene's sensing: section)");
     }

@@ -286,7 +286,13 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
 
   const auto t_plan = Clock::now();
   const double cpu_plan = thread_cpu_seconds();
-  const ob::PlannerStatus status = planner->solve(ob::timedPlannerTerminationCondition(options_.time));
+  ob::PlannerTerminationCondition ptc = ob::timedPlannerTerminationCondition(options_.time);
+  long iterations = 0;
+  if (options_.max_iterations > 0) {
+    ptc = ob::plannerOrTerminationCondition(
+        ptc, ob::PlannerTerminationCondition([&] { return ++iterations > options_.max_iterations; }));
+  }
+  const ob::PlannerStatus status = planner->solve(ptc);
   result.plan_time_s = seconds_since(t_plan);
   result.plan_cpu_s = thread_cpu_seconds() - cpu_plan;
   drain_stats();

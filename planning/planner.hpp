@@ -37,7 +37,12 @@ enum class PlanObjective { Length, Clearance };
 
 struct PlannerOptions {
   std::string planner = "rrtconnect";
-  double time = 1.0;       // s: budget of the planner's solve
+  double time = 1.0;  // s: budget of the planner's solve
+  /// > 0: the solve also stops after this many checks of its termination condition (about one
+  /// per iteration of the tree planners): a budget that does not depend on the machine's speed or
+  /// load, so that a found-or-not verdict repeats (the problem generator's, with a time budget
+  /// that does not bind).
+  long max_iterations = 0;
   std::uint32_t seed = 1;  // > 0
   double range = 1.0;  // rad: longest motion of the tree planners (0: OMPL's default, a fifth of the space)
   PlanObjective objective = PlanObjective::Length;  // optimizing planners

@@ -705,7 +705,12 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
   PlannerOptions po;
   po.timing = default_timing(model, spec.plan_velocity_scale);
   po.planner = spec.planner;
-  po.time = spec.plan_time;
+  // Found or not by a count of iterations, not by the clock, so that a draw's verdict does not
+  // depend on the machine's load (the study's --jobs, a busy shard); the time budget is a
+  // safety net that should never bind. `nullspace run` plans the written scene with its own time
+  // budget, and finds the same plan whenever its solve ends within it.
+  po.time = std::max(30.0, 10.0 * spec.plan_time);
+  po.max_iterations = spec.plan_iterations;
   po.seed = spec.plan_seed;
   po.objective = PlanObjective::Length;
   seed_ompl(po.seed);

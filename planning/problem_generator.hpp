@@ -98,7 +98,8 @@ struct ProblemSpec {
 
   /// The plan, written into the scene's `plan:` section so that `nullspace run` plans the same.
   std::string planner = "rrtconnect";
-  double plan_time = 2.0;            // s
+  double plan_time = 2.0;            // s: written into the scene (what `nullspace run` gets)
+  long plan_iterations = 20000;      // the generator's own budget: a draw without a plan by then is rejected
   double plan_margin = 0.02;         // m beyond the safety distance
   double plan_velocity_scale = 0.5;  // fraction of the URDF velocity limits
   std::uint32_t plan_seed = 1;       // > 0

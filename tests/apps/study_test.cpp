@@ -108,7 +108,7 @@ TEST_F(StudyCommand, SameBytesWhateverTheJobsAndTheShards) {
   // Three shards: one by flag, one as a Slurm array task, one as a Kubernetes indexed job.
   ASSERT_EQ(study("k0", "--shard 0/3").status, 0);
   const CommandResult slurm =
-      run_shell("SLURM_ARRAY_TASK_ID=11 SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_MAX=12 '" +
+      run_shell("SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_MIN=0 SLURM_ARRAY_TASK_MAX=2 '" +
                 std::string(NULLSPACE_BINARY) + "' study '" + spec_ + "' -o '" + dir_.file("k1") + "'");
   ASSERT_EQ(slurm.status, 0) << slurm.err;
   EXPECT_NE(slurm.err.find("shard 1/3 from SLURM_ARRAY_TASK_ID"), std::string::npos) << slurm.err;
@@ -116,6 +116,21 @@ TEST_F(StudyCommand, SameBytesWhateverTheJobsAndTheShards) {
       run_shell("JOB_COMPLETION_INDEX=2 NULLSPACE_SHARDS=3 '" + std::string(NULLSPACE_BINARY) + "' study '" +
                 spec_ + "' -o '" + dir_.file("k2") + "'");
   ASSERT_EQ(k8s.status, 0) << k8s.err;
+  // A resubmitted array task (--array=2 of a 3-shard study) keeps its shard with NULLSPACE_SHARDS, and
+  // finds its results there: nothing to run.
+  const CommandResult again = run_shell(
+      "SLURM_ARRAY_TASK_ID=2 SLURM_ARRAY_TASK_MIN=2 SLURM_ARRAY_TASK_MAX=2 SLURM_ARRAY_TASK_COUNT=1 "
+      "NULLSPACE_SHARDS=3 '" +
+      std::string(NULLSPACE_BINARY) + "' study '" + spec_ + "' -o '" + dir_.file("k2") + "'");
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_NE(again.err.find("shard 2/3"), std::string::npos) << again.err;
+  EXPECT_NE(again.err.find("0 to run"), std::string::npos) << again.err;
+  // Without the count, an array that is not 0..N−1 is refused: its bounds do not give the shards.
+  const CommandResult unknown =
+      run_shell("SLURM_ARRAY_TASK_ID=2 SLURM_ARRAY_TASK_MIN=2 SLURM_ARRAY_TASK_MAX=2 '" +
+                std::string(NULLSPACE_BINARY) + "' study '" + spec_ + "' -o '" + dir_.file("k3") + "'");
+  EXPECT_EQ(unknown.status, 2);
+  EXPECT_NE(unknown.err.find("set NULLSPACE_SHARDS"), std::string::npos) << unknown.err;
   EXPECT_FALSE(fs::exists(dir_.file("k0/study.json")));  // a shard writes its results only
   const CommandResult merged =
       run_nullspace("study merge '" + dir_.file("k0") + "' '" + dir_.file("k1") + "' '" + dir_.file("k2") +
@@ -179,6 +194,10 @@ TEST_F(StudyCommand, EveryRunReplaysWithNullspaceRunToTheSameMetrics) {
 TEST_F(StudyCommand, BadInputIsOneErrorLineAndExitTwo) {
   const std::string bad =
       dir_.write("bad.yaml", "name: x\nrobot: {urdf: nowhere.urdf}\nfamilies: {surprise: 1}\n");
+  const std::string bad_sensing =
+      dir_.write("bad_sensing.yaml", "name: x\nrobot: {urdf: " + std::string(NULLSPACE_SOURCE_DIR) +
+                                         "/models/urdf/planar4r.urdf}\nfamilies: {surprise: 1}\n"
+                                         "sensing: {mode: octomap, bogus: 1}\n");
   struct Case {
     std::string args, expected;
   };
@@ -188,6 +207,7 @@ TEST_F(StudyCommand, BadInputIsOneErrorLineAndExitTwo) {
       {"study '" + spec_ + "' -o '" + dir_.file("o3") + "' --keep some", "--keep"},
       {"study '" + spec_ + "'", "-o DIR is required"},
       {"study merge '" + dir_.path() + "' -o '" + dir_.file("o4") + "'", "not a study folder"},
+      {"study '" + bad_sensing + "' -o '" + dir_.file("o5") + "'", "bad_sensing.yaml:4:10: sensing: "},
   };
   for (const Case& c : cases) {
     const CommandResult r = run_nullspace(c.args);
@@ -198,6 +218,7 @@ TEST_F(StudyCommand, BadInputIsOneErrorLineAndExitTwo) {
   }
   EXPECT_FALSE(fs::exists(dir_.file("o1")));  // nothing half-written
   EXPECT_FALSE(fs::exists(dir_.file("o2")));
+  EXPECT_FALSE(fs::exists(dir_.file("o5")));
 }
 
 }  // namespace

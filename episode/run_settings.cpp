@@ -363,16 +363,29 @@ reactive::AvoidancePriority avoidance_priority(const std::string& name) {
   return reactive::AvoidancePriority::Lower;
 }
 
+// What both controllers take alike: the operational point and goal axes, the period, the safety
+// distance and the yield, and the joint limits they keep.
+template <typename Options>
+void set_common_options(Options& o, const RunSettings& s, const Scene& scene) {
+  o.pose.frame = scene.robot.tip_frame;
+  o.pose.p_F = scene.robot.X_TO.p;
+  o.pose.axes = goal_axes(scene);
+  o.dt = s.dt;
+  o.safety_distance = s.safety_distance;
+  o.yield = s.yield;
+  o.yield_margin = s.yield_margin;
+  o.velocity_scale = s.velocity_scale;
+  o.max_deceleration = s.max_deceleration;
+  o.max_acceleration = acceleration_limits(s, scene.model.dof());
+}
+
 }  // namespace
 
 reactive::DynamicControllerOptions dynamic_controller_options(const RunSettings& s, const Scene& scene,
                                                               bool planned) {
-  const reactive::AxesMask axes = goal_axes(scene);
   reactive::DynamicControllerOptions o;
+  set_common_options(o, s, scene);
   const DynamicSettings& d = s.dynamic;
-  o.pose.frame = scene.robot.tip_frame;
-  o.pose.p_F = scene.robot.X_TO.p;
-  o.pose.axes = axes;
   o.kp_position = d.kp_position;
   o.kv_position = d.kv_position;
   o.kp_orientation = d.kp_orientation;
@@ -389,36 +402,19 @@ reactive::DynamicControllerOptions dynamic_controller_options(const RunSettings&
   o.impedance.stiffness = d.impedance_stiffness;
   o.impedance.damping = d.impedance_damping;
   o.impedance.max_acceleration = d.impedance_max_acceleration;
-  o.dt = s.dt;
-  o.safety_distance = s.safety_distance;
-  o.yield = s.yield;
-  o.yield_margin = s.yield_margin;
   o.torque_scale = d.torque_scale;
-  o.max_deceleration = s.max_deceleration;
-  o.max_acceleration = acceleration_limits(s, scene.model.dof());
-  o.velocity_scale = s.velocity_scale;
   o.brake_bandwidth = d.brake_bandwidth;
   return o;
 }
 
 reactive::KinematicControllerOptions kinematic_controller_options(const RunSettings& s, const Scene& scene) {
-  const reactive::AxesMask axes = goal_axes(scene);
   reactive::KinematicControllerOptions ko;
-  ko.pose.frame = scene.robot.tip_frame;
-  ko.pose.p_F = scene.robot.X_TO.p;
-  ko.pose.axes = axes;
+  set_common_options(ko, s, scene);
   ko.pose.kp_position = s.kp_position;
   ko.pose.kp_orientation = s.kp_orientation;
   ko.avoidance.method = avoidance_method(s.avoidance);
   ko.avoidance.priority = avoidance_priority(s.priority);
   ko.avoidance.activation = activation_params(s);
-  ko.dt = s.dt;
-  ko.safety_distance = s.safety_distance;
-  ko.yield = s.yield;
-  ko.yield_margin = s.yield_margin;
-  ko.velocity_scale = s.velocity_scale;
-  ko.max_deceleration = s.max_deceleration;
-  ko.max_acceleration = acceleration_limits(s, scene.model.dof());
   ko.objective = null_space_objective(s);
   return ko;
 }

@@ -73,6 +73,7 @@ add_library(nullspace::nullspace ALIAS nullspace_all)
 install(TARGETS nullspace_all EXPORT nullspace-all-targets)
 install(EXPORT nullspace-all-targets NAMESPACE nullspace:: DESTINATION ${NULLSPACE_CMAKE_DIR})
 
+add_subdirectory(viewer)
 add_subdirectory(apps)
 
 if(NULLSPACE_TESTS)

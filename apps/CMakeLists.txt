@@ -2,12 +2,13 @@
 add_library(nullspace_app_support STATIC
   cli_util.cpp
   path_json.cpp
+  replay.cpp
   run_outputs.cpp
   scene_validation.cpp
   svg_plot.cpp
 )
 target_include_directories(nullspace_app_support PUBLIC ${PROJECT_SOURCE_DIR})  # "apps/..."
-target_link_libraries(nullspace_app_support PUBLIC nullspace::nullspace nullspace::episode fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11
+target_link_libraries(nullspace_app_support PUBLIC nullspace::nullspace nullspace::episode nullspace_viewer_bundle fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE nullspace_warnings)
 
 add_executable(nullspace
@@ -19,6 +20,7 @@ add_executable(nullspace
   run_command.cpp
   compare_command.cpp
   study_command.cpp
+  view_command.cpp
 )
 target_link_libraries(nullspace PRIVATE nullspace_app_support nullspace_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
                                         fmt::fmt)
@@ -29,5 +31,5 @@ if(NULLSPACE_SANITIZE)
   # The sanitizer tree runs the unit tests only; the command line is exercised by the end-to-end
   # tests of the Release tree. Build it there on demand only (its command files were 19 % of that
   # tree's compile time).
-  set_target_properties(nullspace nullspace_app_support PROPERTIES EXCLUDE_FROM_ALL ON)
+  set_target_properties(nullspace nullspace_app_support nullspace_viewer_bundle PROPERTIES EXCLUDE_FROM_ALL ON)
 endif()

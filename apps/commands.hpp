@@ -21,5 +21,6 @@ Command add_map_command(CLI::App& app);
 Command add_run_command(CLI::App& app);
 Command add_compare_command(CLI::App& app);
 Command add_study_command(CLI::App& app);
+Command add_view_command(CLI::App& app);
 
 }  // namespace nullspace::apps

@@ -17,6 +17,7 @@
 
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
+#include "apps/replay.hpp"
 #include "nullspace/episode/run_record.hpp"
 #include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/error.hpp"
@@ -271,6 +272,43 @@ int run_compare(const CompareArgs& a) {
     metrics_of[k] = m;
   }
 
+  // Per scene, one page that plays its runs side by side (from the runs' own pages).
+  std::map<std::string, std::string> side_by_side;  // scene name → page, relative to a.out
+  for (const std::string& scene_name : [&] {
+         std::vector<std::string> order;
+         for (const Job& j : jobs)
+           if (std::find(order.begin(), order.end(), j.scene_name) == order.end())
+             order.push_back(j.scene_name);
+         return order;
+       }()) {
+    nlohmann::json merged;
+    for (const Job& j : jobs) {
+      if (j.scene_name != scene_name) continue;
+      std::ifstream in(j.dir + "/replay.html", std::ios::binary);
+      if (!in) continue;
+      const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      nlohmann::json doc;
+      try {
+        doc = read_replay_page(html);
+      } catch (const std::exception&) {
+        continue;
+      }
+      const std::string rel = std::filesystem::relative(j.dir, a.out + "/" + scene_name).string();
+      if (merged.is_null()) {
+        merged = doc;
+        merged["runs"] = nlohmann::json::array();
+        merged["title"] = scene_name + ": the strategies side by side";
+        for (auto& [uri, file] : merged["robot"]["mesh_files"].items())
+          file = rel + "/" + file.get<std::string>();
+      }
+      for (const nlohmann::json& run : doc["runs"]) merged["runs"].push_back(run);
+    }
+    if (merged.is_null()) continue;
+    const std::string page = scene_name + "/replay.html";
+    write_replay_page(a.out + "/" + page, merged, "-o");
+    side_by_side[scene_name] = page;
+  }
+
   std::string report = fmt::format(
       "# nullspace compare\n\nEvery strategy, controller and avoidance method on every scene, same seed "
       "({}). "
@@ -315,28 +353,34 @@ int run_compare(const CompareArgs& a) {
       current = j.scene_name;
       report += fmt::format("\n## {}\n\n", current);
       report += scene_description(j.scene_path);
+      if (side_by_side.count(current))
+        report += fmt::format(
+            "3-D replay of every run side by side: [{}]({}); each run's own: its `replay` link.\n\n",
+            side_by_side[current], side_by_side[current]);
       report +=
           "| strategy | controller | avoidance | success | collided | protective stop | min clearance [m] | "
           "final error [m] | duration [s] | plan time [s] | tick mean [µs] | tick p99 [µs] | why it ended "
-          "|\n";
-      report += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+          "| replay |\n";
+      report += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     }
     const std::string rel = std::filesystem::relative(j.dir, a.out).string();
     if (m.contains("error")) {
-      report += fmt::format("| [{}]({}) | {} | {} | error: {} | | | | | | | | | |\n", j.strategy, rel,
+      report += fmt::format("| [{}]({}) | {} | {} | error: {} | | | | | | | | | | |\n", j.strategy, rel,
                             j.controller, j.avoidance, m["error"].get<std::string>());
       continue;
     }
     const bool collided = m.value("collided", false);
-    report +=
-        fmt::format("| [{}]({}) | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.1f} | {} |\n",
-                    j.strategy, rel, j.controller, j.avoidance, cell(m, "success", ""),
-                    collided ? fmt::format("yes ({} deep)", episode::depth_text(deepest_depth(m)))
-                             : cell(m, "collided", ""),
-                    cell(m, "protective_stop", ""), clearance_cell(m),
-                    cell(m, "final_position_error_m", "{:.4f}"), cell(m, "duration_s", "{:.2f}"),
-                    cell(m, "plan_time_s", "{:.3f}"), m["control_step_us"]["mean"].get<double>(),
-                    m["control_step_us"]["p99"].get<double>(), table_text(episode::end_cause(m)));
+    report += fmt::format(
+        "| [{}]({}) | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} | {:.1f} | {} | {} |\n", j.strategy,
+        rel, j.controller, j.avoidance, cell(m, "success", ""),
+        collided ? fmt::format("yes ({} deep)", episode::depth_text(deepest_depth(m)))
+                 : cell(m, "collided", ""),
+        cell(m, "protective_stop", ""), clearance_cell(m), cell(m, "final_position_error_m", "{:.4f}"),
+        cell(m, "duration_s", "{:.2f}"), cell(m, "plan_time_s", "{:.3f}"),
+        m["control_step_us"]["mean"].get<double>(), m["control_step_us"]["p99"].get<double>(),
+        table_text(episode::end_cause(m)),
+        std::filesystem::exists(j.dir + "/replay.html") ? fmt::format("[replay]({}/replay.html)", rel)
+                                                        : std::string("–"));
   }
   // Plots side by side, per scene.
   current.clear();

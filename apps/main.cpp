@@ -92,6 +92,7 @@ int main(int argc, char** argv) {
   add(&add_run_command);
   add(&add_compare_command);
   add(&add_study_command);
+  add(&add_view_command);
   std::string names;
   bool known = false;
   for (const auto& c : commands) {

@@ -11,6 +11,7 @@
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
 #include "apps/path_json.hpp"
+#include "apps/replay.hpp"
 #include "apps/run_outputs.hpp"
 #include "apps/scene_validation.hpp"
 #include "nullspace/episode/episode.hpp"
@@ -24,6 +25,8 @@ struct RunArgs {
   std::string scene;
   std::string path;
   std::string out;
+  bool no_replay = false;
+  std::string replay_meshes = "auto";
   episode::RunOverrides overrides;
 };
 
@@ -55,8 +58,14 @@ int run(const RunArgs& args) {
   write_run_plots(out, e.record, scene);
   if (!e.plan.points.empty())
     write_path_json(out + "/path.json", e.plan, s.planner, e.record.plan_time_s.value_or(0.0), s.seed);
+  if (!args.no_replay) {
+    const ReplayRun run{run_label(e.record), &e.record, &e.metrics};
+    write_replay_page(out + "/replay.html",
+                      replay_document(scene, {&run, 1}, scene.name, replay_meshes(args.replay_meshes)), "-o");
+  }
   std::cout << episode::run_summary(e.metrics) << "\n";
-  std::cout << fmt::format("run: outputs in {}/ (metrics.json, timeseries.csv, *.svg)\n", out);
+  std::cout << fmt::format("run: outputs in {}/ (metrics.json, timeseries.csv, *.svg{})\n", out,
+                           args.no_replay ? "" : ", replay.html");
   return e.success() ? kExitOk : kExitNotAchieved;
 }
 
@@ -93,6 +102,12 @@ Command add_run_command(CLI::App& app) {
       ->check(positive_number("a factor of the inertias"));
   cmd->add_option("--seed", a->overrides.seed, "seed of the planner (default 1)")->check(seed_number());
   cmd->add_option("-o,--output", a->out, "output folder (default out/run-SCENE-STRATEGY)");
+  cmd->add_flag("--no-replay", a->no_replay, "write no replay.html");
+  cmd->add_option(
+         "--replay-meshes", a->replay_meshes,
+         "the robot's visual meshes: embed | files (beside the page; `nullspace view` serves it) | auto "
+         "(embedded up to 16 MiB; default)")
+      ->check(CLI::IsMember({"auto", "embed", "files"}));
   return [a] { return run(*a); };
 }
 

@@ -32,6 +32,7 @@
 
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
+#include "apps/replay.hpp"
 #include "apps/run_outputs.hpp"
 #include "apps/svg_plot.hpp"
 #include "nullspace/episode/episode.hpp"
@@ -264,6 +265,9 @@ nlohmann::json run_problem(const StudySpec& spec, const StudyProblem& p,
           write_file_atomically((run_dir / "metrics.json").string(), "-o", metrics.dump(2) + "\n");
           write_time_series_csv((run_dir / "timeseries.csv").string(), e.record, scene);
           write_run_plots(run_dir.string(), e.record, scene);
+          const ReplayRun replay{run_label(e.record), &e.record, &metrics};
+          write_replay_page((run_dir / "replay.html").string(),
+                            replay_document(scene, {&replay, 1}, p.id, ReplayMeshes::Auto), "-o");
         }
       }
     } catch (const InputError& e) {
@@ -537,14 +541,18 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
   }
   md += "\n## Clearance\n\n![clearance](clearance.svg)\n\n";
   md += "## Failures by cause\n\n";
-  std::map<std::string, std::map<std::string, std::vector<std::string>>> causes;  // method → cause → files
+  std::map<std::string, std::map<std::string, std::vector<std::string>>> causes;  // method → cause → entries
   std::map<std::string, std::map<std::string, int>> details;  // cause → detail → count
   for (const auto& r : runs) {
     if (r.value("success", false)) continue;
     const auto [cause, detail] = failure_cause(r);
     const std::string m = fmt::format("{}-{}-{}", r["strategy"].get<std::string>(),
                                       r["controller"].get<std::string>(), r["avoidance"].get<std::string>());
-    causes[m][cause].push_back(r["scene_file"].get<std::string>());
+    // The scene file, and the replay of the run where --keep kept it.
+    const std::string replay = fmt::format("runs/{}/{}/replay.html", r["problem"].get<std::string>(), m);
+    std::error_code ec;
+    causes[m][cause].push_back(fmt::format("`{}`", r["scene_file"].get<std::string>()) +
+                               (fs::exists(dir / replay, ec) ? fmt::format(" ([replay]({}))", replay) : ""));
     details[cause][detail] += 1;
   }
   if (causes.empty()) md += "No run failed.\n";
@@ -555,7 +563,7 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
     for (const auto& [cause, files] : it->second) {
       std::string list;
       for (std::size_t i = 0; i < files.size() && i < 12; ++i)
-        list += fmt::format("{}`{}`", i ? ", " : "", files[i]);
+        list += fmt::format("{}{}", i ? ", " : "", files[i]);
       if (files.size() > 12) list += fmt::format(" and {} more", files.size() - 12);
       md += fmt::format("- {} ({}): {}\n", cause, files.size(), list);
     }

@@ -537,6 +537,8 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     sample.min_clearance = g.min_distance;
     sample.closest_body = g.min_body;
     sample.closest_obstacle = g.min_obstacle;
+    sample.closest_point_robot = g.min_point_robot;
+    sample.closest_point_obstacle = g.min_point_obstacle;
     for (const Contact& c : g.contacts) (c.obstacle >= 0 ? sample.contacts : sample.self_contacts) += 1;
     rec.note_contacts(now.t, g);
     sample.tick_us = tick_us;

@@ -30,6 +30,8 @@ struct RunSample {
   double min_clearance = 0.0;      // true distance to the nearest obstacle (simulation), m
   int closest_body = -1;           // the robot body and obstacle of that distance (−1: none)
   int closest_obstacle = -1;
+  Eigen::Vector3d closest_point_robot = Eigen::Vector3d::Zero();     // that distance's witness points,
+  Eigen::Vector3d closest_point_obstacle = Eigen::Vector3d::Zero();  // world
   double goal_position_error = 0.0;     // operational point against the goal (not the reference), m
   double goal_orientation_error = 0.0;  // rad
   int contacts = 0;                     // robot–obstacle contacts this step

@@ -126,6 +126,11 @@ struct ModelOptions {
 std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir, const ModelOptions& options,
                              std::string* tried = nullptr);
 
+/// The mesh URIs a viewer draws: of each link's <visual> geometry, or of its <collision> geometry
+/// where it has no visual; in document order, each once (no file is read; resolve them with
+/// resolve_mesh_uri). Empty for malformed XML.
+std::vector<std::string> drawn_mesh_uris(const std::string& urdf_xml);
+
 class RobotModel {
  public:
   /// Loads a URDF file. Throws ModelError (with a one-line message naming the file, the

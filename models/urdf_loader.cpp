@@ -370,6 +370,24 @@ std::string resolve_mesh_uri(const std::string& uri, const std::string& base_dir
   return {};
 }
 
+std::vector<std::string> drawn_mesh_uris(const std::string& urdf_xml) {
+  TiXmlDocument doc;
+  doc.Parse(urdf_xml.c_str());
+  std::vector<std::string> uris;
+  const TiXmlElement* robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
+  if (!robot) return uris;
+  for (const TiXmlElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+    const char* kind = l->FirstChildElement("visual") ? "visual" : "collision";
+    for (const TiXmlElement* v = l->FirstChildElement(kind); v; v = v->NextSiblingElement(kind)) {
+      const TiXmlElement* g = v->FirstChildElement("geometry");
+      const TiXmlElement* m = g ? g->FirstChildElement("mesh") : nullptr;
+      const char* f = m ? m->Attribute("filename") : nullptr;
+      if (f && std::find(uris.begin(), uris.end(), f) == uris.end()) uris.emplace_back(f);
+    }
+  }
+  return uris;
+}
+
 class UrdfLoader {
  public:
   static RobotModel load(const std::string& xml, const std::string& source, const ModelOptions& options);

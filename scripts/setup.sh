@@ -1,5 +1,5 @@
 # Sourced by scripts/test and scripts/demo: installs missing Debian packages, configures, builds.
-#   nullspace_install_packages
+#   nullspace_install_packages [EXTRA_PACKAGE...]   (scripts/test adds chromium for the browser tests)
 #   nullspace_build BUILD_DIR [--target TARGET]... [extra cmake args...]
 
 nullspace_packages=(
@@ -15,7 +15,12 @@ nullspace_packages=(
 
 nullspace_install_packages() {
   local missing=()
-  for p in "${nullspace_packages[@]}"; do
+  local wanted=("${nullspace_packages[@]}" "$@")
+  # The replay viewer is bundled at build time with Node.js and npm (from Debian unless the
+  # machine already has both, say from NodeSource, whose nodejs package carries npm).
+  if ! command -v node >/dev/null || ! command -v npm >/dev/null; then wanted+=(nodejs npm); fi
+  for p in "${wanted[@]}"; do
+    if [ "$p" = chromium ] && command -v chromium >/dev/null; then continue; fi
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
   done
   if ((${#missing[@]})); then

@@ -162,6 +162,7 @@ class SceneLoader {
       }
       options.convex_parts = static_cast<int>(v);
     }
+    robot.options = options;
     try {
       scene.model = RobotModel::from_urdf_file(robot.urdf, options);
     } catch (const ModelError& e) {

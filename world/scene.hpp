@@ -27,6 +27,7 @@ struct SceneRobot {
   int tip_frame = -1;
   Transform X_TO;         // `tool`: operational point in the tip link frame
   Eigen::VectorXd start;  // dim dof, within the joint limits
+  ModelOptions options;   // how the URDF was loaded (packages, meshes), for tools that read it again
 };
 
 enum class GoalKind { Joints, Pose };
@@ -76,9 +77,9 @@ struct SceneMarks {
 };
 
 struct Scene {
-  std::string name;  // `name`, default the file name without extension
+  std::string name;         // `name`, default the file name without extension
   std::string description;  // `description`: what the scene shows (reports), default empty
-  std::string path;  // the scene file as given
+  std::string path;         // the scene file as given
   SceneRobot robot;
   RobotModel model;  // loaded from robot.urdf with the root at robot.X_WR
   SceneGoal goal;

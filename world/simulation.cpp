@@ -8,6 +8,7 @@
 
 #include <octomap/OcTree.h>
 #include <algorithm>
+#include <array>
 #include <map>
 #include <random>
 
@@ -635,6 +636,7 @@ struct Simulation::Impl {
     // GJK's error, so every pair skipped here would have given a distance at or beyond it.
     double best = 1e9;  // smallest exact distance so far
     int best_body = -1, best_obstacle = -1;
+    std::array<btVector3, 2> best_points = {btVector3(0, 0, 0), btVector3(0, 0, 0)};
     order.clear();  // pairs not computed exactly for the influence distance, by lower bound
     for (int ia = 0; ia < static_cast<int>(robot_pieces.size()); ++ia) {
       const Piece& a = robot_pieces[ia];
@@ -683,6 +685,7 @@ struct Simulation::Impl {
           best = c.distance;
           best_body = a.owner;
           best_obstacle = b.owner;
+          best_points = {c.p_a, c.p_b};
           min_piece_a = ia;
           min_piece_b = ib;
         }
@@ -698,12 +701,14 @@ struct Simulation::Impl {
     // distance, visit such pairs by increasing lower bound until the bound reaches it — the
     // last update's closest pair first, as it most likely still is.
     auto visit = [&](const Candidate& o) {
-      const double d = closest(robot_pieces[o.a], obstacle_pieces[o.b]).distance;
+      const Closest c = closest(robot_pieces[o.a], obstacle_pieces[o.b]);
+      const double d = c.distance;
       carried[static_cast<std::size_t>(o.a) * nop + o.b] = carried_from(d);
       if (d < best) {
         best = d;
         best_body = robot_pieces[o.a].owner;
         best_obstacle = obstacle_pieces[o.b].owner;
+        best_points = {c.p_a, c.p_b};
         min_piece_a = o.a;
         min_piece_b = o.b;
       }
@@ -729,6 +734,8 @@ struct Simulation::Impl {
     truth.min_distance = best;
     truth.min_body = best_body;
     truth.min_obstacle = best_obstacle;
+    truth.min_point_robot = from_bt(best_points[0]);
+    truth.min_point_obstacle = from_bt(best_points[1]);
     for (const auto& [i, j] : self_pairs) {
       const Piece& a = robot_pieces[i];
       const Piece& b = robot_pieces[j];

@@ -66,6 +66,8 @@ struct GroundTruth {
   double min_distance = 1e9;  // over all bodies and obstacles, m: always exact
   int min_body = -1;
   int min_obstacle = -1;
+  Eigen::Vector3d min_point_robot = Eigen::Vector3d::Zero();     // that distance's witness points,
+  Eigen::Vector3d min_point_obstacle = Eigen::Vector3d::Zero();  // world (zero without an obstacle)
 };
 
 class Simulation {

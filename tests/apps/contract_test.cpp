@@ -208,7 +208,7 @@ TEST(Contract, PathMustFitTheSceneAndRobot) {
 TEST(Contract, UnknownCommandsAndFlags) {
   expect_bad_input(
       test::run_nullspace("foo"),
-      {"error: unknown command 'foo' (expected one of: inspect, check, map, plan, run, compare, study)"}, "foo");
+      {"error: unknown command 'foo' (expected one of: inspect, check, map, plan, run, compare, study, view)"}, "foo");
   const std::string scene = quoted(test::source_path("world/scenes/surprise.yaml"));
   expect_bad_input(test::run_nullspace("run " + scene + " --stratgey local"),
                    {"unknown option '--stratgey'", "did you mean --strategy?"}, "--stratgey");
@@ -219,7 +219,14 @@ TEST(Contract, UnknownCommandsAndFlags) {
   const auto none = test::run_nullspace("");
   EXPECT_EQ(none.status, 2);
   EXPECT_NE(none.out.find("Subcommands:"), std::string::npos) << none.out;  // the help
-  EXPECT_EQ(none.err, "error: no command given (expected one of: inspect, check, map, plan, run, compare, study)\n");
+  EXPECT_EQ(none.err, "error: no command given (expected one of: inspect, check, map, plan, run, compare, study, view)\n");
+}
+
+// (7b) view: a folder that is not one, a port that cannot be listened on.
+TEST(Contract, ViewRefusesWhatItCannotServe) {
+  test::TempDir dir;
+  expect_bad_input(test::run_nullspace("view " + quoted(dir.file("missing"))), {"missing: not a folder"}, "no folder");
+  expect_bad_input(test::run_nullspace("view " + quoted(dir.path()) + " --port 70000"), {"--port"}, "port range");
 }
 
 // (8) A folder given as a scene.

@@ -302,7 +302,6 @@ void DynamicController::project_null_torque(const Eigen::Ref<const Eigen::Vector
 }
 
 void DynamicController::self_motion(const Eigen::VectorXd& q) {
-  const SelfMotionOptions& o = options_.null_space;
   Eigen::VectorXd& phi = out_.phi_dot;
   objective_.gradient(data_, q, pose_.jacobian_world(), pose_.row_map(), phi);
   // Orthogonal projection on null(J) = span(Z): P = Z (ZᵀZ)⁻¹ Zᵀ. The gradient projected by P is
@@ -320,9 +319,7 @@ void DynamicController::self_motion(const Eigen::VectorXd& q) {
     llt.solveInPlace(c);
     phi.noalias() = Z * c;
   }
-  const double peak = phi.cwiseAbs().maxCoeff();
-  if (peak > o.max_speed && peak > 0.0) phi *= o.max_speed / peak;
-  if (!phi.allFinite()) phi.setZero();
+  objective_.cap(phi);
 }
 
 void DynamicController::brake(const RobotState& state, bool q_valid, bool qd_valid) {

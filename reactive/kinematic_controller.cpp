@@ -63,14 +63,6 @@ void KinematicController::decelerate(const RobotState& state) {
   out_.null_scale = 0.0;
 }
 
-void KinematicController::objective(const Eigen::VectorXd& q) {
-  const NullSpaceObjective& o = options_.objective;
-  objective_.gradient(data_, q, pose_.jacobian_world(), pose_.row_map(), qd_n_);
-  const double peak = qd_n_.cwiseAbs().maxCoeff();
-  if (peak > o.max_speed && peak > 0.0) qd_n_ *= o.max_speed / peak;
-  if (!qd_n_.allFinite()) qd_n_.setZero();
-}
-
 const ControlOutput& KinematicController::update(const RobotState& state, const PoseReference& reference,
                                                  std::span<const ProximityPair> pairs) {
   out_.active_pairs = 0;
@@ -125,7 +117,7 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
       out_.qd_null.setZero();
     }
   };
-  objective(state.q);
+  objective_.velocity(data_, state.q, pose_.jacobian_world(), pose_.row_map(), qd_n_);
   solve_tasks(avoidance);
 
   // Limits: scale the task part, then fit the null-space part into what is left.

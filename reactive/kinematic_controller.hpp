@@ -144,7 +144,6 @@ class KinematicController {
 
  private:
   void decelerate(const RobotState& state);
-  void objective(const Eigen::VectorXd& q);
 
   const RobotModel& model_;
   KinematicControllerOptions options_;

@@ -75,4 +75,19 @@ void ObjectiveGradient::gradient(RobotData& data, const Eigen::Ref<const Eigen::
   out *= o.gain;
 }
 
+void ObjectiveGradient::velocity(RobotData& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                 const Eigen::Ref<const Matrix6Xd>& J_W,
+                                 const Eigen::Ref<const Eigen::MatrixXd>& T,
+                                 Eigen::Ref<Eigen::VectorXd> out) {
+  gradient(data, q, J_W, T, out);
+  cap(out);
+}
+
+void ObjectiveGradient::cap(Eigen::Ref<Eigen::VectorXd> v) const {
+  const double max_speed = objective_.max_speed;
+  const double peak = v.cwiseAbs().maxCoeff();
+  if (peak > max_speed && peak > 0.0) v *= max_speed / peak;
+  if (!v.allFinite()) v.setZero();
+}
+
 }  // namespace nullspace::reactive

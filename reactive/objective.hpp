@@ -56,6 +56,14 @@ class ObjectiveGradient {
   void gradient(RobotData& data, const Eigen::Ref<const Eigen::VectorXd>& q,
                 const Eigen::Ref<const Matrix6Xd>& J_W, const Eigen::Ref<const Eigen::MatrixXd>& T,
                 Eigen::Ref<Eigen::VectorXd> out);
+  /// The q̇_n that the controllers command: gradient(), then cap().
+  void velocity(RobotData& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+                const Eigen::Ref<const Matrix6Xd>& J_W, const Eigen::Ref<const Eigen::MatrixXd>& T,
+                Eigen::Ref<Eigen::VectorXd> out);
+  /// Scales v down to the objective's max_speed (∞-norm, keeping its direction) when it is
+  /// faster; a v that is not finite becomes zero. Every controller's cap on its q̇_n (the dynamic
+  /// controller's after its projection).
+  void cap(Eigen::Ref<Eigen::VectorXd> v) const;
 
   const NullSpaceObjective& objective() const { return objective_; }
   /// q_p as used (the mid-range posture when the objective's is empty).

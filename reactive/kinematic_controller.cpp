@@ -32,6 +32,72 @@ PoseTaskOptions checked_pose(const RobotModel& model, PoseTaskOptions o) {
 
 }  // namespace
 
+double avoidance_velocity_error(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd_task,
+                                const Eigen::VectorXd& qd_null) {
+  double error = 0.0;
+  for (int i = 0; i < obstacles.size(); ++i) {
+    const ObstaclePoint& pt = obstacles.point(i);
+    if (pt.activation < 1.0) continue;
+    const double achieved =
+        obstacles.normal_jacobian(i).dot(qd_task) + obstacles.normal_jacobian(i).dot(qd_null);
+    error = std::max(error, std::abs(achieved - pt.speed));
+  }
+  return error;
+}
+
+KinematicCommand::KinematicCommand(const RobotModel& model, const KinematicControllerOptions& options)
+    : model_(model),
+      limits_(model, options.velocity_scale, options.dt, options.max_deceleration, options.max_acceleration),
+      safety_distance_(options.safety_distance) {}
+
+bool KinematicCommand::begin(const RobotState& state, const PoseReference& reference,
+                             std::span<const ProximityPair> pairs, ControlOutput& out) {
+  out.active_pairs = 0;
+  out.dropped_pairs = 0;
+  out.avoidance_velocity_error = 0.0;
+  out.yield = 0.0;
+  limits_.set_bounds(state.q);
+  if (!valid_state(model_, state, false) || !valid_reference(reference) || !valid_pairs(model_, pairs)) {
+    decelerate(state, out);
+    out.status = ControlStatus::InvalidInput;
+    return false;
+  }
+  if (latched_) {
+    decelerate(state, out);
+    out.status = ControlStatus::ProtectiveStop;
+    return false;
+  }
+  return true;
+}
+
+JointVelocityLimits::Fit KinematicCommand::fit(ControlOutput& out) const {
+  const JointVelocityLimits::Fit fit = limits_.fit(out.qd_task, out.qd_null, out.qd);
+  out.task_scale = fit.task_scale;
+  out.null_scale = fit.null_scale;
+  return fit;
+}
+
+bool KinematicCommand::finish(const RobotState& state, const ObstacleTasks& obstacles, ControlOutput& out) {
+  const int breach = limits_.breach(obstacles, out.qd, safety_distance_);
+  if (breach >= 0) {
+    latched_ = true;
+    stop_pair_ = obstacles.point(breach).source;
+    decelerate(state, out);
+    out.status = ControlStatus::ProtectiveStop;
+    return false;
+  }
+  limits_.accept(out.qd);
+  return true;
+}
+
+void KinematicCommand::decelerate(const RobotState& state, ControlOutput& out) {
+  limits_.decelerate(state, out.qd);
+  out.qd_task.setZero();
+  out.qd_null.setZero();
+  out.task_scale = 0.0;
+  out.null_scale = 0.0;
+}
+
 KinematicController::KinematicController(const RobotModel& model, const KinematicControllerOptions& options)
     : model_(model),
       options_(options),
@@ -42,7 +108,7 @@ KinematicController::KinematicController(const RobotModel& model, const Kinemati
       posture_(model, options.posture_gain),
       strategy_(model.dof(), 6, std::max(1, options.max_pairs), 3 + model.dof()),
       objective_(model, options.objective),
-      limits_(model, options.velocity_scale, options.dt, options.max_deceleration, options.max_acceleration) {
+      command_(model, options) {
   const int n = model.dof();
   if (options.max_pairs < 1) throw std::invalid_argument("KinematicController: max_pairs must be at least 1");
   out_.qd = Eigen::VectorXd::Zero(n);
@@ -55,31 +121,9 @@ KinematicController::KinematicController(const RobotModel& model, const Kinemati
   posture_qd_ref_ = Eigen::VectorXd::Zero(n);
 }
 
-void KinematicController::decelerate(const RobotState& state) {
-  limits_.decelerate(state, out_.qd);
-  out_.qd_task.setZero();
-  out_.qd_null.setZero();
-  out_.task_scale = 0.0;
-  out_.null_scale = 0.0;
-}
-
 const ControlOutput& KinematicController::update(const RobotState& state, const PoseReference& reference,
                                                  std::span<const ProximityPair> pairs) {
-  out_.active_pairs = 0;
-  out_.dropped_pairs = 0;
-  out_.avoidance_velocity_error = 0.0;
-  out_.yield = 0.0;
-  limits_.set_bounds(state.q);
-  if (!valid_state(model_, state, false) || !valid_reference(reference) || !valid_pairs(model_, pairs)) {
-    decelerate(state);
-    out_.status = ControlStatus::InvalidInput;
-    return out_;
-  }
-  if (latched_) {
-    decelerate(state);
-    out_.status = ControlStatus::ProtectiveStop;
-    return out_;
-  }
+  if (!command_.begin(state, reference, pairs, out_)) return out_;
 
   // Tasks.
   forward_kinematics(model_, data_, state.q);
@@ -121,28 +165,12 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   solve_tasks(avoidance);
 
   // Limits: scale the task part, then fit the null-space part into what is left.
-  const JointVelocityLimits::Fit fit = limits_.fit(out_.qd_task, out_.qd_null, out_.qd);
-  out_.task_scale = fit.task_scale;
-  out_.null_scale = fit.null_scale;
+  JointVelocityLimits::Fit fit = command_.fit(out_);
+  // The method's own error, before limit scaling and any yield.
+  if (avoid) out_.avoidance_velocity_error = avoidance_velocity_error(obstacles_, out_.qd_task, out_.qd_null);
 
-  if (avoid) {
-    for (int i = 0; i < obstacles_.size(); ++i) {
-      const ObstaclePoint& pt = obstacles_.point(i);
-      if (pt.activation < 1.0) continue;
-      // The method's own error, before limit scaling and any yield: n_oᵀ J_o (q̇_task + q̇_null) − v.
-      const double achieved =
-          obstacles_.normal_jacobian(i).dot(out_.qd_task) + obstacles_.normal_jacobian(i).dot(out_.qd_null);
-      out_.avoidance_velocity_error = std::max(out_.avoidance_velocity_error, std::abs(achieved - pt.speed));
-    }
-  }
-
-  // Safety: the protective stop's look-ahead (JointVelocityLimits::look_ahead), and before it
-  // the yield: avoidance above tracking, blended in as the look-ahead distance closes on the
-  // safety distance.
-  const double d_safe = options_.safety_distance;
-  int breach = -1;
-  double ahead = limits_.look_ahead(obstacles_, out_.qd, &breach);
-  JointVelocityLimits::Fit final_fit = fit;
+  // Safety: before the protective stop's look-ahead (finish), the yield: avoidance above
+  // tracking, blended in as the look-ahead distance closes on the safety distance.
   double mu = 0.0;
   if (avoid && options_.yield && options_.avoidance.priority != AvoidancePriority::Higher) {
     // μ rises with the look-ahead's shortfall and is released at most at dt / yield_release per
@@ -150,8 +178,9 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
     // The yield's look-ahead is a whole stop long: turning an approach into a retreat within the
     // acceleration limits takes about as long as stopping, and must be under way before the
     // protective stop's look-ahead (half a stop) reaches the safety distance.
-    mu = yield_weight(limits_.look_ahead(obstacles_, out_.qd, nullptr, 1.0), d_safe, options_.yield_margin,
-                      yield_, options_.dt, options_.yield_release);
+    mu = yield_weight(command_.limits().look_ahead(obstacles_, out_.qd, nullptr, 1.0),
+                      options_.safety_distance, options_.yield_margin, yield_, options_.dt,
+                      options_.yield_release);
   }
   yield_ = mu;
   if (mu > 0.0) {
@@ -161,22 +190,11 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
     solve_tasks(avoidance);
     out_.qd_task = (1.0 - mu) * lower_task_ + mu * out_.qd_task;
     out_.qd_null = (1.0 - mu) * lower_null_ + mu * out_.qd_null;
-    final_fit = limits_.fit(out_.qd_task, out_.qd_null, out_.qd);
-    out_.task_scale = final_fit.task_scale;
-    out_.null_scale = final_fit.null_scale;
+    fit = command_.fit(out_);
     out_.yield = mu;
-    ahead = limits_.look_ahead(obstacles_, out_.qd, &breach);
   }
-  if (ahead >= d_safe) breach = -1;
-  if (breach >= 0) {
-    latched_ = true;
-    stop_pair_ = obstacles_.point(breach).source;
-    decelerate(state);
-    out_.status = ControlStatus::ProtectiveStop;
-    return out_;
-  }
-  limits_.accept(out_.qd);
-  out_.status = final_fit.limited || out_.yield > 0.0 ? ControlStatus::Limited : ControlStatus::Ok;
+  if (!command_.finish(state, obstacles_, out_)) return out_;
+  out_.status = fit.limited || out_.yield > 0.0 ? ControlStatus::Limited : ControlStatus::Ok;
   return out_;
 }
 

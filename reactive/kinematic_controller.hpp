@@ -28,6 +28,8 @@
 //     continuous function of the distances; it is released no faster than over yield_release
 //     (else the yield, which opens the distance again, would hand back at once and chatter).
 //     ControlOutput::yield reports μ.
+// Steps 1, 2, 4 and 5 (the yield aside) are KinematicCommand, below, for every kinematic
+// controller to share.
 // Everything is sized in the constructor; update() never allocates and never throws.
 #pragma once
 
@@ -106,6 +108,52 @@ struct ControlOutput {
   SolveReport solve;
 };
 
+/// max |n_oᵀ J_o (q̇_task + q̇_null) − v| over the critical points with λ = 1
+/// (ControlOutput::avoidance_velocity_error; 0 without such points).
+double avoidance_velocity_error(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd_task,
+                                const Eigen::VectorXd& qd_null);
+
+/// Steps 1, 2, 4 and 5 of the tick (the file comment), the yield aside, as every kinematic
+/// controller does them (KinematicController): begin() before the tasks,
+/// fit() and finish() after them, the tasks in between writing out.qd_task and out.qd_null. Takes
+/// the limits (velocity_scale, dt, max_deceleration, max_acceleration) and safety_distance of
+/// the options. Sized in the constructor; no member allocates or throws afterwards.
+class KinematicCommand {
+ public:
+  /// Throws std::invalid_argument on bad limits (JointVelocityLimits).
+  KinematicCommand(const RobotModel& model, const KinematicControllerOptions& options);
+
+  /// Steps 1 and 2: clears out's per-tick figures and sets the bounds at state.q. On bad input
+  /// (status InvalidInput) or with the stop latched (ProtectiveStop) out decelerates towards rest
+  /// and begin() returns false: the tick ends there. True: the tasks are to be solved.
+  bool begin(const RobotState& state, const PoseReference& reference, std::span<const ProximityPair> pairs,
+             ControlOutput& out);
+  /// Step 4: out.qd = s out.qd_task + β out.qd_null within the bounds, ramped within the
+  /// acceleration limits (JointVelocityLimits::fit); sets out.task_scale and out.null_scale.
+  JointVelocityLimits::Fit fit(ControlOutput& out) const;
+  /// Step 5 for the command out.qd: when a critical point of `obstacles` would come closer than
+  /// the safety distance (JointVelocityLimits::breach), latches the protective stop, decelerates
+  /// out (status ProtectiveStop) and returns false; else sends out.qd (the starting point of
+  /// the next tick's ramp) and returns true, out.status left to the caller.
+  bool finish(const RobotState& state, const ObstacleTasks& obstacles, ControlOutput& out);
+
+  /// Clears a latched protective stop.
+  void reset() { latched_ = false, stop_pair_ = -1; }
+  bool latched() const { return latched_; }
+  /// While latched: the pair that latched the stop (ObstaclePoint::source); −1 otherwise.
+  int stop_pair() const { return stop_pair_; }
+  const JointVelocityLimits& limits() const { return limits_; }
+
+ private:
+  void decelerate(const RobotState& state, ControlOutput& out);
+
+  const RobotModel& model_;
+  JointVelocityLimits limits_;
+  double safety_distance_;
+  bool latched_ = false;
+  int stop_pair_ = -1;
+};
+
 class KinematicController {
  public:
   /// Throws std::invalid_argument on bad options (no tip frame, no axis, sizes).
@@ -127,11 +175,11 @@ class KinematicController {
   }
 
   /// Clears a latched protective stop.
-  void reset() { latched_ = false, stop_pair_ = -1, yield_ = 0.0; }
-  bool protective_stop_latched() const { return latched_; }
+  void reset() { command_.reset(), yield_ = 0.0; }
+  bool protective_stop_latched() const { return command_.latched(); }
   /// While latched: the pair that latched the stop, as an index into the `pairs` of that
   /// update() (the one that breached worst, JointVelocityLimits::breach); −1 otherwise.
-  int protective_stop_pair() const { return stop_pair_; }
+  int protective_stop_pair() const { return command_.stop_pair(); }
 
   const ControlOutput& output() const { return out_; }
   const KinematicControllerOptions& options() const { return options_; }
@@ -139,12 +187,10 @@ class KinematicController {
   const ObstacleTasks& obstacles() const { return obstacles_; }
   const VelocityStrategy& strategy() const { return strategy_; }
   /// Per-joint velocity bounds of the last tick ([lo, hi], from velocity and position limits).
-  const Eigen::VectorXd& lower_bound() const { return limits_.lower(); }
-  const Eigen::VectorXd& upper_bound() const { return limits_.upper(); }
+  const Eigen::VectorXd& lower_bound() const { return command_.limits().lower(); }
+  const Eigen::VectorXd& upper_bound() const { return command_.limits().upper(); }
 
  private:
-  void decelerate(const RobotState& state);
-
   const RobotModel& model_;
   KinematicControllerOptions options_;
   RobotData data_;
@@ -154,13 +200,11 @@ class KinematicController {
   PostureTask posture_;
   VelocityStrategy strategy_;
   ObjectiveGradient objective_;
-  JointVelocityLimits limits_;
+  KinematicCommand command_;
   ControlOutput out_;
   Eigen::VectorXd qd_n_, lower_task_, lower_null_, posture_ref_, posture_qd_ref_;
   Eigen::Vector3d com_ref_ = Eigen::Vector3d::Zero();
   bool have_com_ref_ = false, have_posture_ref_ = false;
-  bool latched_ = false;
-  int stop_pair_ = -1;
   double yield_ = 0.0;  // μ of the last tick
 };
 

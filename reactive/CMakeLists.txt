@@ -6,6 +6,7 @@ add_library(nullspace_reactive
   generalized_inverse.cpp
   kinematic_controller.cpp
   measures.cpp
+  multi_task_controller.cpp
   objective.cpp
   svd.cpp
   task_solver.cpp

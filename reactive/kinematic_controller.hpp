@@ -28,8 +28,9 @@
 //     continuous function of the distances; it is released no faster than over yield_release
 //     (else the yield, which opens the distance again, would hand back at once and chatter).
 //     ControlOutput::yield reports μ.
-// Steps 1, 2, 4 and 5 (the yield aside) are KinematicCommand, below, for every kinematic
-// controller to share.
+// Steps 1, 2, 4 and 5 (the yield aside) are KinematicCommand, below, which the multi-task
+// controller (multi_task_controller.hpp) shares, as it shares the objective's cap
+// (ObjectiveGradient::velocity).
 // Everything is sized in the constructor; update() never allocates and never throws.
 #pragma once
 
@@ -70,7 +71,10 @@ struct KinematicControllerOptions {
   SolverOptions solver{InverseOptions{InverseKind::DampedAdaptive},
                        InverseOptions{InverseKind::DampedAdaptive}};
   NullSpaceObjective objective;
-  int max_pairs = 16;             // proximity pairs used per tick (the closest ones)
+  // Proximity pairs used per tick (the closest ones; ControlOutput::dropped_pairs counts the
+  // rest). The default is a size, not a limit of the method: a caller that knows how many pairs
+  // its sensing gives (world's Simulation::max_pairs()) passes that.
+  int max_pairs = 16;
   double dt = 1e-3;               // control period, s
   double safety_distance = 0.01;  // m; must exceed the braking distance at the expected speeds
   double velocity_scale = 1.0;    // fraction of the URDF velocity limits used
@@ -114,7 +118,7 @@ double avoidance_velocity_error(const ObstacleTasks& obstacles, const Eigen::Vec
                                 const Eigen::VectorXd& qd_null);
 
 /// Steps 1, 2, 4 and 5 of the tick (the file comment), the yield aside, as every kinematic
-/// controller does them (KinematicController): begin() before the tasks,
+/// controller does them (KinematicController, MultiTaskController): begin() before the tasks,
 /// fit() and finish() after them, the tasks in between writing out.qd_task and out.qd_null. Takes
 /// the limits (velocity_scale, dt, max_deceleration, max_acceleration) and safety_distance of
 /// the options. Sized in the constructor; no member allocates or throws afterwards.

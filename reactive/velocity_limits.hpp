@@ -1,5 +1,6 @@
-// The joint-velocity side of every controller that commands q̇ (the kinematic controller and the
-// multi-task controller of `run`), and the input checks that every controller makes first.
+// The joint-velocity side of every controller that commands q̇ (the kinematic and the multi-task
+// controllers, through KinematicCommand; the joint tracker of `run`), and the input checks that
+// every controller makes first.
 //
 // Per joint the command must lie in [lo, hi]: the velocity limits (times a scale) intersected
 // with the fastest approach to a position limit from which braking at a_b still stops at the

@@ -1,6 +1,7 @@
 nullspace_add_test(reactive_test
   SOURCES svd_test.cpp conformance_test.cpp measures_test.cpp tasks_test.cpp planar4r_closed_loop_test.cpp
            kinematic_controller_test.cpp velocity_limits_test.cpp continuity_test.cpp
+           multi_task_controller_test.cpp
   LIBS nullspace::reactive)
 
 # The dynamic-level controller, in the Bullet simulation (torque mode).

@@ -12,12 +12,16 @@
 //     higher-priority one), least squares of the extended Jacobian, the priority order of the
 //     extended-priority DLS, the obstacle velocity of the exact and redefined strategies;
 //  4. through a singularity: damped methods stay bounded, exact ones blow up as 1/σ_min.
+// And the two kinematic controllers agree (MultiTaskConformance, below): the multi-task
+// controller with the tracking task alone commands what KinematicController commands, and an
+// extra task below the tracking task leaves the tracking task's velocity as it was.
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <random>
 #include <string>
 #include <tuple>
@@ -25,6 +29,9 @@
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/kinematics.hpp"
 #include "nullspace/reactive/generalized_inverse.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
+#include "nullspace/reactive/multi_task_controller.hpp"
+#include "nullspace/reactive/objective.hpp"
 #include "nullspace/reactive/task_solver.hpp"
 #include "nullspace/reactive/tasks.hpp"
 #include "nullspace/reactive/velocity_strategy.hpp"
@@ -753,6 +760,202 @@ std::string case_name(const ::testing::TestParamInfo<std::tuple<std::string, std
 INSTANTIATE_TEST_SUITE_P(AllMethods, Conformance,
                          ::testing::Combine(::testing::ValuesIn(test::shipped_robots()),
                                             ::testing::ValuesIn(method_names())),
+                         case_name);
+
+// ---------------------------------------------------------------------------------------------
+// MultiTaskController against KinematicController: the same options (KinematicController
+// without its yield, which the multi-task controller does not do), the same inputs tick by tick.
+
+struct ControllerVariant {
+  std::string name;
+  AvoidanceMethod method = AvoidanceMethod::Exact;
+  AvoidancePriority priority = AvoidancePriority::Lower;
+  std::optional<Scheme> scheme;
+  // KinematicController weights every group below the first with low_priority_weight, the
+  // multi-task controller level L with low_priority_weight^L: the same for two levels, so the
+  // extended-priority DLS is compared without the posture task (a third level).
+  bool posture_task = true;
+};
+
+std::vector<ControllerVariant> controller_variants() {
+  using M = AvoidanceMethod;
+  using P = AvoidancePriority;
+  return {{"none", M::None, P::Lower, std::nullopt},
+          {"exact", M::Exact, P::Lower, std::nullopt},
+          {"redefined", M::Redefined, P::Lower, std::nullopt},
+          {"approximate", M::Approximate, P::Lower, std::nullopt},
+          {"exact_higher", M::Exact, P::Higher, std::nullopt},
+          {"redefined_higher", M::Redefined, P::Higher, std::nullopt},
+          {"exact_successive", M::Exact, P::Lower, Scheme::Successive},
+          {"exact_extended_priority_dls", M::Exact, P::Lower, Scheme::ExtendedPriorityDls, false}};
+}
+
+class MultiTaskConformance : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {
+ protected:
+  void SetUp() override {
+    model_ = std::make_unique<RobotModel>(test::load_robot(std::get<0>(GetParam())));
+    data_ = std::make_unique<RobotData>(*model_);
+    for (const ControllerVariant& v : controller_variants()) {
+      if (v.name == std::get<1>(GetParam())) variant_ = v;
+    }
+    ASSERT_FALSE(variant_.name.empty());
+    n_ = model_->dof();
+    tip_ = test::tip_frame_of(*model_);
+  }
+
+  KinematicControllerOptions options() const {
+    KinematicControllerOptions o;
+    o.pose.frame = tip_;
+    if (model_->name() == "planar4r") o.pose.axes = {true, false, true, false, true, false};
+    o.avoidance.method = variant_.method;
+    o.avoidance.priority = variant_.priority;
+    o.scheme = variant_.scheme;
+    o.objective.joint_limits = 1.0;
+    o.objective.manipulability = 0.5;
+    o.objective.posture = 1.0;
+    o.objective.gain = 20.0;
+    o.objective.max_speed = 3.0;  // the cap is the options' (this strong objective exceeds it)
+    o.posture_task = variant_.posture_task;
+    o.max_pairs = 8;
+    o.safety_distance = 0.002;
+    o.max_acceleration = Eigen::VectorXd::Constant(n_, 40.0);  // the ramp carries over ticks
+    o.yield = false;
+    return o;
+  }
+
+  // Ticks of random states, references near the tip and proximity pairs (some beyond max_pairs).
+  struct Tick {
+    RobotState state;
+    PoseReference reference;
+    std::vector<ProximityPair> pairs;
+  };
+  std::vector<Tick> ticks(int count, std::mt19937& rng, int pairs) {
+    std::vector<Tick> out(count);
+    for (Tick& k : out) {
+      k.state.q = test::random_configuration(*model_, rng, 0.7);
+      k.state.qd = test::random_vector(n_, rng, 0.1);
+      forward_kinematics(*model_, *data_, k.state.q);
+      k.reference.X_WD = frame_pose(*model_, *data_, tip_);
+      k.reference.X_WD.p += 0.02 * test::random_vector(3, rng);
+      k.reference.V_WD = Vector6d(test::random_vector(6, rng, 0.05));
+      for (int i = 0; i < pairs; ++i) {
+        ProximityPair pr;
+        pr.body = 1 + i % (model_->num_bodies() - 1);
+        pr.p_robot = data_->X_WB[pr.body] * Eigen::Vector3d(0.01, 0.02 * i, 0.0);
+        pr.normal = Eigen::Vector3d(test::random_vector(3, rng)).normalized();
+        pr.distance = 0.04 + 0.012 * i;  // inside d_m, in the influence zone, beyond
+        k.pairs.push_back(pr);
+      }
+    }
+    return out;
+  }
+
+  std::unique_ptr<RobotModel> model_;
+  std::unique_ptr<RobotData> data_;
+  ControllerVariant variant_;
+  int n_ = 0, tip_ = -1;
+};
+
+// With the tracking task alone (and the obstacles, the objective, with and without the posture
+// task), the multi-task controller is KinematicController: every command, tick after tick.
+TEST_P(MultiTaskConformance, TrackingAloneCommandsWhatKinematicControllerCommands) {
+  std::mt19937 rng(91);
+  const std::vector<Tick> in = ticks(15, rng, 10);
+  for (bool posture_task : {false, true}) {
+    if (posture_task && !variant_.posture_task) continue;
+    SCOPED_TRACE(posture_task ? "with the posture task" : "without the posture task");
+    KinematicControllerOptions o = options();
+    o.posture_task = posture_task;
+    KinematicController kc(*model_, o);
+    MultiTaskControllerOptions mo;
+    static_cast<KinematicControllerOptions&>(mo) = o;
+    MultiTaskController mtc(*model_, mo);
+    ObjectiveGradient objective(*model_, mo.objective);
+    Eigen::VectorXd gradient(n_);
+    int moving = 0, capped = 0;
+    for (std::size_t k = 0; k < in.size(); ++k) {
+      const ControlOutput& a = kc.update(in[k].state, in[k].reference, in[k].pairs);
+      const ControlOutput& b = mtc.update(in[k].state, in[k].reference, in[k].pairs);
+      SCOPED_TRACE("tick " + std::to_string(k));
+      ASSERT_EQ(a.status, b.status);
+      ASSERT_EQ(kc.protective_stop_pair(), mtc.protective_stop_pair());
+      if (a.status == ControlStatus::ProtectiveStop) {  // both latched on the same pair: go on
+        kc.reset();
+        mtc.reset();
+      }
+      EXPECT_LT(test::max_abs(a.qd - b.qd), 1e-12);
+      EXPECT_LT(test::max_abs(a.qd_task - b.qd_task), 1e-12);
+      EXPECT_LT(test::max_abs(a.qd_null - b.qd_null), 1e-12);
+      EXPECT_EQ(a.active_pairs, b.active_pairs);
+      EXPECT_EQ(a.dropped_pairs, b.dropped_pairs);
+      EXPECT_NEAR(a.task_scale, b.task_scale, 1e-12);
+      EXPECT_NEAR(a.null_scale, b.null_scale, 1e-12);
+      EXPECT_NEAR(a.avoidance_velocity_error, b.avoidance_velocity_error, 1e-12);
+      moving += test::max_abs(a.qd) > 1e-3;
+      // The objective beyond its cap (max_speed = 3 rad/s, not a fixed 1 rad/s).
+      forward_kinematics(*model_, *data_, in[k].state.q);
+      objective.gradient(*data_, in[k].state.q, kc.pose_task().jacobian_world(), kc.pose_task().row_map(),
+                         gradient);
+      capped += test::max_abs(gradient) > mo.objective.max_speed;
+    }
+    EXPECT_GE(moving, 10);
+    EXPECT_GE(capped, 10);
+  }
+}
+
+// A posture task one level below the tracking task works in its null space: the tracking
+// task's velocity J q̇ is the single-task controller's, while the command itself changes.
+// (The augmented scheme, the multi-task default: the successive one with a damped inverse lets a
+// lower level leak into a higher one, docs/theory.md.) No pairs: the avoidance method is moot.
+class MultiTaskNullSpace : public MultiTaskConformance {};
+
+TEST_P(MultiTaskNullSpace, AnExtraTaskBelowTrackingLeavesTheTrackingVelocity) {
+  std::mt19937 rng(92);
+  const std::vector<Tick> in = ticks(10, rng, 0);  // no pairs: the tracking task and the posture
+  KinematicControllerOptions base = options();
+  base.max_acceleration.resize(0);  // no ramp: the command is the solved one
+  base.velocity_scale = 1e3;        // and it is not scaled into the limits (J q̇ = s J q̇_task)
+  base.max_deceleration = 1e3;      // nor into the braking bounds of the position limits
+  base.posture_task = false;
+  KinematicController single(*model_, base);
+  MultiTaskControllerOptions mo;
+  static_cast<KinematicControllerOptions&>(mo) = base;
+  TaskSpec posture;
+  posture.kind = TaskSpec::Kind::Posture;
+  posture.priority = mo.tracking_priority + 1;
+  posture.gain = 0.5;
+  posture.q_target = test::random_configuration(*model_, rng, 0.7);
+  mo.tasks.push_back(posture);
+  MultiTaskController multi(*model_, mo);
+  int changed = 0;
+  for (std::size_t k = 0; k < in.size(); ++k) {
+    SCOPED_TRACE("tick " + std::to_string(k));
+    const ControlOutput& a = single.update(in[k].state, in[k].reference);
+    const ControlOutput& b = multi.update(in[k].state, in[k].reference);
+    ASSERT_EQ(a.status, ControlStatus::Ok);
+    ASSERT_EQ(b.status, ControlStatus::Ok);
+    const Eigen::MatrixXd& J = multi.pose_task().jacobian();
+    const Eigen::VectorXd xa = J * a.qd, xb = J * b.qd;
+    EXPECT_LT(test::max_abs(xa - xb), 1e-9 * (1.0 + test::max_abs(xa)))
+        << xa.transpose() << " / " << xb.transpose();
+    changed += test::max_abs(a.qd - b.qd) > 1e-6;
+  }
+  EXPECT_GE(changed, 8);
+}
+
+std::vector<std::string> controller_variant_names() {
+  std::vector<std::string> names;
+  for (const auto& v : controller_variants()) names.push_back(v.name);
+  return names;
+}
+
+INSTANTIATE_TEST_SUITE_P(BothControllers, MultiTaskConformance,
+                         ::testing::Combine(::testing::ValuesIn(test::shipped_robots()),
+                                            ::testing::ValuesIn(controller_variant_names())),
+                         case_name);
+INSTANTIATE_TEST_SUITE_P(Augmented, MultiTaskNullSpace,
+                         ::testing::Combine(::testing::ValuesIn(test::shipped_robots()),
+                                            ::testing::Values(std::string("exact"))),
                          case_name);
 
 }  // namespace

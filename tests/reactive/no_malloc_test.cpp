@@ -1,9 +1,9 @@
-// No heap allocation inside a control tick: the kinematic controller, with reactive/ and
-// models/ compiled into this test with EIGEN_RUNTIME_NO_MALLOC (Eigen asserts on any heap
-// allocation while Eigen::internal::set_is_malloc_allowed(false)), and the global operator new
-// replaced to count every other allocation (std::vector, std::string, ...). Every avoidance
-// method, priority and scheme, all null-space measures, the COM and posture tasks, more
-// proximity pairs than the controller keeps, invalid input and a protective stop.
+// No heap allocation inside a control tick: the kinematic, multi-task and dynamic controllers, with reactive/
+// and models/ compiled into this test with EIGEN_RUNTIME_NO_MALLOC (Eigen asserts on any heap allocation
+// while Eigen::internal::set_is_malloc_allowed(false)), and the global operator new replaced to count every
+// other allocation (std::vector, std::string, ...). Every avoidance method, priority and scheme, all
+// null-space measures, the COM and posture tasks, more proximity pairs than the controller keeps, invalid
+// input and a protective stop.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,6 +19,7 @@
 #include "nullspace/reactive/generalized_inverse.hpp"
 #include "nullspace/reactive/kinematic_controller.hpp"
 #include "nullspace/reactive/measures.hpp"
+#include "nullspace/reactive/multi_task_controller.hpp"
 #include "reactive_test_util.hpp"
 
 namespace {
@@ -144,6 +145,120 @@ TEST_P(NoMalloc, ControlTickNeverAllocates) {
                              (cfg.scheme ? to_string(*cfg.scheme) : "default");
     EXPECT_EQ(allocations, 0) << name;
     EXPECT_EQ(eigen, "") << name;
+    EXPECT_EQ(statuses[static_cast<int>(ControlStatus::InvalidInput)], 1) << name;
+    EXPECT_GE(statuses[static_cast<int>(ControlStatus::ProtectiveStop)], 2) << name;
+  }
+}
+
+// The multi-task controller's tick with 40 proximity pairs (all kept: max_pairs = 40, beyond
+// KinematicControllerOptions' default 16), every extra task kind, the posture task, the pose
+// task's reference set each tick, through bad input and a latched protective stop, for the
+// avoidance methods, both priorities, an avoidance priority of its own and every scheme it uses.
+TEST_P(NoMalloc, MultiTaskControlTickNeverAllocates) {
+  const RobotModel model = RobotModel::from_urdf_file(GetParam());
+  const int n = model.dof();
+  const int tip = test::tip_frame_of(model);
+  std::mt19937 rng(73);
+  constexpr int kTicks = 12, kPairs = 40;
+  std::vector<RobotState> states(kTicks);
+  std::vector<PoseReference> refs(kTicks), second(kTicks);
+  std::vector<std::vector<ProximityPair>> pairs(kTicks);
+  std::vector<Eigen::VectorXd> postures(kTicks);
+  const int other = static_cast<int>(model.frames().size()) / 2;  // a second operational point
+  RobotData data(model);
+  for (int k = 0; k < kTicks; ++k) {
+    states[k].q = test::random_configuration(model, rng, 0.8);
+    states[k].qd = test::random_vector(n, rng, 0.2);
+    forward_kinematics(model, data, states[k].q);
+    refs[k].X_WD = frame_pose(model, data, tip);
+    refs[k].X_WD.p += 0.02 * test::random_vector(3, rng);
+    second[k].X_WD = frame_pose(model, data, other);
+    second[k].V_WD = Vector6d(test::random_vector(6, rng, 0.1));
+    postures[k] = test::random_configuration(model, rng, 0.5);
+    for (int i = 0; i < kPairs; ++i) {
+      ProximityPair pr;
+      pr.body = 1 + i % (model.num_bodies() - 1);
+      pr.p_robot = data.X_WB[pr.body] * Eigen::Vector3d(0.02, 0.005 * i, 0.03);
+      pr.normal = Eigen::Vector3d(test::random_vector(3, rng)).normalized();
+      pr.distance = 0.03 + 0.004 * i;  // some inside d_m, most in the influence zone, some beyond
+      pairs[k].push_back(pr);
+    }
+  }
+  RobotState bad = states[0];
+  bad.q[0] = std::numeric_limits<double>::quiet_NaN();
+  std::vector<ProximityPair> touching = pairs[0];
+  touching[0].distance = 0.001;
+
+  struct MultiConfig {
+    AvoidanceMethod method;
+    AvoidancePriority priority;
+    std::optional<Scheme> scheme;
+    std::optional<int> avoidance_priority;
+  };
+  std::vector<MultiConfig> configs;
+  for (AvoidanceMethod m : {AvoidanceMethod::None, AvoidanceMethod::Exact, AvoidanceMethod::Redefined,
+                            AvoidanceMethod::Approximate}) {
+    for (AvoidancePriority p : {AvoidancePriority::Lower, AvoidancePriority::Higher})
+      configs.push_back({m, p, std::nullopt, std::nullopt});
+  }
+  for (Scheme s : {Scheme::Successive, Scheme::Augmented, Scheme::Extended, Scheme::DlsExtended,
+                   Scheme::ExtendedPriorityDls}) {
+    configs.push_back({AvoidanceMethod::Exact, AvoidancePriority::Lower, s, std::nullopt});
+    configs.push_back({AvoidanceMethod::Redefined, AvoidancePriority::Higher, s, 2});
+  }
+  for (const MultiConfig& cfg : configs) {
+    MultiTaskControllerOptions o;
+    o.pose.frame = tip;
+    o.avoidance.method = cfg.method;
+    o.avoidance.priority = cfg.priority;
+    o.scheme = cfg.scheme;
+    o.avoidance_priority = cfg.avoidance_priority;
+    o.objective.manipulability = 1.0;
+    o.objective.condition_number = 0.01;
+    o.objective.gravity_torque = 0.1;
+    o.objective.joint_limits = 1.0;
+    o.posture_task = true;
+    o.max_pairs = kPairs;
+    o.safety_distance = 0.005;
+    o.max_acceleration = Eigen::VectorXd::Constant(n, 20.0);
+    TaskSpec com;  // its target: the centre of mass at the first update
+    com.kind = TaskSpec::Kind::Com;
+    com.priority = 0;
+    TaskSpec pose;
+    pose.kind = TaskSpec::Kind::Pose;
+    pose.frame = other;
+    pose.axes = {true, true, true, false, false, false};
+    pose.priority = 1;  // shares the tracking task's level
+    TaskSpec posture;   // its target: q at the first update
+    posture.kind = TaskSpec::Kind::Posture;
+    posture.priority = 3;
+    o.tasks = {com, pose, posture};
+    MultiTaskController c(model, o);
+    long allocations = 0;
+    int statuses[4] = {0, 0, 0, 0};
+    int kept = 0;
+    {
+      Window w;  // from the very first tick after construction
+      for (int k = 0; k < kTicks; ++k) {
+        c.set_pose_reference(1, second[k]);
+        c.set_posture_reference(postures[k]);
+        const ControlOutput& out = c.update(states[k], refs[k], pairs[k]);
+        statuses[static_cast<int>(out.status)]++;
+        kept = std::max(kept, c.obstacles().size());
+        if (c.protective_stop_latched()) c.reset();
+      }
+      statuses[static_cast<int>(c.update(bad, refs[0], pairs[0]).status)]++;
+      statuses[static_cast<int>(c.update(states[0], refs[0], touching).status)]++;
+      statuses[static_cast<int>(c.update(states[1], refs[1], pairs[1]).status)]++;  // latched
+      c.reset();
+      allocations = w.allocations();
+    }
+    const std::string eigen = failure();
+    const std::string name = std::string(to_string(cfg.method)) + "/" + to_string(cfg.priority) + "/" +
+                             (cfg.scheme ? to_string(*cfg.scheme) : "default");
+    EXPECT_EQ(allocations, 0) << name;
+    EXPECT_EQ(eigen, "") << name;
+    EXPECT_EQ(kept, kPairs) << name;  // every pair evaluated
     EXPECT_EQ(statuses[static_cast<int>(ControlStatus::InvalidInput)], 1) << name;
     EXPECT_GE(statuses[static_cast<int>(ControlStatus::ProtectiveStop)], 2) << name;
   }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <memory>
 #include <span>
+#include <stdexcept>
 
 #include "nullspace/episode/extra_tasks.hpp"
 #include "nullspace/episode/goal_states.hpp"
@@ -124,26 +125,27 @@ class KinematicLoop final : public LoopController {
 /// guide the self-motion: the null-space torque N̄ᵀ H (K_post (q_ref − q) + K_n q̇_ref + q̈_ref),
 /// which with the controller's own damping K_n (φ̇ − q̇) makes the self-motion track q_ref(t);
 /// it is scaled (never clipped) into what the torque limits leave. Global takes no pairs.
-/// Kinematic local and hybrid with `control.tasks`: the multi-task controller (extra_tasks.hpp).
+/// Kinematic local and hybrid with `control.tasks`: reactive::MultiTaskController (MultiTaskRun,
+/// extra_tasks.hpp), the plan's joints (if any) as the posture task's reference.
 class MultiTaskLoop final : public LoopController {
  public:
-  explicit MultiTaskLoop(MultiTaskController& c) : c_(c) {}
+  explicit MultiTaskLoop(MultiTaskRun& run) : run_(run) {}
   CommandMode mode() const override { return CommandMode::Velocity; }
   bool senses() const override { return true; }
-  bool protective_stop_latched() const override { return c_.protective_stop_latched(); }
-  int protective_stop_pair() const override { return c_.protective_stop_pair(); }
+  bool protective_stop_latched() const override { return run_.controller().protective_stop_latched(); }
+  int protective_stop_pair() const override { return run_.controller().protective_stop_pair(); }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
-    MultiTaskController::Report r;
-    const Eigen::VectorXd& qd = c_.update(*in.state, in.pose, {in.t_ref, in.rate}, in.pairs, in.q_ref, r);
-    report.active_pairs = r.active_pairs;
-    report.limited = r.limited;
-    report.invalid = r.invalid;
-    report.time_scale = r.time_scale;
-    return qd;
+    const reactive::ControlOutput& o =
+        run_.update(*in.state, in.pose, {in.t_ref, in.rate}, in.pairs, in.q_ref);
+    report.active_pairs = o.active_pairs;
+    report.time_scale = o.task_scale;
+    report.limited = o.status == reactive::ControlStatus::Limited;
+    report.invalid = o.status == reactive::ControlStatus::InvalidInput;
+    return o.qd;
   }
 
  private:
-  MultiTaskController& c_;
+  MultiTaskRun& run_;
 };
 
 class DynamicLoop final : public LoopController {
@@ -356,10 +358,22 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     return per_obstacle;
   };
 
+  // The simulation: every obstacle, known or not. Before the controller, which is sized for every
+  // pair it can sense (max_pairs); the dynamic controller commands torques, the others velocities.
+  SimulationOptions so;
+  so.dt = s.dt;
+  so.mode = s.controller == "dynamic" ? CommandMode::Torque : CommandMode::Velocity;
+  so.influence_distance = s.influence_distance;
+  so.sensing = sensing_from_scene(scene);              // the scene's sensing: section (exact by default)
+  so.self_collision = scene.collision.self_collision;  // the planner's self pairs, the same rule
+  so.self_ignore = scene.collision.ignore;
+  Simulation sim(model, scene.world.obstacles, so);
+  sim.reset(scene.robot.start, Eigen::VectorXd::Zero(n));
+
   // The controller.
   std::unique_ptr<RobotModel> wrong_model;  // the dynamic controller's model under --model-error
   std::unique_ptr<LoopController> controller;
-  std::unique_ptr<MultiTaskController> multi_controller;  // with control.tasks
+  std::unique_ptr<MultiTaskRun> multi_run;  // with control.tasks
   if (s.controller == "dynamic") {
     const DynamicSettings& d = s.dynamic;
     if (d.model_error != 1.0)
@@ -370,11 +384,15 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     controller = std::make_unique<DynamicLoop>(wrong_model ? *wrong_model : model, o, s.strategy != "global",
                                                plan_reference ? d.posture_stiffness : 0.0);
   } else if (multi.active()) {
-    multi_controller = std::make_unique<MultiTaskController>(scene, s, multi);
+    reactive::MultiTaskControllerOptions mo =
+        multi_task_controller_options(s, scene, multi, std::max(1, sim.max_pairs()));
     if (s.strategy == "hybrid") {
-      multi_controller->set_obstacle_activation(planned_obstacle_activation(activation_params(s)));
+      mo.posture_task = true;
+      mo.posture_gain = s.posture_gain;
+      mo.obstacle_activation = planned_obstacle_activation(mo.avoidance.activation);
     }
-    controller = std::make_unique<MultiTaskLoop>(*multi_controller);
+    multi_run = std::make_unique<MultiTaskRun>(scene, s, multi, mo);
+    controller = std::make_unique<MultiTaskLoop>(*multi_run);
   } else if (s.strategy == "global") {
     controller = std::make_unique<JointTracker>(model, s.kp_joint, s);
   } else {
@@ -386,17 +404,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     }
     controller = std::make_unique<KinematicLoop>(model, ko);
   }
-
-  // The simulation: every obstacle, known or not.
-  SimulationOptions so;
-  so.dt = s.dt;
-  so.mode = controller->mode();
-  so.influence_distance = s.influence_distance;
-  so.sensing = sensing_from_scene(scene);              // the scene's sensing: section (exact by default)
-  so.self_collision = scene.collision.self_collision;  // the planner's self pairs, the same rule
-  so.self_ignore = scene.collision.ignore;
-  Simulation sim(model, scene.world.obstacles, so);
-  sim.reset(scene.robot.start, Eigen::VectorXd::Zero(n));
+  if (controller->mode() != so.mode) throw std::logic_error("run_episode: the simulation's command mode");
 
   // What tells this run apart from another (metrics.json): the effective settings.
   rec.identity.seed = s.seed;
@@ -574,7 +582,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   rec.wall_time_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
 
   episode.metrics = run_metrics(rec, scene);
-  add_extra_metrics(episode.metrics, scene, sim.state().q, R_WT_goal, multi_controller.get());
+  add_extra_metrics(episode.metrics, scene, sim.state().q, R_WT_goal, multi_run.get());
   return episode;
 }
 

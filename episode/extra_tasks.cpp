@@ -5,16 +5,17 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/kinematics.hpp"
+#include "nullspace/reactive/measures.hpp"
+#include "nullspace/reactive/objective.hpp"
 #include "nullspace/reactive/velocity_strategy.hpp"
 #include "nullspace/world/yaml_reader.hpp"
 
 namespace nullspace::episode {
 namespace {
-
-constexpr double kLowPriorityWeight = 50.0;  // p of the extended-priority DLS per level below the first
 
 struct SchemeName {
   const char* name;
@@ -193,224 +194,121 @@ MultiTaskSettings multi_task_settings(const Scene& scene, const RunSettings& set
 
 // ---------------------------------------------------------------------------------------------
 
-struct MultiTaskController::Entry {
-  const ExtraTaskSpec* spec = nullptr;
-  std::unique_ptr<reactive::PoseTask> pose;
-  std::unique_ptr<LineReference> line;
-  std::unique_ptr<reactive::ComTask> com;
-  std::unique_ptr<reactive::PostureTask> posture;
-  Eigen::Vector3d c_target = Eigen::Vector3d::Zero();
-  Eigen::VectorXd q_target;
-  double max_error = 0.0;              // against the reference, over the run (m; posture: rad)
-  double max_orientation_error = 0.0;  // pose, rad
-};
-
-MultiTaskController::MultiTaskController(const Scene& scene, const RunSettings& s,
-                                         const MultiTaskSettings& multi)
-    : scene_(scene),
-      model_(scene.model),
-      settings_(s),
-      multi_(multi),
-      data_(scene.model),
-      tracking_(scene.model,
-                [&] {
-                  reactive::PoseTaskOptions o;
-                  o.frame = scene.robot.tip_frame;
-                  o.p_F = scene.robot.X_TO.p;
-                  o.axes = mask_of(scene.goal.axes);
-                  o.kp_position = s.kp_position;
-                  o.kp_orientation = s.kp_orientation;
-                  return o;
-                }()),
-      obstacles_(scene.model, 16),
-      plan_posture_(scene.model, s.posture_gain),
-      stack_(scene.model.dof(), 2 + static_cast<int>(multi.tasks.size()) + 16,
-             6 + 3 * 16 + scene.model.dof() +
-                 static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
-      solver_(scene.model.dof(), 6 + 3 * 16 + scene.model.dof() +
-                                     static_cast<int>(multi.tasks.size()) * std::max(6, scene.model.dof())),
-      objective_(scene.model, null_space_objective(s)),
-      activation_(activation_params(s)),
-      limits_(scene.model, s.velocity_scale, s.dt, s.max_deceleration,
-              acceleration_limits(s, scene.model.dof())) {
-  const int n = model_.dof();
-  forward_kinematics(model_, data_, scene.robot.start);
-  const Eigen::Vector3d c_start = center_of_mass(model_, data_);
-  for (const ExtraTaskSpec& spec : multi_.tasks) {
-    auto e = std::make_unique<Entry>();
-    e->spec = &spec;
+reactive::MultiTaskControllerOptions multi_task_controller_options(const RunSettings& s, const Scene& scene,
+                                                                   const MultiTaskSettings& multi,
+                                                                   int max_pairs) {
+  reactive::MultiTaskControllerOptions o;
+  static_cast<reactive::KinematicControllerOptions&>(o) = kinematic_controller_options(s, scene);
+  o.max_pairs = max_pairs;
+  o.scheme = multi.scheme;
+  o.tracking_priority = multi.tracking_priority;
+  o.avoidance_priority = multi.avoidance_priority;
+  RobotData data(scene.model);
+  forward_kinematics(scene.model, data, scene.robot.start);
+  const Eigen::Vector3d c_start = center_of_mass(scene.model, data);
+  for (const ExtraTaskSpec& spec : multi.tasks) {
+    reactive::TaskSpec t;
+    t.priority = spec.priority;
+    t.gain = spec.gain;
     switch (spec.kind) {
-      case ExtraTaskKind::Pose: {
-        reactive::PoseTaskOptions o;
-        o.frame = spec.frame;
-        o.p_F = spec.X_TO.p;
-        o.axes = mask_of(spec.axes);
-        o.kp_position = spec.gain;
-        o.kp_orientation = spec.gain;
-        e->pose = std::make_unique<reactive::PoseTask>(model_, o);
-        const Transform X0 = frame_pose(model_, data_, spec.frame) * spec.X_TO;
-        e->line = std::make_unique<LineReference>(X0, spec.X_WG, s.max_speed, s.max_angular_speed);
-        break;
-      }
       case ExtraTaskKind::Com:
-        e->com = std::make_unique<reactive::ComTask>(model_, spec.com_axes, spec.gain);
-        e->c_target = spec.has_target ? spec.com_target : c_start;
+        t.kind = reactive::TaskSpec::Kind::Com;
+        t.com_axes = spec.com_axes;
+        t.com_target = spec.has_target ? spec.com_target : c_start;
+        break;
+      case ExtraTaskKind::Pose:
+        t.kind = reactive::TaskSpec::Kind::Pose;
+        t.frame = spec.frame;
+        t.p_F = spec.X_TO.p;
+        t.axes = mask_of(spec.axes);
         break;
       case ExtraTaskKind::Posture:
-        e->posture = std::make_unique<reactive::PostureTask>(model_, spec.gain);
-        e->q_target = spec.q_target;
+        t.kind = reactive::TaskSpec::Kind::Posture;
+        t.q_target = spec.q_target;
         break;
     }
-    entries_.push_back(std::move(e));
+    o.tasks.push_back(std::move(t));
   }
-  // The stack's order: by priority; the tracking task first among equals (they share a level),
-  // the obstacles at their own priority or half a step below the tracking task (priority lower)
-  // or above it (higher).
-  const double tp = multi_.tracking_priority;
-  order_.emplace_back(tp, kTrackingItem);
-  order_.emplace_back(multi_.avoidance_priority ? *multi_.avoidance_priority
-                      : s.priority == "higher"  ? tp - 0.5
-                                                : tp + 0.5,
-                      kObstacleItem);
-  for (std::size_t i = 0; i < entries_.size(); ++i)
-    order_.emplace_back(entries_[i]->spec->priority, static_cast<int>(i));
-  std::stable_sort(order_.begin(), order_.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  qd_ = Eigen::VectorXd::Zero(n);
-  qd_task_ = Eigen::VectorXd::Zero(n);
-  qd_null_ = Eigen::VectorXd::Zero(n);
-  qd_n_ = Eigen::VectorXd::Zero(n);
+  return o;
 }
 
-MultiTaskController::~MultiTaskController() = default;
+struct MultiTaskRun::Entry {
+  const ExtraTaskSpec* spec = nullptr;
+  std::unique_ptr<LineReference> line;  // pose
+  reactive::PoseReference reference;    // pose: this tick's
+  double max_error = 0.0;               // against the reference, over the run (m; posture: rad)
+  double max_orientation_error = 0.0;   // pose, rad
+};
 
-void MultiTaskController::objective(const Eigen::VectorXd& q) {
-  objective_.gradient(data_, q, tracking_.jacobian_world(), tracking_.row_map(), qd_n_);
-  const double peak = qd_n_.cwiseAbs().maxCoeff();
-  if (peak > 1.0) qd_n_ /= peak;  // NullSpaceObjective's default cap, 1 rad/s
-  if (!qd_n_.allFinite()) qd_n_.setZero();
+MultiTaskRun::MultiTaskRun(const Scene& scene, const RunSettings& s, const MultiTaskSettings& multi,
+                           const reactive::MultiTaskControllerOptions& options)
+    : model_(scene.model), data_(scene.model), controller_(scene.model, options) {
+  forward_kinematics(model_, data_, scene.robot.start);
+  entries_.resize(multi.tasks.size());
+  for (std::size_t i = 0; i < multi.tasks.size(); ++i) {
+    const ExtraTaskSpec& spec = multi.tasks[i];
+    Entry& e = entries_[i];
+    e.spec = &spec;
+    if (spec.kind == ExtraTaskKind::Pose) {
+      const Transform X0 = frame_pose(model_, data_, spec.frame) * spec.X_TO;
+      e.line = std::make_unique<LineReference>(X0, spec.X_WG, s.max_speed, s.max_angular_speed);
+    }
+  }
 }
 
-const Eigen::VectorXd& MultiTaskController::update(const RobotState& state,
-                                                   const reactive::PoseReference& tracking, Clock clock,
-                                                   std::span<const ProximityPair> pairs,
-                                                   const Eigen::VectorXd* q_ref, Report& report) {
-  report = {};
-  limits_.set_bounds(state.q);
-  if (!reactive::valid_state(model_, state, false) || !reactive::valid_reference(tracking) ||
-      !reactive::valid_pairs(model_, pairs)) {
-    limits_.decelerate(state, qd_);
-    report.invalid = true;
-    report.time_scale = 0.0;
-    return qd_;
-  }
-  if (latched_) {
-    limits_.decelerate(state, qd_);
-    report.time_scale = 0.0;
-    return qd_;
-  }
+MultiTaskRun::~MultiTaskRun() = default;
 
-  forward_kinematics(model_, data_, state.q);
-  tracking_.update(model_, data_, tracking);
-  const reactive::AvoidanceMethod method = avoidance_method(settings_.avoidance);
-  const bool avoid = method != reactive::AvoidanceMethod::None;
-  obstacles_.update(model_, data_, pairs, activation_, obstacle_activation_);
-  report.active_pairs = obstacles_.active();
-  for (auto& e : entries_) {
-    if (e->pose) {
-      Transform X;
-      Vector6d V;
-      e->line->at(clock.t, X, V);
-      reactive::PoseReference ref;
-      ref.X_WD = Transform(X.R * e->spec->X_TO.R.transpose(), X.p);
-      ref.V_WD = clock.rate * V;
-      e->pose->update(model_, data_, ref);
+const reactive::ControlOutput& MultiTaskRun::update(const RobotState& state,
+                                                    const reactive::PoseReference& tracking, Clock clock,
+                                                    std::span<const ProximityPair> pairs,
+                                                    const Eigen::VectorXd* q_ref) {
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    Entry& e = entries_[i];
+    if (!e.line) continue;
+    Transform X;
+    Vector6d V;
+    e.line->at(clock.t, X, V);
+    e.reference.X_WD = Transform(X.R * e.spec->X_TO.R.transpose(), X.p);
+    e.reference.V_WD = clock.rate * V;
+    controller_.set_pose_reference(static_cast<int>(i), e.reference);
+  }
+  if (q_ref) controller_.set_posture_reference(*q_ref);
+  // The tasks are evaluated unless the input is refused or the stop was latched before.
+  const bool latched = controller_.protective_stop_latched();
+  const reactive::ControlOutput& out = controller_.update(state, tracking, pairs);
+  if (latched || out.status == reactive::ControlStatus::InvalidInput) return out;
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    Entry& e = entries_[i];
+    const int k = static_cast<int>(i);
+    if (const reactive::PoseTask* pose = controller_.extra_pose_task(k)) {
       double ep = 0.0, eo = 0.0;
-      pose_errors(ref.X_WD, e->pose->pose(), e->spec->axes, ep, eo);
-      e->max_error = std::max(e->max_error, ep);
-      e->max_orientation_error = std::max(e->max_orientation_error, eo);
-    } else if (e->com) {
-      e->com->update(model_, data_, e->c_target);
+      pose_errors(e.reference.X_WD, pose->pose(), e.spec->axes, ep, eo);
+      e.max_error = std::max(e.max_error, ep);
+      e.max_orientation_error = std::max(e.max_orientation_error, eo);
+    } else if (const reactive::ComTask* com = controller_.extra_com_task(k)) {
+      const Eigen::Vector3d& c_target = controller_.com_target(k);
       double e2 = 0.0;
       for (int a = 0; a < 3; ++a) {
-        if (e->spec->com_axes[a]) e2 += std::pow(e->c_target[a] - e->com->com()[a], 2);
+        if (e.spec->com_axes[a]) e2 += std::pow(c_target[a] - com->com()[a], 2);
       }
-      e->max_error = std::max(e->max_error, std::sqrt(e2));
+      e.max_error = std::max(e.max_error, std::sqrt(e2));
     } else {
-      e->posture->update(state.q, e->q_target);
-      e->max_error = std::max(e->max_error, (e->q_target - state.q).norm());
+      e.max_error = std::max(e.max_error, (e.spec->q_target - state.q).norm());
     }
   }
-  if (q_ref) plan_posture_.update(state.q, *q_ref);
-
-  // The stack in priority order (order_, built in the constructor); equal priorities share a
-  // level; the plan's posture comes last.
-  stack_.clear();
-  const bool extended_priority = multi_.scheme == reactive::Scheme::ExtendedPriorityDls;
-  int level = 0;
-  bool used = false;
-  double current = -std::numeric_limits<double>::infinity();
-  auto at = [&](double priority) {
-    if (priority != current) {
-      if (used) ++level;
-      used = false;
-      current = priority;
-    }
-    return extended_priority ? std::pow(kLowPriorityWeight, level) : 1.0;
-  };
-  const reactive::ObstacleRows rows = reactive::obstacle_rows(method);
-  for (const auto& [priority, item] : order_) {
-    const double w = at(priority);
-    if (item == kTrackingItem) {
-      used |= tracking_.add_to(stack_, level, 1.0, w) >= 0;
-    } else if (item == kObstacleItem) {
-      if (avoid) used |= obstacles_.add_to(stack_, rows, level, w) > 0;
-    } else {
-      const Entry& e = *entries_[item];
-      int i = -1;
-      if (e.pose) i = e.pose->add_to(stack_, level, 1.0, w);
-      if (e.com) i = e.com->add_to(stack_, level, 1.0, w);
-      if (e.posture) i = e.posture->add_to(stack_, level, 1.0, w);
-      used |= i >= 0;
-    }
-  }
-  if (q_ref) {
-    const double w = at(std::numeric_limits<double>::max());
-    plan_posture_.add_to(stack_, level, 1.0, w);
-  }
-  objective(state.q);
-  reactive::SolverOptions so{reactive::InverseOptions{reactive::InverseKind::DampedAdaptive},
-                             reactive::InverseOptions{reactive::InverseKind::DampedAdaptive}};
-  solver_.solve(multi_.scheme, stack_, qd_n_, qd_task_, qd_null_, so);
-  if (!qd_task_.allFinite() || !qd_null_.allFinite()) {
-    qd_task_.setZero();
-    qd_null_.setZero();
-  }
-
-  // Limits, then the protective stop, as reactive::KinematicController does them.
-  const reactive::JointVelocityLimits::Fit fit = limits_.fit(qd_task_, qd_null_, qd_);
-  report.limited = fit.limited;
-  report.time_scale = fit.task_scale;
-  if (const int breach = limits_.breach(obstacles_, qd_, settings_.safety_distance); breach >= 0) {
-    latched_ = true;
-    stop_pair_ = obstacles_.point(breach).source;
-    limits_.decelerate(state, qd_);
-    report.time_scale = 0.0;
-    return qd_;
-  }
-  limits_.accept(qd_);
-  return qd_;
+  return out;
 }
 
-nlohmann::json MultiTaskController::task_metrics(const Eigen::VectorXd& q) {
+nlohmann::json MultiTaskRun::task_metrics(const Eigen::VectorXd& q) {
   forward_kinematics(model_, data_, q);
   const Eigen::Vector3d c = center_of_mass(model_, data_);
   nlohmann::json all = nlohmann::json::array();
-  for (const auto& e : entries_) {
-    const ExtraTaskSpec& spec = *e->spec;
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    const Entry& e = entries_[i];
+    const ExtraTaskSpec& spec = *e.spec;
     nlohmann::json j;
     j["priority"] = spec.priority;
-    if (e->pose) {
+    if (spec.kind == ExtraTaskKind::Pose) {
       j["kind"] = "pose";
       j["tip"] = spec.tip;
       double ep = 0.0, eo = 0.0;
@@ -418,23 +316,24 @@ nlohmann::json MultiTaskController::task_metrics(const Eigen::VectorXd& q) {
       pose_errors(spec.X_WG, X, spec.axes, ep, eo);
       j["final_position_error_m"] = ep;
       j["final_orientation_error_rad"] = eo;
-      j["max_tracking_error_m"] = e->max_error;
+      j["max_tracking_error_m"] = e.max_error;
       j["reached"] = ep <= spec.tolerance && eo <= spec.orientation_tolerance;
       j["final_position_m"] = {X.p.x(), X.p.y(), X.p.z()};
-    } else if (e->com) {
+    } else if (spec.kind == ExtraTaskKind::Com) {
       j["kind"] = "com";
+      const Eigen::Vector3d& c_target = controller_.com_target(static_cast<int>(i));
       double e2 = 0.0;
       for (int a = 0; a < 3; ++a) {
-        if (spec.com_axes[a]) e2 += std::pow(e->c_target[a] - c[a], 2);
+        if (spec.com_axes[a]) e2 += std::pow(c_target[a] - c[a], 2);
       }
-      j["target_m"] = {e->c_target.x(), e->c_target.y(), e->c_target.z()};
+      j["target_m"] = {c_target.x(), c_target.y(), c_target.z()};
       j["final_error_m"] = std::sqrt(e2);
-      j["max_error_m"] = e->max_error;
+      j["max_error_m"] = e.max_error;
       j["reached"] = std::sqrt(e2) <= spec.tolerance;
     } else {
       j["kind"] = "posture";
-      j["final_error_rad"] = (e->q_target - q).norm();
-      j["max_error_rad"] = e->max_error;
+      j["final_error_rad"] = (spec.q_target - q).norm();
+      j["max_error_rad"] = e.max_error;
     }
     all.push_back(j);
   }
@@ -517,7 +416,7 @@ nlohmann::json priority_json(const RunSettings& s, const MultiTaskSettings& mult
 }
 
 void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen::VectorXd& q_final,
-                       const Eigen::Matrix3d& R_WT, MultiTaskController* multi) {
+                       const Eigen::Matrix3d& R_WT, MultiTaskRun* multi) {
   const RobotModel& model = scene.model;
   RobotData data(model);
   // Manipulability √det(J Jᵀ) over the goal's axes at the operational point, start and end.

@@ -1,14 +1,14 @@
 // Extra tasks of `nullspace run` (the optional `control.tasks:` list, docs/commands.md): a
 // centre-of-mass task, further operational points (a second arm's tip) and a joint posture,
-// each with an integer priority relative to the scene goal's tracking task, solved by a
-// multi-task kinematic controller built from the reactive/ task classes (PoseTask, ComTask,
-// PostureTask, ObstacleTasks, TaskStack, TaskSolver). Also the additional metrics every run
-// writes (manipulability, motion in the free axes, centre of mass) and each extra task's errors.
+// each with an integer priority relative to the scene goal's tracking task, solved by
+// reactive::MultiTaskController (reactive/multi_task_controller.hpp). Here: the scene's keys,
+// the controller's options from the run's settings, the extra pose tasks' references and each
+// extra task's errors; also the additional metrics every run writes (manipulability, motion in
+// the free axes, centre of mass).
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
-#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
@@ -19,11 +19,9 @@
 #include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/robot_data.hpp"
 #include "nullspace/models/types.hpp"
-#include "nullspace/reactive/measures.hpp"
+#include "nullspace/reactive/kinematic_controller.hpp"
+#include "nullspace/reactive/multi_task_controller.hpp"
 #include "nullspace/reactive/task_solver.hpp"
-#include "nullspace/reactive/task_stack.hpp"
-#include "nullspace/reactive/tasks.hpp"
-#include "nullspace/reactive/velocity_limits.hpp"
 #include "nullspace/world/scene.hpp"
 
 namespace nullspace::episode {
@@ -67,43 +65,40 @@ struct MultiTaskSettings {
 /// the dynamic controller or the global strategy (the multi-task controller is kinematic).
 MultiTaskSettings multi_task_settings(const Scene& scene, const RunSettings& settings);
 
-/// The kinematic controller of a task list: the goal's tracking task, the extra tasks and the
-/// obstacle tasks (one level just below tracking, or just above it with control.priority
-/// higher) in priority order (equal priorities share a level), the null-space objective of
-/// control (manipulability of the tracking task, joint limits) below all, and (hybrid) the
-/// plan's joints as a posture task at the lowest level. Velocity and position limits, braking
-/// and the protective stop as reactive::KinematicController does them. update() never allocates.
-class MultiTaskController {
- public:
-  MultiTaskController(const Scene& scene, const RunSettings& settings, const MultiTaskSettings& multi);
-  ~MultiTaskController();
+/// The multi-task controller's options for a run: kinematic_controller_options (the tracking
+/// task, the avoidance, the objective, the limits) with the extra tasks, the tracking and
+/// avoidance priorities and the scheme of `multi`, a centre-of-mass target left unset taken at
+/// the start, and room for max_pairs proximity pairs (the simulation's max_pairs(): every pair
+/// the sensing can give). What depends on the plan (the hybrid strategy's per-obstacle
+/// activation and posture task) is the episode's to set, as for the kinematic controller.
+reactive::MultiTaskControllerOptions multi_task_controller_options(const RunSettings& settings,
+                                                                   const Scene& scene,
+                                                                   const MultiTaskSettings& multi,
+                                                                   int max_pairs);
 
-  struct Report {
-    int active_pairs = 0;
-    bool limited = false;
-    bool invalid = false;
-    double time_scale = 1.0;  // s, how far the task part was scaled into the limits (0 when stopping)
-  };
+/// A run's reactive::MultiTaskController and what the run adds to it: the extra pose tasks'
+/// references, straight lines from their start poses to their goals at the scene's reference
+/// speeds on the loop's reference clock, as the tracking reference, and each extra task's largest
+/// error against its reference over the run. update() never allocates.
+class MultiTaskRun {
+ public:
+  /// `options` from multi_task_controller_options for the same settings.
+  MultiTaskRun(const Scene& scene, const RunSettings& settings, const MultiTaskSettings& multi,
+               const reactive::MultiTaskControllerOptions& options);
+  ~MultiTaskRun();
+
   /// The loop's reference clock: the time t at which references are read and the rate at which
   /// it runs (the last tick's time_scale), which scales their velocities.
   struct Clock {
     double t = 0.0;
     double rate = 1.0;
   };
-  /// One tick. The extra pose tasks follow the reference clock, as the tracking reference does.
-  /// Per obstacle (by index): its activation instead of the settings' (the hybrid strategy's
-  /// known static obstacles, as KinematicControllerOptions::obstacle_activation). Call before
-  /// the first update (it copies; update never allocates).
-  void set_obstacle_activation(std::vector<reactive::ActivationParams> per_obstacle) {
-    obstacle_activation_ = std::move(per_obstacle);
-  }
-  const Eigen::VectorXd& update(const RobotState& state, const reactive::PoseReference& tracking, Clock clock,
-                                std::span<const ProximityPair> pairs, const Eigen::VectorXd* q_ref,
-                                Report& report);
-  bool protective_stop_latched() const { return latched_; }
-  /// While latched: the pair that latched the stop, as an index into the `pairs` of that
-  /// update() (JointVelocityLimits::breach); −1 otherwise.
-  int protective_stop_pair() const { return stop_pair_; }
+  /// One tick: the pose tasks' references at the clock, the controller (q_ref: the plan's
+  /// joints, the posture task's reference, or null), the errors.
+  const reactive::ControlOutput& update(const RobotState& state, const reactive::PoseReference& tracking,
+                                        Clock clock, std::span<const ProximityPair> pairs,
+                                        const Eigen::VectorXd* q_ref);
+  const reactive::MultiTaskController& controller() const { return controller_; }
 
   /// Each extra task's errors: the final one against its target at q, the largest against
   /// its reference over the run.
@@ -111,28 +106,10 @@ class MultiTaskController {
 
  private:
   struct Entry;
-  void objective(const Eigen::VectorXd& q);
-
-  const Scene& scene_;
   const RobotModel& model_;
-  RunSettings settings_;
-  MultiTaskSettings multi_;
   RobotData data_;
-  reactive::PoseTask tracking_;
-  reactive::ObstacleTasks obstacles_;
-  reactive::PostureTask plan_posture_;
-  std::vector<std::unique_ptr<Entry>> entries_;  // the extra tasks, in file order
-  static constexpr int kTrackingItem = -1, kObstacleItem = -2;
-  std::vector<std::pair<double, int>> order_;  // (priority, item: entry index or k*Item), sorted
-  reactive::TaskStack stack_;
-  reactive::TaskSolver solver_;
-  reactive::ObjectiveGradient objective_;
-  reactive::ActivationParams activation_;  // the settings' (activation_params)
-  std::vector<reactive::ActivationParams> obstacle_activation_;
-  reactive::JointVelocityLimits limits_;
-  Eigen::VectorXd qd_, qd_task_, qd_null_, qd_n_;
-  bool latched_ = false;
-  int stop_pair_ = -1;
+  reactive::MultiTaskController controller_;
+  std::vector<Entry> entries_;  // the extra tasks, in file order
 };
 
 /// The task settings as JSON (part of a run's settings digest).
@@ -148,6 +125,6 @@ nlohmann::json priority_json(const RunSettings& settings, const MultiTaskSetting
 /// `free_axes_change` (start to end, over the axes the goal leaves free, in the task frame R_WT at
 /// the goal), `start_com_m`, `final_com_m`, and with extra tasks `tasks`.
 void add_extra_metrics(nlohmann::json& metrics, const Scene& scene, const Eigen::VectorXd& q_final,
-                       const Eigen::Matrix3d& R_WT, MultiTaskController* multi);
+                       const Eigen::Matrix3d& R_WT, MultiTaskRun* multi);
 
 }  // namespace nullspace::episode

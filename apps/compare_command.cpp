@@ -1,23 +1,27 @@
 // nullspace compare SCENE... [--strategies ...] [--avoidance ...] [--controller ...] [-o DIR]
 //                            [--jobs N] [--seed N]
-// Every combination runs as its own `nullspace run` process (OMPL's seed is per process), up to
-// --jobs at a time; the metrics are gathered into compare.json and report.md.
+// Every combination runs in this process (episode::run_episode, as `nullspace run` does, the same
+// files in its folder), --jobs at a time on threads; the metrics are gathered into compare.json
+// and report.md.
 #include <fmt/format.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <thread>
 
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
 #include "apps/replay.hpp"
+#include "apps/run_outputs.hpp"
+#include "nullspace/episode/episode.hpp"
 #include "nullspace/episode/run_record.hpp"
 #include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/error.hpp"
@@ -41,29 +45,35 @@ struct Job {
   int status = -1;
 };
 
-std::string self_binary() {
-  std::error_code ec;
-  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("nullspace") : p.string();
-}
-
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-pid_t start(const Job& job, const std::string& binary, std::uint32_t seed) {
-  const std::string cmd =
-      fmt::format("{} run {} --strategy {} --controller {} --avoidance {} --seed {} -o {} >{} 2>{}",
-                  quote(binary), quote(job.scene_path), job.strategy, job.controller, job.avoidance, seed,
-                  quote(job.dir), quote(job.dir + "/run.log"), quote(job.dir + "/run.err"));
-  const pid_t pid = fork();
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
+// One run, in this process: the episode and its files, as `nullspace run` makes them. Its exit
+// status (0 success, 3 not achieved, 2 bad input); run.log gets the summary `run` prints, run.err
+// the error line.
+int run_job(const Job& job, std::uint32_t seed) {
+  std::string log, err;
+  int status = kExitBadInput;
+  try {
+    const Scene scene = load_scene(job.scene_path);
+    episode::RunOverrides o;
+    o.strategy = job.strategy;
+    o.controller = job.controller;
+    o.avoidance = job.avoidance;
+    o.seed = seed;
+    const episode::RunSettings settings = episode::resolve_settings(scene, o);
+    const episode::Episode e = episode::run_episode(scene, settings);
+    if (e.status == episode::EpisodeStatus::NoPlan) {
+      err = fmt::format("run: no plan found ({}); nothing executed\n", e.message);
+      status = kExitNotAchieved;
+    } else {
+      write_run_outputs(job.dir, scene, e);
+      log = episode::run_summary(e.metrics) + "\n";
+      status = e.success() ? kExitOk : kExitNotAchieved;
+    }
+  } catch (const std::exception& ex) {
+    err = fmt::format("error: {}\n", ex.what());
   }
-  return pid;
+  write_file_atomically(job.dir + "/run.log", "-o", log);
+  write_file_atomically(job.dir + "/run.err", "-o", err);
+  return status;
 }
 
 // The first section of report.md: what the strategies are, and what verdicts and columns mean.
@@ -221,30 +231,29 @@ int run_compare(const CompareArgs& a) {
     }
   }
   const OutputFolder output_folder(a.out, "-o");  // checked before any run starts
-  const std::string binary = self_binary();
-  std::map<pid_t, std::size_t> running;
-  std::size_t next = 0, done = 0;
-  while (done < jobs.size()) {
-    while (next < jobs.size() && static_cast<int>(running.size()) < a.jobs) {
-      std::filesystem::create_directories(jobs[next].dir);
-      running[start(jobs[next], binary, a.seed)] = next;
-      ++next;
+  // --jobs threads take the runs in order; every run is deterministic whatever thread it is on.
+  for (const Job& j : jobs) std::filesystem::create_directories(j.dir);
+  std::atomic<std::size_t> next{0};
+  std::size_t done = 0;
+  std::mutex progress;
+  auto worker = [&] {
+    for (std::size_t k = next++; k < jobs.size(); k = next++) {
+      Job& j = jobs[k];
+      j.status = run_job(j, a.seed);
+      const std::lock_guard<std::mutex> lock(progress);
+      ++done;
+      std::cerr << fmt::format("compare: [{}/{}] {} {} {} {}: {}\n", done, jobs.size(), j.scene_name,
+                               j.strategy, j.controller, j.avoidance,
+                               j.status == 0   ? "success"
+                               : j.status == 3 ? "not achieved"
+                                               : "error");
     }
-    int raw = 0;
-    const pid_t pid = wait(&raw);
-    if (pid < 0) break;
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    Job& j = jobs[it->second];
-    j.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    running.erase(it);
-    ++done;
-    std::cerr << fmt::format("compare: [{}/{}] {} {} {} {}: {}\n", done, jobs.size(), j.scene_name,
-                             j.strategy, j.controller, j.avoidance,
-                             j.status == 0   ? "success"
-                             : j.status == 3 ? "not achieved"
-                                             : "error");
-  }
+  };
+  std::vector<std::thread> threads;
+  const std::size_t n_threads = std::min<std::size_t>(static_cast<std::size_t>(a.jobs), jobs.size());
+  for (std::size_t i = 1; i < n_threads; ++i) threads.emplace_back(worker);
+  worker();
+  for (std::thread& t : threads) t.join();
 
   nlohmann::json all = nlohmann::json::array();
   std::vector<nlohmann::json> metrics_of(jobs.size());

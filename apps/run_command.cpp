@@ -50,19 +50,7 @@ int run(const RunArgs& args) {
     return kExitNotAchieved;
   }
   std::filesystem::create_directories(out);
-  {
-    std::ofstream f(out + "/metrics.json");
-    f << e.metrics.dump(2) << "\n";
-  }
-  write_time_series_csv(out + "/timeseries.csv", e.record, scene);
-  write_run_plots(out, e.record, scene);
-  if (!e.plan.points.empty())
-    write_path_json(out + "/path.json", e.plan, s.planner, e.record.plan_time_s.value_or(0.0), s.seed);
-  if (!args.no_replay) {
-    const ReplayRun run{run_label(e.record), &e.record, &e.metrics};
-    write_replay_page(out + "/replay.html",
-                      replay_document(scene, {&run, 1}, scene.name, replay_meshes(args.replay_meshes)), "-o");
-  }
+  write_run_outputs(out, scene, e, {!args.no_replay, replay_meshes(args.replay_meshes)});
   std::cout << episode::run_summary(e.metrics) << "\n";
   std::cout << fmt::format("run: outputs in {}/ (metrics.json, timeseries.csv, *.svg{})\n", out,
                            args.no_replay ? "" : ", replay.html");

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <fstream>
 
+#include "apps/cli_util.hpp"
+#include "apps/path_json.hpp"
 #include "apps/svg_plot.hpp"
 #include "nullspace/models/kinematics.hpp"
 
@@ -374,4 +376,20 @@ void write_run_plots(const std::string& dir, const RunRecord& r, const Scene& sc
   write_file(dir + "/top_view.svg", render_drawing(scene_view(r, scene, true), 640, 480));
   write_file(dir + "/side_view.svg", render_drawing(scene_view(r, scene, false), 640, 480));
 }
+void write_run_outputs(const std::string& dir, const Scene& scene, const episode::Episode& e,
+                       const RunOutputOptions& options) {
+  write_file_atomically(dir + "/metrics.json", "-o", e.metrics.dump(2) + "\n");
+  write_time_series_csv(dir + "/timeseries.csv", e.record, scene);
+  write_run_plots(dir, e.record, scene);
+  if (!e.plan.points.empty()) {
+    write_path_json(dir + "/path.json", e.plan, e.settings.planner, e.record.plan_time_s.value_or(0.0),
+                    e.settings.seed);
+  }
+  if (options.replay) {
+    const ReplayRun run{run_label(e.record), &e.record, &e.metrics};
+    write_replay_page(dir + "/replay.html", replay_document(scene, {&run, 1}, scene.name, options.meshes),
+                      "-o");
+  }
+}
+
 }  // namespace nullspace::apps

@@ -5,13 +5,27 @@
 
 #include <string>
 
+#include "apps/replay.hpp"
 #include "apps/svg_plot.hpp"
+#include "nullspace/episode/episode.hpp"
 #include "nullspace/episode/run_record.hpp"
 #include "nullspace/world/scene.hpp"
 
 namespace nullspace::apps {
 
 using episode::RunRecord;
+
+/// What write_run_outputs writes beside metrics.json, timeseries.csv, the plots and path.json.
+struct RunOutputOptions {
+  bool replay = true;  // replay.html
+  ReplayMeshes meshes = ReplayMeshes::Auto;
+};
+
+/// Every file of a finished episode in dir (docs/commands.md, `run`): metrics.json,
+/// timeseries.csv, the SVG plots, path.json (with a plan) and replay.html. `run`, `compare` and a
+/// study's kept runs write them so. dir must exist.
+void write_run_outputs(const std::string& dir, const Scene& scene, const episode::Episode& e,
+                       const RunOutputOptions& options = {});
 
 /// time, q_i, qd_i, operational point and reference, errors, clearance and the closest pair
 /// (link, obstacle, distance), contacts, activations.

@@ -262,12 +262,7 @@ nlohmann::json run_problem(const StudySpec& spec, const StudyProblem& p,
         if (keep == "all" || (keep == "failures" && failed)) {
           const fs::path run_dir = dir / "runs" / p.id / m.id();
           fs::create_directories(run_dir);
-          write_file_atomically((run_dir / "metrics.json").string(), "-o", metrics.dump(2) + "\n");
-          write_time_series_csv((run_dir / "timeseries.csv").string(), e.record, scene);
-          write_run_plots(run_dir.string(), e.record, scene);
-          const ReplayRun replay{run_label(e.record), &e.record, &metrics};
-          write_replay_page((run_dir / "replay.html").string(),
-                            replay_document(scene, {&replay, 1}, p.id, ReplayMeshes::Auto), "-o");
+          write_run_outputs(run_dir.string(), scene, e);
         }
       }
     } catch (const InputError& e) {

@@ -860,5 +860,41 @@ TEST(CompareCommand, TableAndJsonForEveryCombination) {
   EXPECT_NE(text.find("| collision at "), std::string::npos);  // why it ended
 }
 
+// compare runs its episodes in-process on threads: --jobs 1 and --jobs 3 give the same metrics,
+// the same as `nullspace run` of that combination, and each run folder has run's files.
+TEST(CompareCommand, SameMetricsWhateverJobsAndAsRun) {
+  const std::string base = testing::TempDir() + "/compare-jobs";
+  std::filesystem::remove_all(base);
+  auto strip = [](nlohmann::json m) {
+    for (const char* k : {"wall_time_s", "control_step_us", "plan_time_s", "dir"}) m.erase(k);
+    return m;
+  };
+  std::vector<nlohmann::json> results;
+  for (const char* jobs : {"1", "3"}) {
+    const std::string dir = base + "/j" + jobs;
+    const auto r = test::run_nullspace("compare " + scene("crossing") +
+                                       " --strategies global,local,hybrid --avoidance exact --jobs " + jobs +
+                                       " -o '" + dir + "'");
+    ASSERT_EQ(r.status, 0) << r.err;
+    nlohmann::json all = nlohmann::json::parse(test::read_file(dir + "/compare.json"));
+    ASSERT_EQ(all.size(), 3u);
+    for (auto& m : all) {
+      for (const char* f : {"metrics.json", "timeseries.csv", "replay.html", "top_view.svg", "run.log"})
+        EXPECT_TRUE(std::filesystem::exists(m["dir"].get<std::string>() + "/" + f)) << m["dir"] << f;
+      m = strip(m);
+    }
+    results.push_back(all);
+  }
+  EXPECT_EQ(results[0], results[1]);
+  const std::string alone = base + "/run";
+  const auto r = test::run_nullspace("run " + scene("crossing") +
+                                     " --strategy hybrid --avoidance exact -o '" + alone + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  nlohmann::json m = strip(nlohmann::json::parse(test::read_file(alone + "/metrics.json")));
+  nlohmann::json from_compare = results[0][2];
+  for (const char* k : {"scene", "exit_status"}) from_compare.erase(k), m.erase(k);
+  EXPECT_EQ(from_compare, m);
+}
+
 }  // namespace
 }  // namespace nullspace

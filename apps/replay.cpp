@@ -16,6 +16,7 @@
 
 #include "apps/cli_util.hpp"
 #include "nullspace/models/error.hpp"
+#include "nullspace/models/srdf.hpp"
 #include "viewer/bundle.hpp"
 
 namespace nullspace::apps {
@@ -238,28 +239,6 @@ json run_json(const Scene& scene, const ReplayRun& run) {
   return out;
 }
 
-std::string html_escape(std::string_view text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
 
 constexpr std::string_view kDataOpen = R"(<script type="application/json" id="nullspace-replay">)";
 
@@ -346,7 +325,7 @@ std::string replay_page_html(const json& doc) {
   // only place a '<' can be).
   for (std::size_t at = data.find("</"); at != std::string::npos; at = data.find("</", at + 3))
     data.replace(at, 2, "<\\/");
-  const std::string title = html_escape(doc.value("title", std::string("replay")));
+  const std::string title = xml_escape(doc.value("title", std::string("replay")));
   std::string html;
   html.reserve(data.size() + viewer::replay_bundle().size() + 1024);
   html += "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";

@@ -380,6 +380,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
       wrong_model = std::make_unique<RobotModel>(model.with_scaled_inertia(d.model_error));
     // With a plan, the plan's joints hold the self-motion (DynamicLoop), not the controller's φ.
     reactive::DynamicControllerOptions o = dynamic_controller_options(s, scene, plan_reference != nullptr);
+    o.max_pairs = std::max(1, sim.max_pairs());  // every pair sensed, not only the closest 16
     if (s.strategy == "hybrid") o.obstacle_activation = planned_obstacle_activation(o.activation);
     controller = std::make_unique<DynamicLoop>(wrong_model ? *wrong_model : model, o, s.strategy != "global",
                                                plan_reference ? d.posture_stiffness : 0.0);
@@ -397,6 +398,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     controller = std::make_unique<JointTracker>(model, s.kp_joint, s);
   } else {
     reactive::KinematicControllerOptions ko = kinematic_controller_options(s, scene);
+    ko.max_pairs = std::max(1, sim.max_pairs());  // every pair sensed, not only the closest 16
     if (s.strategy == "hybrid") {
       ko.posture_task = true;
       ko.posture_gain = s.posture_gain;

@@ -163,7 +163,8 @@ export function buildUi(body, doc) {
   };
   let current = 0;
   window.addEventListener('keydown', (e) => {
-    if (e.target && e.target.tagName === 'SELECT') return;
+    // The menu, the slider and the checkbox keep their own keys.
+    if (e.target && (e.target.tagName === 'SELECT' || e.target.tagName === 'INPUT')) return;
     const big = e.shiftKey ? 1 : 0.01;
     if (e.key === ' ') ui.onPlay();
     else if (e.key === 'ArrowRight') ui.onSeek(current + big);

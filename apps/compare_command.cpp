@@ -283,13 +283,13 @@ int run_compare(const CompareArgs& a) {
 
   // Per scene, one page that plays its runs side by side (from the runs' own pages).
   std::map<std::string, std::string> side_by_side;  // scene name → page, relative to a.out
-  for (const std::string& scene_name : [&] {
-         std::vector<std::string> order;
-         for (const Job& j : jobs)
-           if (std::find(order.begin(), order.end(), j.scene_name) == order.end())
-             order.push_back(j.scene_name);
-         return order;
-       }()) {
+  // The scenes in the order of their first run.
+  std::vector<std::string> scene_order;
+  for (const Job& j : jobs) {
+    if (std::find(scene_order.begin(), scene_order.end(), j.scene_name) == scene_order.end())
+      scene_order.push_back(j.scene_name);
+  }
+  for (const std::string& scene_name : scene_order) {
     nlohmann::json merged;
     for (const Job& j : jobs) {
       if (j.scene_name != scene_name) continue;
@@ -331,11 +331,6 @@ int run_compare(const CompareArgs& a) {
   for (std::size_t i = 0; i < a.strategies.size(); ++i) report += "---|";
   report += "\n";
   const bool several_controllers = a.controllers.size() > 1;
-  std::vector<std::string> scene_order;
-  for (const Job& j : jobs) {
-    if (std::find(scene_order.begin(), scene_order.end(), j.scene_name) == scene_order.end())
-      scene_order.push_back(j.scene_name);
-  }
   for (const auto& scene_name : scene_order) {
     report += fmt::format("| {} |", scene_name);
     for (const auto& strategy : a.strategies) {

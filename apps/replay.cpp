@@ -239,7 +239,6 @@ json run_json(const Scene& scene, const ReplayRun& run) {
   return out;
 }
 
-
 constexpr std::string_view kDataOpen = R"(<script type="application/json" id="nullspace-replay">)";
 
 }  // namespace

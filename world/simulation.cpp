@@ -259,8 +259,8 @@ struct Simulation::Impl {
     // At most one contact per checked piece pair: the list never has to drop one.
     truth.contacts.reserve(robot_pieces.size() * obstacle_pieces.size() + self_pairs.size());
     if (options.sensing.mode == SensingMode::Octomap) {
-      // The field must reach every piece's bounding sphere plus the influence distance and
-      // the field's own quantization (see sense_perceived).
+      // The perceived distance field (perceived_field(), computed when read) reaches every
+      // piece's bounding sphere plus the influence distance and its own quantization.
       double max_bound = 0.0;
       for (const Piece& p : robot_pieces) max_bound = std::max(max_bound, p.bound);
       const double v = options.sensing.voxel;
@@ -524,29 +524,24 @@ struct Simulation::Impl {
     while (scan_t0 + static_cast<double>(scan_k) * period <= t + 1e-9 * std::max(1.0, std::abs(t))) ++scan_k;
   }
 
-  // Octomap sensing: per body, the closest occupied voxel cube of the perceived map. A piece
-  // is skipped when the field's lower bound at its centre, less its bounding radius, already
-  // exceeds the influence distance; otherwise the distance to the voxel the field names at
-  // its centre bounds the search of DistanceField::voxel_distance, which is exact.
+  // Octomap sensing: per body, the closest occupied voxel cube of the perceived map, exact
+  // (VoxelGrid::voxel_distance over the occupied voxels, which skips empty space by blocks);
+  // the distance field is not needed for it. A hull is measured from its sphere cover, after a
+  // test of its bounding sphere.
   void sense_perceived(std::vector<ProximityPair>& out) const {
     out.clear();
-    const DistanceField* field = sensor->field();
-    if (field == nullptr || field->occupied_count() == 0) return;
+    const VoxelGrid& grid = sensor->occupied();
+    if (grid.count() == 0) return;
     const double influence = options.influence_distance;
     for (ProximityPair& p : perceived) p.distance = 1e9;
     for (const Piece& a : robot_pieces) {
       const Eigen::Vector3d centre = from_bt(a.world.getOrigin());
-      if (field->lower_bound(centre) - a.bound >= influence) continue;
       const CollisionShape& cs = model.collision_shapes()[a.model_shape];
-      // One shape's distance to the voxels into the piece's pair (c: the shape's centre).
-      auto consider = [&](const ConvexShape& shape, const Eigen::Vector3d& c) {
-        Eigen::Vector3d v;
-        int owner = -1;
-        if (!field->closest_voxel(c, v, owner)) return;
-        const double limit = std::min(influence, (c - v).norm() - shape.radius + 1e-9);
+      // One shape's distance to the voxels into the piece's pair.
+      auto consider = [&](const ConvexShape& shape) {
         int obstacle = -1;
         Eigen::Vector3d p_shape, p_voxel;
-        const double d = field->voxel_distance(shape, limit, obstacle, &p_shape, &p_voxel);
+        const double d = grid.voxel_distance(shape, influence, obstacle, &p_shape, &p_voxel);
         if (obstacle < 0) return;
         ProximityPair& p = perceived[static_cast<std::size_t>(a.owner)];
         if (d >= p.distance) return;
@@ -561,26 +556,28 @@ struct Simulation::Impl {
         if (std::abs(d) > 1e-12 && w.norm() > 1e-12) {
           p.normal = w / d;
         } else {
-          const Eigen::Vector3d u = c - p_voxel;
+          const Eigen::Vector3d u = shape.X_WS.p - p_voxel;
           p.normal = u.norm() > 1e-12 ? Eigen::Vector3d(u / u.norm()) : Eigen::Vector3d::UnitZ();
         }
       };
       switch (cs.type) {
         case CollisionShape::Type::Capsule:
-          consider(ConvexShape::capsule(from_bt(a.world), cs.radius, 0.5 * cs.length), centre);
+          consider(ConvexShape::capsule(from_bt(a.world), cs.radius, 0.5 * cs.length));
           break;
         case CollisionShape::Type::Sphere:
-          consider(ConvexShape::sphere(centre, cs.radius), centre);
+          consider(ConvexShape::sphere(centre, cs.radius));
           break;
         case CollisionShape::Type::Box:
-          consider(ConvexShape::sphere(centre, a.bound),
-                   centre);  // its bounding sphere: closer, never farther
+          consider(ConvexShape::sphere(centre, a.bound));  // its bounding sphere: closer, never farther
           break;
         case CollisionShape::Type::Hull: {
+          int none = -1;
+          grid.voxel_distance(ConvexShape::sphere(centre, a.bound), influence, none);
+          if (none < 0) break;  // nothing within the influence distance of its bounding sphere
           const Transform X = from_bt(a.world);                   // the hull frame
           for (const Eigen::Vector4d& ball : cs.hull->spheres) {  // its cover: closer, never farther
             const Eigen::Vector3d c = X * Eigen::Vector3d(ball.head<3>());
-            consider(ConvexShape::sphere(c, ball[3]), c);
+            consider(ConvexShape::sphere(c, ball[3]));
           }
           break;
         }
@@ -851,6 +848,14 @@ const octomap::OcTree* Simulation::perceived_octree() const {
 
 long Simulation::perceived_voxels(int obstacle) const {
   return impl_->sensor ? impl_->sensor->voxel_count(obstacle) : 0;
+}
+
+const VoxelGrid* Simulation::perceived_grid() const {
+  return impl_->sensor ? &impl_->sensor->occupied() : nullptr;
+}
+
+const DistanceField* Simulation::perceived_field() const {
+  return impl_->sensor ? impl_->sensor->field() : nullptr;
 }
 
 void Simulation::sense(std::vector<ProximityPair>& out) const {

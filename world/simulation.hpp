@@ -23,6 +23,9 @@ class OcTree;
 
 namespace nullspace {
 
+class DistanceField;
+class VoxelGrid;
+
 enum class CommandMode {
   Torque,    ///< joint torques, added to the simulated dynamics as given
   Velocity,  ///< joint velocities, held by the drives' inner loop (see docs/simulation.md)
@@ -117,6 +120,11 @@ class Simulation {
   /// Octomap sensing: occupied voxels of the perceived map inside the sensing bounds that are
   /// attributed to obstacle i (0 in exact mode).
   long perceived_voxels(int obstacle) const;
+  /// Octomap sensing: the occupied voxels of the perceived map inside the sensing bounds, each
+  /// owned by the obstacle last hit in it, and their distance field (kept current by
+  /// incremental updates); null in exact mode and, for the field, before the first scan.
+  const VoxelGrid* perceived_grid() const;
+  const DistanceField* perceived_field() const;
 
  private:
   struct Impl;

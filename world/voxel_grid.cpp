@@ -2,6 +2,8 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -76,6 +78,8 @@ VoxelGrid::VoxelGrid(const Eigen::Vector3d& min, const Eigen::Vector3d& max, dou
     throw std::length_error("voxel grid of " + std::to_string(cells) + " cells is too large");
   }
   owner_.assign(static_cast<std::size_t>(cells), 0);
+  for (int k = 0; k < 3; ++k) blocks_[k] = (size_[k] + kBlock - 1) / kBlock;
+  block_count_.assign(static_cast<std::size_t>(blocks_.x()) * blocks_.y() * blocks_.z(), 0);
 }
 
 Eigen::Vector3d VoxelGrid::lower_corner() const {
@@ -112,7 +116,133 @@ void VoxelGrid::mark(long i, int obstacle) {
   if (owner_[i] == 0) {
     owner_[i] = static_cast<std::uint16_t>(obstacle + 1);
     ++count_;
+    ++block_count_[static_cast<std::size_t>(block_of(cell(i)))];
   }
+}
+
+void VoxelGrid::clear() {
+  std::fill(owner_.begin(), owner_.end(), 0);
+  std::fill(block_count_.begin(), block_count_.end(), 0);
+  count_ = 0;
+}
+
+void VoxelGrid::set_owner(long i, int obstacle) {
+  const std::uint16_t value = static_cast<std::uint16_t>(obstacle + 1);
+  const int delta = (value != 0) - (owner_[i] != 0);
+  count_ += delta;
+  if (delta != 0) block_count_[static_cast<std::size_t>(block_of(cell(i)))] += delta;
+  owner_[i] = value;
+}
+
+double VoxelGrid::voxel_distance(const ConvexShape& shape, double limit, int& obstacle,
+                                 Eigen::Vector3d* p_shape, Eigen::Vector3d* p_voxel,
+                                 const float* free_distance) const {
+  const Eigen::Vector3d lower_ = lower_corner();
+  const Eigen::Vector3d origin_ = lower_ + Eigen::Vector3d::Constant(0.5 * resolution_);
+  obstacle = -1;
+  Eigen::Vector3d a = shape.X_WS.p, b = shape.X_WS.p;
+  if (shape.type == ConvexShape::Type::Capsule) {
+    const Eigen::Vector3d z = shape.X_WS.R.col(2) * shape.half_length;
+    a -= z;
+    b += z;
+  }
+  const double reach = shape.radius + std::max(limit, 0.0);
+  int lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) {
+    lo[k] =
+        std::max(0, static_cast<int>(std::floor((std::min(a[k], b[k]) - reach - lower_[k]) / resolution_)));
+    hi[k] = std::min(size_[k] - 1,
+                     static_cast<int>(std::floor((std::max(a[k], b[k]) + reach - lower_[k]) / resolution_)));
+    if (lo[k] > hi[k]) return limit;
+  }
+  const Eigen::Vector3d h = Eigen::Vector3d::Constant(0.5 * resolution_);
+  const double inv_res = 1.0 / resolution_;
+  double best = limit;
+  double best_t = 0.0;
+  long best_cell = -1;
+  // The occupied blocks in the box, nearest first by the distance from the shape to the
+  // block's box (a lower bound for every voxel in it); a block no nearer than the best voxel
+  // found so far cannot hold a better one. A fixed buffer: no allocation (the control tick).
+  constexpr int kMaxSorted = 256;
+  std::array<std::pair<double, long>, kMaxSorted> order;
+  int n_order = 0;
+  const Eigen::Vector3d hb = Eigen::Vector3d::Constant(0.5 * kBlock * resolution_);
+  auto block_bound = [&](int bx, int by, int bz) {
+    const Eigen::Vector3d c = lower_ + resolution_ * kBlock * Eigen::Vector3d(bx + 0.5, by + 0.5, bz + 0.5);
+    double t = 0.0;
+    return (shape.type == ConvexShape::Type::Capsule ? geometry::segment_box(a - c, b - c, hb, t)
+                                                     : geometry::point_box(a - c, hb)) -
+           shape.radius - 1e-9;
+  };
+  auto scan_block = [&](long block) {
+    const int bx = static_cast<int>(block / (static_cast<long>(blocks_.y()) * blocks_.z()));
+    const int by = static_cast<int>((block / blocks_.z()) % blocks_.y());
+    const int bz = static_cast<int>(block % blocks_.z());
+    const int x0 = std::max(lo[0], bx * kBlock), x1 = std::min(hi[0], bx * kBlock + kBlock - 1);
+    const int y0 = std::max(lo[1], by * kBlock), y1 = std::min(hi[1], by * kBlock + kBlock - 1);
+    const int z0 = std::max(lo[2], bz * kBlock), z1 = std::min(hi[2], bz * kBlock + kBlock - 1);
+    for (int x = x0; x <= x1; ++x) {
+      for (int y = y0; y <= y1; ++y) {
+        const long row = (static_cast<long>(x) * size_.y() + y) * size_.z();
+        for (int z = z0; z <= z1;) {
+          const long i = row + z;
+          if (owner_[static_cast<std::size_t>(i)] == 0) {
+            // No occupied voxel centre is nearer to this cell's centre than free_distance: the
+            // next floor(free_distance / r) − 1 cells along the row are free.
+            z += free_distance == nullptr ? 1 : std::max(1, static_cast<int>(free_distance[i] * inv_res));
+            continue;
+          }
+          const Eigen::Vector3d c = origin_ + resolution_ * Eigen::Vector3d(x, y, z);
+          double t = 0.0;
+          const double d =
+              (shape.type == ConvexShape::Type::Capsule ? geometry::segment_box(a - c, b - c, h, t)
+                                                        : geometry::point_box(a - c, h)) -
+              shape.radius;
+          if (d < best || (d == best && best_cell >= 0 && i < best_cell)) {
+            best = d;
+            best_t = t;
+            best_cell = i;
+          }
+          ++z;
+        }
+      }
+    }
+  };
+  for (int bx = lo[0] / kBlock; bx <= hi[0] / kBlock; ++bx) {
+    for (int by = lo[1] / kBlock; by <= hi[1] / kBlock; ++by) {
+      for (int bz = lo[2] / kBlock; bz <= hi[2] / kBlock; ++bz) {
+        const long block = (static_cast<long>(bx) * blocks_.y() + by) * blocks_.z() + bz;
+        if (block_count_[static_cast<std::size_t>(block)] == 0) continue;
+        const double bound = block_bound(bx, by, bz);
+        if (bound > best) continue;
+        if (n_order < kMaxSorted) {
+          order[static_cast<std::size_t>(n_order++)] = {bound, block};
+        } else if (bound <= best) {
+          scan_block(block);  // beyond the buffer: in grid order, still pruned
+        }
+      }
+    }
+  }
+  std::sort(order.begin(), order.begin() + n_order);
+  for (int k = 0; k < n_order; ++k) {
+    if (order[static_cast<std::size_t>(k)].first > best) break;
+    scan_block(order[static_cast<std::size_t>(k)].second);
+  }
+  if (best_cell >= 0) {
+    obstacle = static_cast<int>(owner_[static_cast<std::size_t>(best_cell)]) - 1;
+    if (p_shape || p_voxel) {
+      const Eigen::Vector3i cell(static_cast<int>(best_cell / (size_.y() * size_.z())),
+                                 static_cast<int>((best_cell / size_.z()) % size_.y()),
+                                 static_cast<int>(best_cell % size_.z()));
+      const Eigen::Vector3d c = origin_ + resolution_ * cell.cast<double>();
+      const Eigen::Vector3d s = a + best_t * (b - a);
+      Eigen::Vector3d q, n;
+      geometry::point_box(s - c, h, &q, &n);
+      if (p_voxel) *p_voxel = c + q;
+      if (p_shape) *p_shape = s - shape.radius * n;
+    }
+  }
+  return best;
 }
 
 long VoxelGrid::add_shape(const ConvexShape& shape, int obstacle) {

@@ -61,9 +61,34 @@ class VoxelGrid {
   bool add_point(const Eigen::Vector3d& p, int obstacle);
   /// Marks every voxel of `other` (same resolution and alignment) that is occupied there.
   void add_grid(const VoxelGrid& other);
+  /// Frees every cell.
+  void clear();
+  /// Sets the cell's owner: obstacle k ≥ 0 occupies it, −1 frees it (an online map's edit).
+  void set_owner(long index, int obstacle);
 
   /// An OctoMap with every occupied cell at maximum occupancy (pruned).
   std::unique_ptr<octomap::OcTree> to_octree() const;
+
+  /// Exact signed distance from a sphere or capsule to the union of occupied voxel cubes,
+  /// looking only at voxels within `limit` of the shape: returns `limit` when none is closer.
+  /// Sets the obstacle of the closest voxel (−1 if none) and, if given, the closest points; of
+  /// equally near voxels the one with the lowest cell index. Its cost grows with (shape size +
+  /// limit) / resolution, never with the map, and little in empty space: the blocks of kBlock³
+  /// cells in reach are visited nearest first, empty ones and ones no nearer than the best voxel
+  /// so far skipped whole. free_distance (optional, one per cell): a lower bound on the
+  /// distance from each cell's centre to the nearest occupied voxel centre (a DistanceField's),
+  /// to jump over the cells it proves free. Allocates nothing.
+  double voxel_distance(const ConvexShape& shape, double limit, int& obstacle,
+                        Eigen::Vector3d* p_shape = nullptr, Eigen::Vector3d* p_voxel = nullptr,
+                        const float* free_distance = nullptr) const;
+
+  static constexpr int kBlock = 8;
+  const Eigen::Vector3i& blocks() const { return blocks_; }
+  /// Occupied cells in each block (blocks in x, y, z order).
+  const std::vector<std::uint16_t>& block_counts() const { return block_count_; }
+  long block_of(const Eigen::Vector3i& c) const {
+    return (static_cast<long>(c.x() / kBlock) * blocks_.y() + c.y() / kBlock) * blocks_.z() + c.z() / kBlock;
+  }
 
  private:
   void mark(long index, int obstacle);
@@ -73,6 +98,8 @@ class VoxelGrid {
   Eigen::Vector3i size_;
   std::vector<std::uint16_t> owner_;  // 0: free; k + 1: obstacle k
   long count_ = 0;
+  Eigen::Vector3i blocks_;
+  std::vector<std::uint16_t> block_count_;
 };
 
 }  // namespace nullspace

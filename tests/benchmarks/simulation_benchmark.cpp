@@ -39,8 +39,10 @@ std::vector<Obstacle> dozen_obstacles() {
   return obs;
 }
 
+// read_field: also bring the perceived distance field up to date at every step (its
+// incremental update; the proximity pairs do not need it).
 void run_real_time_factor(benchmark::State& state, const SimulationOptions& options,
-                          const std::string& urdf = "models/urdf/panda.urdf") {
+                          const std::string& urdf = "models/urdf/panda.urdf", bool read_field = false) {
   const RobotModel model = RobotModel::from_urdf_file(std::string(NULLSPACE_SOURCE_DIR) + "/" + urdf);
   Simulation sim(model, dozen_obstacles(), options);
   std::vector<ProximityPair> pairs;
@@ -60,6 +62,7 @@ void run_real_time_factor(benchmark::State& state, const SimulationOptions& opti
         qd_cmd[i] = 2.0 * (ref - sim.state().q[i]);
       }
       sim.sense(pairs);
+      if (read_field) benchmark::DoNotOptimize(sim.perceived_field());
       sim.set_command(qd_cmd);
       sim.step();
     }
@@ -159,7 +162,7 @@ BENCHMARK(BM_ControlTickMeshPanda)->Iterations(20000);
 
 // The same run with octomap sensing: a sensor 1.6 m in front of the arm, looking back at it
 // and down, over 70° × 55°, 20 scans per second. Arguments: rays per image row (rows: 3/4 of
-// it) and the voxel edge in mm.
+// it), the voxel edge in mm, and 1 to keep the perceived distance field current at every step.
 void BM_SimulationRealTimeFactorOctomapSensing(benchmark::State& state) {
   SimulationOptions options;
   options.sensing.mode = SensingMode::Octomap;
@@ -172,11 +175,13 @@ void BM_SimulationRealTimeFactorOctomapSensing(benchmark::State& state) {
   options.sensing.range = 3.0;
   options.sensing.rate_hz = 20.0;
   options.sensing.voxel = 1e-3 * static_cast<double>(state.range(1));
-  run_real_time_factor(state, options);
+  run_real_time_factor(state, options, "models/urdf/panda.urdf", state.range(2) != 0);
 }
 BENCHMARK(BM_SimulationRealTimeFactorOctomapSensing)
-    ->Args({80, 20})
-    ->Args({80, 40})
+    ->Args({80, 20, 0})
+    ->Args({80, 40, 0})
+    ->Args({80, 20, 1})
+    ->Args({80, 40, 1})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 

@@ -27,6 +27,10 @@ nullspace_add_test(world_sensing_test
   SOURCES sensing_test.cpp
   LIBS nullspace::world nullspace_allocation_counter)
 
+nullspace_add_test(world_depth_sensor_test
+  SOURCES depth_sensor_test.cpp
+  LIBS nullspace::world PkgConfig::BULLET)
+
 # The collision space's memory bound (its own process: it measures the peak resident memory).
 nullspace_add_test(world_grid_memory_test
   SOURCES grid_memory_test.cpp

@@ -13,6 +13,7 @@
 
 #include "allocation_counter.hpp"
 #include "nullspace/models/error.hpp"
+#include "nullspace/world/distance_field.hpp"
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/simulation.hpp"
 #include "test_util.hpp"
@@ -201,6 +202,60 @@ TEST(Sensing, MovingObstacleLeavesNoVoxelsBehind) {
     const Eigen::Vector3d c(it.getX(), it.getY(), it.getZ());
     EXPECT_GT((c - Eigen::Vector3d(0.7, -0.3, 0.5)).norm(), 0.2) << "stale voxel at " << c.transpose();
   }
+}
+
+// The online map is kept incrementally (only the voxels whose log-odds change reach the tree,
+// only the changed voxels reach the distance transform). At every scan of a trace with two
+// moving obstacles and a static one, the perceived grid is exactly the tree's occupied leaves
+// in the bounds, and the perceived field is equivalent to the one built from scratch over that grid.
+TEST(Sensing, IncrementalMapEqualsTheMapFromScratchAtEveryScan) {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
+  Obstacle ball = sphere("ball", {0.7, -0.4, 0.5}, 0.08);
+  ball.motion = {{0.0, {0.7, -0.4, 0.5}}, {1.0, {0.6, 0.4, 0.6}}};
+  Obstacle lift = box("lift", {0.9, 0.3, 0.2}, {0.1, 0.15, 0.1});
+  lift.motion = {{0.2, {0.9, 0.3, 0.2}}, {0.8, {0.9, 0.3, 0.9}}};
+  const Obstacle wall = box("wall", {1.2, -0.2, 0.6}, {0.05, 0.6, 0.8});
+  SimulationOptions opt = octomap_options({-0.3, 0.0, 0.5});
+  opt.sensing.width_px = 80;
+  opt.sensing.height_px = 60;
+  opt.sensing.bounds_min = Eigen::Vector3d(-0.4, -0.6, 0.0);  // around the obstacles: a quick test
+  opt.sensing.bounds_max = Eigen::Vector3d(1.3, 0.6, 1.1);
+  Simulation sim(model, {ball, lift, wall}, opt);
+  sim.reset(Eigen::VectorXd::Zero(7), Eigen::VectorXd::Zero(7));
+  const VoxelGrid shape(opt.sensing.bounds_min, opt.sensing.bounds_max, opt.sensing.voxel);
+  int checked = 0, last_scan = -1;
+  long most = 0;
+  for (int k = 0; k <= 1200; ++k) {
+    if (sim.sensor_scans() != last_scan) {
+      last_scan = sim.sensor_scans();
+      const VoxelGrid& grid = *sim.perceived_grid();
+      const DistanceField& field = *sim.perceived_field();
+      // The tree's occupied leaves inside the bounds, cell by cell.
+      VoxelGrid from_tree = shape;
+      const octomap::OcTree& tree = *sim.perceived_octree();
+      for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+        ASSERT_EQ(it.getDepth(), tree.getTreeDepth()) << "a pruned leaf";
+        if (!tree.isNodeOccupied(*it)) continue;
+        Eigen::Vector3i cell;
+        ASSERT_TRUE(from_tree.cell_of(Eigen::Vector3d(it.getX(), it.getY(), it.getZ()), cell));
+        from_tree.set_owner(from_tree.index(cell), 0);
+      }
+      ASSERT_EQ(from_tree.count(), grid.count()) << "scan " << last_scan;
+      for (long i = 0; i < grid.num_cells(); ++i) {
+        ASSERT_EQ(from_tree.occupied(i), grid.occupied(i)) << "scan " << last_scan << ", cell " << i;
+        if (grid.occupied(i)) ASSERT_LT(grid.owner(i), 3);
+      }
+      ASSERT_TRUE(field.equivalent(DistanceField(grid, field.max_distance()))) << "scan " << last_scan;
+      long per_obstacle = 0;
+      for (int o = 0; o < 3; ++o) per_obstacle += sim.perceived_voxels(o);
+      EXPECT_EQ(per_obstacle, grid.count());
+      most = std::max(most, grid.count());
+      ++checked;
+    }
+    sim.step();
+  }
+  EXPECT_EQ(checked, 25);  // t = 0, 0.05, ..., 1.2
+  EXPECT_GT(most, 100);    // the trace did perceive something
 }
 
 TEST(Sensing, ScansFollowTheRate) {

@@ -304,9 +304,13 @@ void DepthSensor::unsettle_rays_near_new_hits() {
 bool DepthSensor::collect_moved_obstacles(const btCollisionWorld& world) {
   moved_boxes_.clear();
   const btCollisionObjectArray& objects = world.getCollisionObjectArray();
-  const bool known = scans_ > 0 && static_cast<int>(aabbs_.size()) == objects.size();
+  bool known = scans_ > 0 && static_cast<int>(aabbs_.size()) == objects.size();
   aabbs_.resize(static_cast<std::size_t>(objects.size()));
   for (int i = 0; i < objects.size(); ++i) {
+    // The same objects in the same slots as last scan, or every ray is cast.
+    Box& slot = aabbs_[static_cast<std::size_t>(i)];
+    if (slot.object != objects[i]) known = false;
+    slot.object = objects[i];
     const btBroadphaseProxy* proxy = objects[i]->getBroadphaseHandle();
     // Only what the rays can hit (Bullet's filter rule) counts.
     if (proxy == nullptr || (proxy->m_collisionFilterGroup & filter_mask_) == 0 ||
@@ -316,13 +320,13 @@ bool DepthSensor::collect_moved_obstacles(const btCollisionWorld& world) {
     const Eigen::Vector3d hi(proxy->m_aabbMax.x(), proxy->m_aabbMax.y(), proxy->m_aabbMax.z());
     // Moved: a new box or a new pose (a turn can keep the box).
     const btTransform& X = objects[i]->getWorldTransform();
-    Box& last = aabbs_[static_cast<std::size_t>(i)];
+    Box& last = slot;
     const bool same_pose =
         last.pose.getOrigin() == X.getOrigin() && last.pose.getBasis()[0] == X.getBasis()[0] &&
         last.pose.getBasis()[1] == X.getBasis()[1] && last.pose.getBasis()[2] == X.getBasis()[2];
     if (known && (last.lo != lo || last.hi != hi || !same_pose))
-      moved_boxes_.push_back({last.lo.cwiseMin(lo), last.hi.cwiseMax(hi), X});
-    last = {lo, hi, X};
+      moved_boxes_.push_back({last.lo.cwiseMin(lo), last.hi.cwiseMax(hi), X, objects[i]});
+    last = {lo, hi, X, objects[i]};
   }
   return known;
 }

@@ -80,12 +80,15 @@ class DepthSensor {
     int obstacle = -1;  // its obstacle
   };
   struct Box {
-    Eigen::Vector3d lo, hi;
+    Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
     btTransform pose = btTransform::getIdentity();
+    const btCollisionObject* object = nullptr;  // whose box (per slot of the world's object array)
   };
   void unsettle_rays_near_new_hits();
   /// The boxes swept since the last scan by the obstacles the rays can hit (the union of each
-  /// moved one's old and new AABB); false when every ray must be cast (first scan, new objects).
+  /// moved one's old and new AABB); false when every ray must be cast (first scan, an object
+  /// added, removed or reordered). Obstacles touching at a point where a ray ends can make a
+  /// cast name either; a kept hit names the one it named.
   bool collect_moved_obstacles(const btCollisionWorld& world);
   bool crosses_moved_obstacle(const Eigen::Vector3d& o, const Eigen::Vector3d& delta) const;
 

@@ -571,10 +571,15 @@ struct Simulation::Impl {
           consider(ConvexShape::sphere(centre, a.bound));  // its bounding sphere: closer, never farther
           break;
         case CollisionShape::Type::Hull: {
+          // The ball about the hull frame's origin that holds its whole cover (the cover's
+          // spheres reach beyond the hull's own bounding sphere).
+          double reach = 0.0;
+          for (const Eigen::Vector4d& ball : cs.hull->spheres)
+            reach = std::max(reach, ball.head<3>().norm() + ball[3]);
           int none = -1;
-          grid.voxel_distance(ConvexShape::sphere(centre, a.bound), influence, none);
-          if (none < 0) break;  // nothing within the influence distance of its bounding sphere
-          const Transform X = from_bt(a.world);                   // the hull frame
+          grid.voxel_distance(ConvexShape::sphere(centre, reach), influence, none);
+          if (none < 0) break;                   // nothing within the influence distance of its cover
+          const Transform X = from_bt(a.world);  // the hull frame
           for (const Eigen::Vector4d& ball : cs.hull->spheres) {  // its cover: closer, never farther
             const Eigen::Vector3d c = X * Eigen::Vector3d(ball.head<3>());
             consider(ConvexShape::sphere(c, ball[3]));

@@ -10,11 +10,12 @@
 //
 // What makes a scan cheap without changing its result (tests/world/depth_sensor_test.cpp
 // compares against the same sensor with every shortcut off, and the field against one built
-// from scratch): a dense mirror of the tree's log-odds (OctoMap's float arithmetic) sends to
-// the tree only the updates that change a value; the field is updated from the voxels whose
-// occupancy or owner changed (IncrementalDistanceField); and a ray whose end did not move and
-// whose voxels are all at the free clamp, none of them newly hit, is not traversed at all; a
-// ray that crosses the box of no obstacle that moved since the last scan is not even cast.
+// from scratch): a ray that crosses the box of no obstacle that moved since the last scan is
+// not cast again; a ray whose end did not move and whose voxels are all at the free clamp,
+// none of them newly hit, is not traversed; a dense mirror of the tree's log-odds (OctoMap's
+// float arithmetic) is the map a scan works on, and the tree receives the final value of each
+// voxel that changed when it is read; the distance field follows the voxels whose occupancy or
+// owner changed (IncrementalDistanceField), also when it is read. occupied() is always current.
 #pragma once
 
 #include <btBulletCollisionCommon.h>

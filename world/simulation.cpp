@@ -138,7 +138,8 @@ struct Simulation::Impl {
   std::unique_ptr<detail::DepthSensor> sensor;
   double scan_t0 = 0.0;
   long scan_k = 0;
-  mutable std::vector<ProximityPair> perceived;
+  mutable std::vector<ProximityPair> perceived;  // octomap sensing: per body and obstacle
+  mutable std::vector<int> perceived_found;      // a shape's obstacles found so far
 
   // The joint drives' inner loop in velocity mode: the torque that reaches the commanded
   // velocity in one step, τ = H q̈* + c with q̈* = (q̇_cmd − q̇)/dt and c = h + g + d q̇, within
@@ -268,7 +269,8 @@ struct Simulation::Impl {
       sensor = std::make_unique<detail::DepthSensor>(options.sensing, max_distance,
                                                      static_cast<int>(obstacles.size()), detail::kRobotGroup,
                                                      detail::kObstacleGroup);
-      perceived.resize(static_cast<std::size_t>(model.num_bodies()));
+      perceived.resize(static_cast<std::size_t>(model.num_bodies()) * obstacles.size());
+      perceived_found.resize(obstacles.size());
     }
   }
 
@@ -524,40 +526,49 @@ struct Simulation::Impl {
     while (scan_t0 + static_cast<double>(scan_k) * period <= t + 1e-9 * std::max(1.0, std::abs(t))) ++scan_k;
   }
 
-  // Octomap sensing: per body, the closest occupied voxel cube of the perceived map, exact
-  // (VoxelGrid::voxel_distance over the occupied voxels, which skips empty space by blocks);
-  // the distance field is not needed for it. A hull is measured from its sphere cover, after a
-  // test of its bounding sphere.
+  // Octomap sensing: per body and obstacle, the closest occupied voxel cube of the perceived
+  // map that the rays attributed to that obstacle, exact (VoxelGrid::voxel_distance over the
+  // occupied voxels, which skips empty space by blocks; each shape asks for its nearest voxel,
+  // then for the nearest of another obstacle, until none is within the influence distance).
+  // The distance field is not needed for it. A hull is measured from its sphere cover, after a
+  // test of the ball that holds the cover.
   void sense_perceived(std::vector<ProximityPair>& out) const {
     out.clear();
     const VoxelGrid& grid = sensor->occupied();
     if (grid.count() == 0) return;
     const double influence = options.influence_distance;
+    const std::size_t nobs = obstacles.size();
     for (ProximityPair& p : perceived) p.distance = 1e9;
     for (const Piece& a : robot_pieces) {
       const Eigen::Vector3d centre = from_bt(a.world.getOrigin());
       const CollisionShape& cs = model.collision_shapes()[a.model_shape];
-      // One shape's distance to the voxels into the piece's pair.
+      // One shape's distances to the voxels of each obstacle into the piece's pairs.
       auto consider = [&](const ConvexShape& shape) {
-        int obstacle = -1;
-        Eigen::Vector3d p_shape, p_voxel;
-        const double d = grid.voxel_distance(shape, influence, obstacle, &p_shape, &p_voxel);
-        if (obstacle < 0) return;
-        ProximityPair& p = perceived[static_cast<std::size_t>(a.owner)];
-        if (d >= p.distance) return;
-        p.body = a.owner;
-        p.shape = a.model_shape;
-        p.obstacle = obstacle;
-        p.p_robot = p_shape;
-        p.p_obstacle = p_voxel;
-        p.distance = d;
-        // voxel_distance's points satisfy p_shape − p_voxel = d·n with n the unit normal.
-        const Eigen::Vector3d w = p_shape - p_voxel;
-        if (std::abs(d) > 1e-12 && w.norm() > 1e-12) {
-          p.normal = w / d;
-        } else {
-          const Eigen::Vector3d u = shape.X_WS.p - p_voxel;
-          p.normal = u.norm() > 1e-12 ? Eigen::Vector3d(u / u.norm()) : Eigen::Vector3d::UnitZ();
+        int found = 0;
+        while (found < static_cast<int>(nobs)) {
+          int obstacle = -1;
+          Eigen::Vector3d p_shape, p_voxel;
+          const double d = grid.voxel_distance(shape, influence, obstacle, &p_shape, &p_voxel, nullptr,
+                                               perceived_found.data(), found);
+          if (obstacle < 0 || obstacle >= static_cast<int>(nobs)) return;
+          perceived_found[static_cast<std::size_t>(found++)] = obstacle;
+          ProximityPair& p =
+              perceived[static_cast<std::size_t>(a.owner) * nobs + static_cast<std::size_t>(obstacle)];
+          if (d >= p.distance) continue;
+          p.body = a.owner;
+          p.shape = a.model_shape;
+          p.obstacle = obstacle;
+          p.p_robot = p_shape;
+          p.p_obstacle = p_voxel;
+          p.distance = d;
+          // voxel_distance's points satisfy p_shape − p_voxel = d·n with n the unit normal.
+          const Eigen::Vector3d w = p_shape - p_voxel;
+          if (std::abs(d) > 1e-12 && w.norm() > 1e-12) {
+            p.normal = w / d;
+          } else {
+            const Eigen::Vector3d u = shape.X_WS.p - p_voxel;
+            p.normal = u.norm() > 1e-12 ? Eigen::Vector3d(u / u.norm()) : Eigen::Vector3d::UnitZ();
+          }
         }
       };
       switch (cs.type) {
@@ -835,8 +846,7 @@ void Simulation::step() {
 }
 
 int Simulation::max_pairs() const {
-  return impl_->sensor ? impl_->model.num_bodies()
-                       : impl_->model.num_bodies() * static_cast<int>(impl_->obstacles.size());
+  return impl_->model.num_bodies() * static_cast<int>(impl_->obstacles.size());
 }
 
 long Simulation::dropped_pairs() const {

@@ -103,11 +103,11 @@ class Simulation {
   /// Proximity pairs for the online controller, closer than options().influence_distance.
   /// Exact sensing: one pair per (body, obstacle), from Bullet's closest points (it sees
   /// unknown and moving obstacles, and a moving obstacle's velocity, v_obstacle). Octomap sensing: one pair
-  /// per body, to the closest occupied voxel of the perceived map (its obstacle: the one whose surface the
-  /// sensor hit in that voxel; its shape: the body's collision shape that is closest). Allocation-free when
+  /// per (body, obstacle) too, to the closest occupied voxel of the perceived map that the sensor saw
+  /// that obstacle's surface in (its shape: the body's collision shape that is closest). Allocation-free when
   /// out has capacity (max_pairs()). A pair that does not fit is dropped and counted (dropped_pairs).
   void sense(std::vector<ProximityPair>& out) const;
-  /// The most pairs sense() can give: bodies × obstacles (exact), bodies (octomap).
+  /// The most pairs sense() can give: bodies × obstacles (one per body and obstacle, both modes).
   int max_pairs() const;
   /// Pairs sense() dropped since construction because `out` was full (0 when it had max_pairs()).
   long dropped_pairs() const;

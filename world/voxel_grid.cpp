@@ -136,7 +136,7 @@ void VoxelGrid::set_owner(long i, int obstacle) {
 
 double VoxelGrid::voxel_distance(const ConvexShape& shape, double limit, int& obstacle,
                                  Eigen::Vector3d* p_shape, Eigen::Vector3d* p_voxel,
-                                 const float* free_distance) const {
+                                 const float* free_distance, const int* exclude, int n_exclude) const {
   const Eigen::Vector3d lower_ = lower_corner();
   const Eigen::Vector3d origin_ = lower_ + Eigen::Vector3d::Constant(0.5 * resolution_);
   obstacle = -1;
@@ -191,6 +191,13 @@ double VoxelGrid::voxel_distance(const ConvexShape& shape, double limit, int& ob
             // next floor(free_distance / r) − 1 cells along the row are free.
             z += free_distance == nullptr ? 1 : std::max(1, static_cast<int>(free_distance[i] * inv_res));
             continue;
+          }
+          if (n_exclude > 0) {
+            const int owner = static_cast<int>(owner_[static_cast<std::size_t>(i)]) - 1;
+            if (std::find(exclude, exclude + n_exclude, owner) != exclude + n_exclude) {
+              ++z;
+              continue;
+            }
           }
           const Eigen::Vector3d c = origin_ + resolution_ * Eigen::Vector3d(x, y, z);
           double t = 0.0;

@@ -78,9 +78,11 @@ class VoxelGrid {
   /// so far skipped whole. free_distance (optional, one per cell): a lower bound on the
   /// distance from each cell's centre to the nearest occupied voxel centre (a DistanceField's),
   /// to jump over the cells it proves free. Allocates nothing.
+  /// exclude (optional, n_exclude obstacles): voxels of these obstacles do not count.
   double voxel_distance(const ConvexShape& shape, double limit, int& obstacle,
                         Eigen::Vector3d* p_shape = nullptr, Eigen::Vector3d* p_voxel = nullptr,
-                        const float* free_distance = nullptr) const;
+                        const float* free_distance = nullptr, const int* exclude = nullptr,
+                        int n_exclude = 0) const;
 
   static constexpr int kBlock = 8;
   const Eigen::Vector3i& blocks() const { return blocks_; }

@@ -109,8 +109,12 @@ void run_trace(double voxel, int scans, unsigned seed) {
     ASSERT_TRUE(fast.field()->equivalent(DistanceField(fast.occupied(), max_distance))) << "scan " << k;
     EXPECT_EQ(full.rays_traversed(), s.width_px * s.height_px);
     EXPECT_EQ(full.rays_cast(), s.width_px * s.height_px);
-    if (k >= scans / 2) EXPECT_EQ(fast.rays_cast(), 0) << "still, yet cast";
-    if (k > 0 && k < scans / 2) EXPECT_LT(fast.rays_cast(), s.width_px * s.height_px) << "every ray cast";
+    if (k >= scans / 2) {
+      EXPECT_EQ(fast.rays_cast(), 0) << "still, yet cast";
+    }
+    if (k > 0 && k < scans / 2) {
+      EXPECT_LT(fast.rays_cast(), s.width_px * s.height_px) << "every ray cast";
+    }
     if (k >= scans / 2 + 4) {  // still for four scans: everything has settled
       still_traversed += fast.rays_traversed();
       still_builds += fast.field_builds() - builds_before;

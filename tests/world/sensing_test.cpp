@@ -137,6 +137,47 @@ TEST(Sensing, BoxInViewIsPerceivedWithinTheVoxelBound) {
   EXPECT_GE(upper, 10);
 }
 
+// A body near two obstacles gets a pair to each, as with the exact sensor: a nearer one does
+// not hide the other (the hybrid strategy leaves known obstacles' far pairs out, and must still
+// see the unknown one behind).
+TEST(Sensing, EveryObstacleNearABodyGetsItsOwnPair) {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
+  const std::vector<Obstacle> obstacles = {box("wall", {0.22, -0.2, 0.45}, {0.02, 0.2, 0.3}),
+                                           sphere("ball", {0.25, 0.2, 0.45}, 0.06)};
+  SimulationOptions opt = octomap_options({-0.3, 0.0, 0.5});
+  opt.sensing.bounds_min = Eigen::Vector3d(-0.4, -0.6, 0.0);
+  opt.sensing.bounds_max = Eigen::Vector3d(0.6, 0.6, 1.2);
+  Simulation exact(model, obstacles, {});
+  Simulation perceived(model, obstacles, opt);
+  exact.reset(Eigen::VectorXd::Zero(7), Eigen::VectorXd::Zero(7));
+  perceived.reset(Eigen::VectorXd::Zero(7), Eigen::VectorXd::Zero(7));
+  EXPECT_EQ(perceived.max_pairs(), model.num_bodies() * 2);
+  std::vector<ProximityPair> pe, po;
+  pe.reserve(static_cast<std::size_t>(exact.max_pairs()));
+  po.reserve(static_cast<std::size_t>(perceived.max_pairs()));
+  exact.sense(pe);
+  perceived.sense(po);
+  const double bound = opt.sensing.quantization_bound();
+  int both = 0, checked = 0;
+  for (int body = 0; body < model.num_bodies(); ++body) {
+    int seen = 0;
+    for (const ProximityPair& p : po) seen += p.body == body;
+    both += seen == 2;
+  }
+  for (const ProximityPair& e : pe) {
+    if (e.distance >= exact.options().influence_distance - bound) continue;
+    const ProximityPair* p = nullptr;
+    for (const ProximityPair& x : po)
+      if (x.body == e.body && x.obstacle == e.obstacle) p = &x;
+    ASSERT_NE(p, nullptr) << "body " << e.body << " has no pair to obstacle " << e.obstacle;
+    EXPECT_GE(p->distance, e.distance - bound - 1e-6);
+    EXPECT_LE(p->distance, e.distance + bound + 1e-6);
+    ++checked;
+  }
+  EXPECT_GE(both, 1) << "no body saw both obstacles";
+  EXPECT_GE(checked, 2);
+}
+
 TEST(Sensing, OnlyWhatTheRaysReachIsPerceived) {
   const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
   // Sensor behind the robot looking through it along +x: a wall ahead, a ball hidden behind the
@@ -243,7 +284,9 @@ TEST(Sensing, IncrementalMapEqualsTheMapFromScratchAtEveryScan) {
       ASSERT_EQ(from_tree.count(), grid.count()) << "scan " << last_scan;
       for (long i = 0; i < grid.num_cells(); ++i) {
         ASSERT_EQ(from_tree.occupied(i), grid.occupied(i)) << "scan " << last_scan << ", cell " << i;
-        if (grid.occupied(i)) ASSERT_LT(grid.owner(i), 3);
+        if (grid.occupied(i)) {
+          ASSERT_LT(grid.owner(i), 3);
+        }
       }
       ASSERT_TRUE(field.equivalent(DistanceField(grid, field.max_distance()))) << "scan " << last_scan;
       long per_obstacle = 0;

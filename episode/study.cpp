@@ -46,16 +46,21 @@ std::vector<std::string> names(const YamlReader& r, const YAML::Node& node, cons
 }
 
 // A default depth sensor for `sensing: octomap` without a pose: in front of the robot at twice
-// its reach (bounded by the sum of its joint offsets), at the height of that reach, looking back
-// at the base.
+// its reach ρ (bounded by the sum of its joint offsets), at the height of that reach, looking back
+// at the base. It must see the whole ball the robot can reach: the base is √5·ρ away, so the
+// range is (√5 + 1)·ρ plus 5 %, and the ball subtends 2·asin(1/√5) = 53.1° (the field of view:
+// 60° × 56°). The sensing section's own default range (2 m) is shorter than that for an arm
+// like the Panda (ρ ≈ 1.2 m: 3.9 m), which left what the robot met near its base unseen.
 std::string default_octomap_sensing(const RobotModel& model) {
   double reach = 0.0;
   for (const auto& b : model.bodies()) reach += b.X_PJ.p.norm();
   reach = std::max(0.5, reach);
   const double d = 2.0 * reach, h = reach;
+  const double range = 1.05 * (std::sqrt(5.0) + 1.0) * reach;
   return fmt::format(
-      "sensing:\n  mode: octomap\n  sensor: {{xyz: [{:.3f}, 0, {:.3f}], rpy: [0, {:.4f}, 3.14159]}}\n", d, h,
-      std::atan2(h, d));
+      "sensing:\n  mode: octomap\n  sensor: {{xyz: [{:.3f}, 0, {:.3f}], rpy: [0, {:.4f}, 3.14159]}}\n"
+      "  fov_deg: [60, 56]\n  range_m: {:.3f}\n",
+      d, h, std::atan2(h, d), range);
 }
 
 // A `sensing:` section given as a map is checked now, as a scene would check it (world/sensing),

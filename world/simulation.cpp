@@ -540,6 +540,9 @@ struct Simulation::Impl {
     const std::size_t nobs = obstacles.size();
     for (ProximityPair& p : perceived) p.distance = 1e9;
     for (const Piece& a : robot_pieces) {
+      // The root body cannot move: its pairs give the controller nothing to do, and the floor or
+      // table it stands on would read up to √3·v closer than it is (a protective stop at rest).
+      if (a.owner == 0) continue;
       const Eigen::Vector3d centre = from_bt(a.world.getOrigin());
       const CollisionShape& cs = model.collision_shapes()[a.model_shape];
       // One shape's distances to the voxels of each obstacle into the piece's pairs.

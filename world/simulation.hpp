@@ -104,8 +104,10 @@ class Simulation {
   /// Exact sensing: one pair per (body, obstacle), from Bullet's closest points (it sees
   /// unknown and moving obstacles, and a moving obstacle's velocity, v_obstacle). Octomap sensing: one pair
   /// per (body, obstacle) too, to the closest occupied voxel of the perceived map that the sensor saw
-  /// that obstacle's surface in (its shape: the body's collision shape that is closest). Allocation-free when
-  /// out has capacity (max_pairs()). A pair that does not fit is dropped and counted (dropped_pairs).
+  /// that obstacle's surface in (its shape: the body's collision shape that is closest); none for the
+  /// root body, which cannot move (the floor under a base would read up to √3·v closer than it is).
+  /// Allocation-free when out has capacity (max_pairs()). A pair that does not fit is dropped and counted
+  /// (dropped_pairs).
   void sense(std::vector<ProximityPair>& out) const;
   /// The most pairs sense() can give: bodies × obstacles (one per body and obstacle, both modes).
   int max_pairs() const;

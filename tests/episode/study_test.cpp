@@ -12,6 +12,9 @@
 #include <string>
 
 #include "nullspace/models/error.hpp"
+#include "nullspace/planning/problem_generator.hpp"
+#include "nullspace/world/scene.hpp"
+#include "nullspace/world/sensing.hpp"
 #include "temp_dir.hpp"
 
 namespace nullspace::episode {
@@ -154,6 +157,47 @@ TEST(StudyProblems, EachFamilyHasItsCountAndProblemKSharesItsSeedAcrossFamilies)
   EXPECT_EQ(p[3].id, "crossing-0000");
   EXPECT_EQ(p[3].seed, p[0].seed);  // paired: same start, goal and known boxes
   EXPECT_NE(p[1].seed, p[0].seed);
+}
+
+// `sensing: octomap` without a pose: the depth sensor the study places must see what the
+// problems put near the robot. The whole ball the robot can reach (about its base, radius the
+// sum of its joint offsets) lies inside the field of view and within the range, and so does
+// every unknown ball of the generated surprise and crossing problems that comes within it (the
+// crossing ball at each waypoint of its path).
+TEST(StudyProblems, TheDefaultDepthSensorSeesEveryUnknownObstacle) {
+  const StudySpec s = load_study_spec(write_spec("octomap.yaml", minimal("sensing: octomap\n")));
+  int checked = 0;
+  for (const StudyProblem& p : study_problems(s)) {
+    const GeneratedProblem g = generate_problem(problem_spec(s, p.family, temp().path()), p.seed);
+    const Scene scene = load_scene_from_string(study_scene_yaml(s, g), temp().file(p.id + ".yaml"));
+    const SensingSettings sensing = sensing_from_scene(scene);
+    ASSERT_EQ(sensing.mode, SensingMode::Octomap);
+    const double half_h = 0.5 * sensing.fov_h_deg * M_PI / 180.0,
+                 half_v = 0.5 * sensing.fov_v_deg * M_PI / 180.0;
+    // A ball (centre c, radius r) wholly in view: in front, within range, inside both angles.
+    auto in_view = [&](const Eigen::Vector3d& c, double r) {
+      const Eigen::Vector3d v = sensing.X_WS.R.transpose() * (c - sensing.X_WS.p);  // sensor frame
+      if (v.x() <= 0.0 || v.norm() + r > sensing.range || r >= v.norm()) return false;
+      const double spread = std::asin(r / v.norm());
+      return std::abs(std::atan2(v.y(), v.x())) + spread <= half_h &&
+             std::abs(std::atan2(v.z(), v.x())) + spread <= half_v;
+    };
+    double reach = 0.0;
+    for (const auto& b : scene.model.bodies()) reach += b.X_PJ.p.norm();
+    const Eigen::Vector3d base = scene.robot.X_WR.p;
+    EXPECT_TRUE(in_view(base, reach)) << p.id << ": the reachable ball is not all in view";
+    for (const Obstacle& o : scene.world.obstacles) {
+      if (o.known) continue;
+      std::vector<Eigen::Vector3d> where = {o.X_WO.p};
+      for (const MotionWaypoint& w : o.motion) where.push_back(w.xyz);
+      for (const Eigen::Vector3d& c : where) {
+        if ((c - base).norm() - o.radius > reach) continue;  // out of the robot's reach
+        EXPECT_TRUE(in_view(c, o.radius)) << p.id << ": " << o.name << " at " << c.transpose();
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GE(checked, 5);  // at least one position of each problem's unknown ball
 }
 
 TEST(StudyMethods, GlobalOncePerControllerTheOthersWithEveryMethod) {

@@ -139,7 +139,7 @@ TEST(Sensing, BoxInViewIsPerceivedWithinTheVoxelBound) {
 
 // A body near two obstacles gets a pair to each, as with the exact sensor: a nearer one does
 // not hide the other (the hybrid strategy leaves known obstacles' far pairs out, and must still
-// see the unknown one behind).
+// see the unknown one behind). The root body, which cannot move, gets none.
 TEST(Sensing, EveryObstacleNearABodyGetsItsOwnPair) {
   const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
   const std::vector<Obstacle> obstacles = {box("wall", {0.22, -0.2, 0.45}, {0.02, 0.2, 0.3}),
@@ -164,8 +164,9 @@ TEST(Sensing, EveryObstacleNearABodyGetsItsOwnPair) {
     for (const ProximityPair& p : po) seen += p.body == body;
     both += seen == 2;
   }
+  for (const ProximityPair& p : po) EXPECT_NE(p.body, 0) << "a pair on the root body, which cannot move";
   for (const ProximityPair& e : pe) {
-    if (e.distance >= exact.options().influence_distance - bound) continue;
+    if (e.body == 0 || e.distance >= exact.options().influence_distance - bound) continue;
     const ProximityPair* p = nullptr;
     for (const ProximityPair& x : po)
       if (x.body == e.body && x.obstacle == e.obstacle) p = &x;

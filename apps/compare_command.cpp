@@ -86,6 +86,8 @@ constexpr const char* kReadingGuide = R"(
   controller avoids, online, every obstacle it senses.
 - **hybrid** plans like global, then tracks the plan's operational-point path with online
   avoidance, which takes care of what the plan did not know.
+- **replan** is hybrid that plans again, from rest, over what it has perceived when the plan is
+  blocked, progress stalls or a protective stop halts it (at most 5 times, with back-off).
 
 Verdicts: **success** (goal reached within tolerance, no contact, no protective stop),
 **collided (D deep)** (the robot touched an obstacle; D is the deepest penetration over the run),
@@ -95,7 +97,7 @@ braked to rest), **not reached** (no contact and no stop, but the time limit cam
 
 | column | meaning |
 |---|---|
-| strategy | global, local or hybrid (above); links to the run's folder |
+| strategy | global, local, hybrid or replan (above); links to the run's folder |
 | controller | kinematic (joint velocities) or dynamic (joint torques) |
 | avoidance | the online avoidance method (none for global) |
 | success | the verdict success |
@@ -173,9 +175,10 @@ int run_compare(const CompareArgs& a) {
   std::vector<std::string> names;
   for (const auto& path : a.scenes) names.push_back(load_scene(path).name);
   for (const auto& s : a.strategies) {
-    if (s != "global" && s != "local" && s != "hybrid") {
+    const auto& known = episode::strategy_names();
+    if (std::find(known.begin(), known.end(), s) == known.end()) {
       throw InputError(
-          fmt::format("--strategies: unknown strategy '{}' (expected global, local, hybrid)", s));
+          fmt::format("--strategies: unknown strategy '{}' (expected global, local, hybrid, replan)", s));
     }
   }
   for (const auto& c : a.controllers) {
@@ -421,10 +424,10 @@ Command add_compare_command(CLI::App& app) {
   cmd->add_option("scenes", a->scenes, "scene files")->required();
   cmd->add_option("--strategies", a->strategies, "strategies to run (default: global local hybrid)")
       ->delimiter(',');
-  cmd->add_option(
-         "--avoidance", a->avoidance,
-         "avoidance methods for local and hybrid, each run with the controllers it belongs to (default: "
-         "exact,redefined,approximate for kinematic; virtual-force,impedance for dynamic)")
+  cmd->add_option("--avoidance", a->avoidance,
+                  "avoidance methods for local, hybrid and replan, each run with the controllers it belongs "
+                  "to (default: "
+                  "exact,redefined,approximate for kinematic; virtual-force,impedance for dynamic)")
       ->delimiter(',');
   cmd->add_option("--controller", a->controllers, "controllers: kinematic, dynamic (default: kinematic)")
       ->delimiter(',');

@@ -211,6 +211,14 @@ json run_json(const Scene& scene, const ReplayRun& run) {
     if (rec.stop->other_body >= 0) j["other_link"] = episode::link_name(scene, rec.stop->other_body);
     events.push_back(j);
   }
+  for (const episode::ReplanEvent& e : rec.replans) {
+    events.push_back({{"type", "replan"},
+                      {"t", e.t},
+                      {"trigger", e.trigger},
+                      {"status", e.status},
+                      {"planned_at", e.planned_at},
+                      {"point", point_json(e.p_op)}});
+  }
   std::sort(events.begin(), events.end(), [](const json& a, const json& b) { return a["t"] < b["t"]; });
   json out = {{"label", run.label},
               {"strategy", rec.strategy},

@@ -1,4 +1,4 @@
-// nullspace run SCENE [--strategy global|local|hybrid] [--path PATH.json] [--controller ...]
+// nullspace run SCENE [--strategy global|local|hybrid|replan] [--path PATH.json] [--controller ...]
 //                     [--avoidance ...] [--seed N] [-o DIR]
 // Parses, checks the scene and the output folder before any work, runs the episode
 // (episode/episode.hpp) and writes its files.
@@ -38,7 +38,8 @@ int run(const RunArgs& args) {
   // beyond reach is refused here, not after simulating), the path to track, the output folder.
   const SceneValidation validation(scene, std::nullopt, s.seed);
   if (!args.path.empty() && s.strategy == "local") {
-    throw InputError("--path: the local strategy tracks no plan (expected --strategy global or hybrid)");
+    throw InputError(
+        "--path: the local strategy tracks no plan (expected --strategy global, hybrid or replan)");
   }
   const JointTrajectory given_path =
       args.path.empty() ? JointTrajectory{} : read_path_json(args.path, scene.model, scene.robot.start);
@@ -67,9 +68,9 @@ Command add_run_command(CLI::App& app) {
                          "series and plots");
   cmd->add_option("scene", a->scene, "scene file (YAML, see docs/scenes.md)")->required();
   cmd->add_option("--strategy", a->overrides.strategy,
-                  "global | local | hybrid (default hybrid, or control.strategy)");
+                  "global | local | hybrid | replan (default hybrid, or control.strategy)");
   cmd->add_option("--path", a->path,
-                  "PATH.json from `nullspace plan` to track instead of planning (global, hybrid)");
+                  "PATH.json from `nullspace plan` to track instead of planning (global, hybrid, replan)");
   cmd->add_option("--controller", a->overrides.controller, "kinematic | dynamic (default kinematic)");
   cmd->add_option(
       "--avoidance", a->overrides.avoidance,
@@ -78,7 +79,7 @@ Command add_run_command(CLI::App& app) {
   cmd->add_option("--priority", a->overrides.priority,
                   "avoidance priority against tracking: lower | higher | blended");
   cmd->add_option("--planner", a->overrides.planner,
-                  "OMPL planner for global and hybrid (default rrtconnect)")
+                  "OMPL planner for global, hybrid and replan (default rrtconnect)")
       ->check(CLI::IsMember(planner_names()));
   cmd->add_option("--plan-time", a->overrides.plan_time, "planning budget, s (default 2)")
       ->check(positive_number("seconds"));

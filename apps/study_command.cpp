@@ -274,6 +274,14 @@ nlohmann::json run_problem(const StudySpec& spec, const StudyProblem& p,
         metrics.erase(key);
       }
     }
+    if (metrics.contains("replan_events")) {  // each replan's planning time is wall-clock too
+      nlohmann::json times = nlohmann::json::array();
+      for (nlohmann::json& event : metrics["replan_events"]) {
+        times.push_back(event.value("plan_time_s", 0.0));
+        event.erase("plan_time_s");
+      }
+      t["replan_plan_time_s"] = times;
+    }
     for (auto it = metrics.begin(); it != metrics.end(); ++it) {
       if (!run.contains(it.key())) run[it.key()] = it.value();
     }

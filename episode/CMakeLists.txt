@@ -6,6 +6,7 @@ add_library(nullspace_episode
   extra_tasks.cpp
   goal_states.cpp
   reference.cpp
+  replanner.cpp
   run_record.cpp
   run_settings.cpp
   study.cpp

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <span>
 #include <stdexcept>
@@ -13,6 +14,7 @@
 #include "nullspace/episode/extra_tasks.hpp"
 #include "nullspace/episode/goal_states.hpp"
 #include "nullspace/episode/reference.hpp"
+#include "nullspace/episode/replanner.hpp"
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/kinematics.hpp"
@@ -66,6 +68,13 @@ class LoopController {
   virtual bool protective_stop_latched() const = 0;
   /// While latched: the pair that latched the stop, an index into that tick's TickInput::pairs.
   virtual int protective_stop_pair() const = 0;
+  /// Clears a latched protective stop (replan: tracking a new plan from rest).
+  virtual void reset() = 0;
+  /// Obstacle i's pairs take these activation parameters from now on (replan: a perceived
+  /// obstacle the new plan clears). Outside the tick.
+  virtual void set_obstacle_activation(int /*obstacle*/, const reactive::ActivationParams& /*params*/) {}
+  /// The activation parameters the controller's pairs take by default.
+  virtual const reactive::ActivationParams* activation() const { return nullptr; }
 };
 
 /// Kinematic global: q̇ = q̇_ref + K_q (q_ref − q), scaled into the velocity and position bounds
@@ -82,6 +91,7 @@ class JointTracker final : public LoopController {
   bool senses() const override { return false; }
   bool protective_stop_latched() const override { return false; }
   int protective_stop_pair() const override { return -1; }
+  void reset() override {}
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     task_ = *in.qd_ref + kp_ * (*in.q_ref - in.state->q);
     limits_.set_bounds(in.state->q);
@@ -107,6 +117,13 @@ class KinematicLoop final : public LoopController {
   bool senses() const override { return true; }
   bool protective_stop_latched() const override { return controller_.protective_stop_latched(); }
   int protective_stop_pair() const override { return controller_.protective_stop_pair(); }
+  void reset() override { controller_.reset(); }
+  void set_obstacle_activation(int i, const reactive::ActivationParams& p) override {
+    controller_.set_obstacle_activation(i, p);
+  }
+  const reactive::ActivationParams* activation() const override {
+    return &controller_.options().avoidance.activation;
+  }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     if (in.q_ref) controller_.set_posture_reference(*in.q_ref, *in.qd_ref);
     const reactive::ControlOutput& o = controller_.update(*in.state, in.pose, in.pairs);
@@ -134,6 +151,13 @@ class MultiTaskLoop final : public LoopController {
   bool senses() const override { return true; }
   bool protective_stop_latched() const override { return run_.controller().protective_stop_latched(); }
   int protective_stop_pair() const override { return run_.controller().protective_stop_pair(); }
+  void reset() override { run_.reset(); }
+  void set_obstacle_activation(int i, const reactive::ActivationParams& p) override {
+    run_.set_obstacle_activation(i, p);
+  }
+  const reactive::ActivationParams* activation() const override {
+    return &run_.controller().options().avoidance.activation;
+  }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     const reactive::ControlOutput& o =
         run_.update(*in.state, in.pose, {in.t_ref, in.rate}, in.pairs, in.q_ref);
@@ -165,6 +189,11 @@ class DynamicLoop final : public LoopController {
   bool senses() const override { return sense_; }
   bool protective_stop_latched() const override { return controller_.protective_stop_latched(); }
   int protective_stop_pair() const override { return controller_.protective_stop_pair(); }
+  void reset() override { controller_.reset(); }
+  void set_obstacle_activation(int i, const reactive::ActivationParams& p) override {
+    controller_.set_obstacle_activation(i, p);
+  }
+  const reactive::ActivationParams* activation() const override { return &controller_.options().activation; }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     using reactive::DynamicStatus;
     const reactive::DynamicOutput& o = controller_.update(*in.state, in.pose, in.A_WD, in.pairs);
@@ -220,7 +249,7 @@ RunSettings resolve_settings(const Scene& scene, const RunOverrides& o) {
   if (o.seed) s.seed = *o.seed;
   if (o.time_limit) s.time_limit = *o.time_limit;
   if (o.plan_time) s.plan_time = *o.plan_time;
-  check_choice("--strategy", s.strategy, {"global", "local", "hybrid"});
+  check_choice("--strategy", s.strategy, {"global", "local", "hybrid", "replan"});
   check_choice("--controller", s.controller, {"kinematic", "dynamic"});
   check_choice("--avoidance", s.avoidance.empty() ? std::string("none") : s.avoidance,
                {"exact", "redefined", "approximate", "virtual-force", "impedance", "none"});
@@ -256,8 +285,11 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   const RobotModel& model = scene.model;
   const int n = model.dof();
   if (path && s.strategy == "local") {
-    throw InputError("--path: the local strategy tracks no plan (expected --strategy global or hybrid)");
+    throw InputError(
+        "--path: the local strategy tracks no plan (expected --strategy global, hybrid or replan)");
   }
+  const bool hybrid = tracks_plan_with_avoidance(s.strategy);  // hybrid, replan
+  const bool replanning = s.strategy == "replan";
   Episode episode;
   episode.settings = s;
 
@@ -335,21 +367,26 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
       rec.planned_op_path.push_back(X.p);
     }
   }
-  TaskReference& ref = reference ? *reference : *plan_reference;
-  const double time_limit = s.time_limit > 0 ? s.time_limit : ref.duration() + s.settle_time_limit;
+  // The reference tracked (replan: the latest plan's, from its own t_ref = 0).
+  TaskReference* ref = reference ? reference.get() : plan_reference.get();
+  double time_limit = s.time_limit > 0 ? s.time_limit : ref->duration() + s.settle_time_limit;
 
   // Hybrid: the plan keeps the known static obstacles at plan_clearance, so their pairs are
   // admitted only closer than that (the loop below) and their activation ramps from 0 there (to 1
   // halfway down to the safety distance), as every pair's does from d_o, instead of entering at
   // λ ≈ 1 (and the default d_m's speed or force) once closer. Both levels use it.
-  auto planned_obstacle_activation = [&](const reactive::ActivationParams& base) {
-    std::vector<reactive::ActivationParams> per_obstacle;
-    if (!(plan_clearance > 0.0)) return per_obstacle;
+  auto planned_params = [&](const reactive::ActivationParams& base) {
     reactive::ActivationParams planned = base;
     planned.influence_distance = plan_clearance;
     planned.unity_gain_distance = plan_clearance > s.safety_distance
                                       ? 0.5 * (plan_clearance + s.safety_distance)
                                       : 0.5 * plan_clearance;
+    return planned;
+  };
+  auto planned_obstacle_activation = [&](const reactive::ActivationParams& base) {
+    std::vector<reactive::ActivationParams> per_obstacle;
+    if (!(plan_clearance > 0.0)) return per_obstacle;
+    const reactive::ActivationParams planned = planned_params(base);
     per_obstacle.assign(scene.world.obstacles.size(), base);
     for (std::size_t i = 0; i < scene.world.obstacles.size(); ++i) {
       const Obstacle& o = scene.world.obstacles[i];
@@ -381,13 +418,13 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     // With a plan, the plan's joints hold the self-motion (DynamicLoop), not the controller's φ.
     reactive::DynamicControllerOptions o = dynamic_controller_options(s, scene, plan_reference != nullptr);
     o.max_pairs = std::max(1, sim.max_pairs());  // every pair sensed, not only the closest 16
-    if (s.strategy == "hybrid") o.obstacle_activation = planned_obstacle_activation(o.activation);
+    if (hybrid) o.obstacle_activation = planned_obstacle_activation(o.activation);
     controller = std::make_unique<DynamicLoop>(wrong_model ? *wrong_model : model, o, s.strategy != "global",
                                                plan_reference ? d.posture_stiffness : 0.0);
   } else if (multi.active()) {
     reactive::MultiTaskControllerOptions mo =
         multi_task_controller_options(s, scene, multi, std::max(1, sim.max_pairs()));
-    if (s.strategy == "hybrid") {
+    if (hybrid) {
       mo.posture_task = true;
       mo.posture_gain = s.posture_gain;
       mo.obstacle_activation = planned_obstacle_activation(mo.avoidance.activation);
@@ -399,7 +436,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   } else {
     reactive::KinematicControllerOptions ko = kinematic_controller_options(s, scene);
     ko.max_pairs = std::max(1, sim.max_pairs());  // every pair sensed, not only the closest 16
-    if (s.strategy == "hybrid") {
+    if (hybrid) {
       ko.posture_task = true;
       ko.posture_gain = s.posture_gain;
       ko.obstacle_activation = planned_obstacle_activation(ko.avoidance.activation);
@@ -425,7 +462,8 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   // The goal's axes in the task frame: the world's, or (task_frame: path) the arc's, which
   // travels with the reference; the goal is judged in its frame at the end of the path.
   const bool path_frame = s.task_frame == "path";
-  const Eigen::Matrix3d R_WT_goal = path_frame ? ref.task_frame(ref.duration()) : Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d R_WT_goal =
+      path_frame ? ref->task_frame(ref->duration()) : Eigen::Matrix3d::Identity();
   const bool torque_mode = controller->mode() == CommandMode::Torque;
   const Eigen::VectorXd& effort = model.effort_limits();
   TickInput in;
@@ -447,25 +485,79 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   rec.max_acceleration = max_acceleration;
   Eigen::VectorXd previous_command = sim.state().qd;
   const int num_obstacles = static_cast<int>(scene.world.obstacles.size());
-  const bool hybrid = s.strategy == "hybrid";
+  // Replan (docs/replanning.md): a trigger brakes the robot to rest on a hold reference (the
+  // operational point's pose and the joints when it fired), the planner runs, the robot holds
+  // for the planning budget of simulated time, then the new plan is tracked from its start.
+  enum class ReplanPhase { Tracking, Braking, Holding };
+  std::vector<char> planned_static(scene.world.obstacles.size(), 0);  // the plan keeps plan_clearance
+  for (int i = 0; i < num_obstacles; ++i) {
+    const Obstacle& o = scene.world.obstacles[i];
+    planned_static[i] = o.known && !o.moving();
+  }
+  std::vector<int> around;  // the perceived static obstacles a replan planned around
+  std::unique_ptr<Replanner> replanner;
+  if (replanning) replanner = std::make_unique<Replanner>(scene, s, plan_clearance);
+  std::vector<std::unique_ptr<JointTrajectory>> replanned;  // the plans tracked after the first
+  ReplanPhase phase = ReplanPhase::Tracking;
+  Transform X_op_tick = X_start, X_hold = X_start;
+  Eigen::VectorXd q_hold = scene.robot.start;
+  ReplanEvent pending;
+  std::optional<JointTrajectory> pending_plan;
+  double braking_since = 0.0, next_replan_at = 0.0, backoff = kReplanBackoff;
+  int hold_ticks = 0;
+  double stall_since = 0.0, stall_error = std::numeric_limits<double>::infinity();
+  double next_map_check = 0.0;
+  long map_voxels = 0;
+  auto trigger = [&](const char* why, double t_now, const Eigen::VectorXd& q_now) {
+    if (phase != ReplanPhase::Tracking || static_cast<int>(rec.replans.size()) >= s.max_replans ||
+        t_now < next_replan_at - 1e-12)
+      return false;
+    phase = ReplanPhase::Braking;
+    braking_since = t_now;
+    X_hold = X_op_tick;
+    q_hold = q_now;
+    pending = ReplanEvent{};
+    pending.t = t_now;
+    pending.trigger = why;
+    pending.p_op = X_op_tick.p;
+    return true;
+  };
   while (sim.time() < time_limit - 0.5 * s.dt) {
     const RobotState& state = sim.state();
     const double t_tick = state.t;
     const double t = t_ref;
+    const bool holding = phase != ReplanPhase::Tracking;
     Transform X_WD;
     Vector6d V_WD;
-    ref.at(t, X_WD, V_WD);
+    if (holding) {
+      X_WD = X_hold;
+      V_WD.setZero();
+    } else {
+      ref->at(t, X_WD, V_WD);
+    }
     in.state = &state;
     in.t_ref = t;
     in.rate = sigma;
     in.pose.X_WD = Transform(X_WD.R * R_TO.transpose(), X_WD.p);
-    if (path_frame) in.pose.R_WT = ref.task_frame(t);
+    if (path_frame) in.pose.R_WT = ref->task_frame(t);
     in.pose.V_WD = sigma * V_WD;
-    if (torque_mode) ref.acceleration(t, in.A_WD);
+    if (torque_mode) {
+      if (holding) {
+        in.A_WD.setZero();
+      } else {
+        ref->acceleration(t, in.A_WD);
+      }
+    }
     if (plan_reference) {
-      plan_reference->joints_at(t, q_ref, qd_ref);
-      qd_ref *= sigma;
-      if (torque_mode) plan_reference->joint_acceleration_at(t, qdd_ref);
+      if (holding) {
+        q_ref = q_hold;
+        qd_ref.setZero();
+        qdd_ref.setZero();
+      } else {
+        plan_reference->joints_at(t, q_ref, qd_ref);
+        qd_ref *= sigma;
+        if (torque_mode) plan_reference->joint_acceleration_at(t, qdd_ref);
+      }
       in.q_ref = &q_ref;
       in.qd_ref = &qd_ref;
       in.qdd_ref = &qdd_ref;
@@ -473,17 +565,23 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     pairs.clear();
     if (controller->senses()) {
       sim.sense(pairs);  // exact sensing includes the obstacles' velocities
+      // Replan, exact sensing: an obstacle the plan did not know, sensed for the first time, is
+      // checked against the rest of the plan.
+      if (replanner && replanner->note_pairs(pairs) && phase == ReplanPhase::Tracking &&
+          replanner->plan_blocked(plan_reference->trajectory(), t_ref, sim)) {
+        trigger("plan blocked", t_tick, state.q);
+      }
       // Hybrid: the plan already keeps the known static obstacles at plan_clearance; the online
       // avoidance takes them up only where the robot has come closer than that (it left the
       // plan's shape, e.g. avoiding an unknown one). Unknown and moving obstacles always count.
       // Every controller ramps the known static pairs' λ from 0 at plan_clearance
       // (obstacle_activation), so a pair admitted here enters at λ = 0.
       // Pairs left out here are also left out of the protective stop's check, as before.
+      // Replan: so are the perceived static obstacles the current plan was made around.
       if (hybrid) {
         std::erase_if(pairs, [&](const ProximityPair& pr) {
           if (pr.obstacle < 0 || pr.obstacle >= num_obstacles) return false;
-          const Obstacle& o = scene.world.obstacles[pr.obstacle];
-          return o.known && !o.moving() && pr.distance >= plan_clearance;
+          return planned_static[pr.obstacle] && pr.distance >= plan_clearance;
         });
       }
     }
@@ -524,8 +622,10 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     }
     sim.set_command(cmd);
     sim.step();
-    sigma = std::clamp(report.time_scale, 0.0, 1.0);
-    t_ref += sigma * s.dt;
+    if (!holding) {  // the reference clock stands while the robot holds for a replan
+      sigma = std::clamp(report.time_scale, 0.0, 1.0);
+      t_ref += sigma * s.dt;
+    }
 
     // Record the state reached.
     const RobotState& now = sim.state();
@@ -543,6 +643,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     sample.goal_position_error = ep;
     sample.goal_orientation_error = eo;
     p_op_tick = X.p;
+    X_op_tick = X;
     const GroundTruth& g = sim.ground_truth();
     sample.min_clearance = g.min_distance;
     sample.closest_body = g.min_body;
@@ -560,20 +661,92 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     sample.activations = {1.0, report.active_pairs > 0 ? 1.0 : 0.0};
     rec.samples.push_back(std::move(sample));
 
+    const double speed = now.qd.cwiseAbs().maxCoeff();
+    const bool at_rest = speed < 1e-3;
+    if (replanner) {
+      const bool stopped = controller->protective_stop_latched();
+      if (phase == ReplanPhase::Tracking) {
+        // Stalled: the error (to the reference while it runs, to the goal after) above its
+        // tolerance has not fallen by kStallPosition within kStallWindow.
+        const bool past_end = t_ref >= ref->duration();
+        const double e = past_end ? ep : rec.samples.back().position_error;
+        const double tolerance = past_end ? scene.goal.position_tolerance : kReplanTrackingError;
+        if (e <= tolerance || e < stall_error - kStallPosition) {
+          stall_since = now.t;
+          stall_error = e;
+        }
+        if (stopped && at_rest) {
+          trigger("protective stop", now.t, now.q);
+        } else if (!stopped && now.t - stall_since >= kStallWindow) {
+          trigger("stall", now.t, now.q);
+        } else if (sim.perceived_grid() && now.t >= next_map_check) {
+          // Octomap: the map's voxels the known obstacles do not explain, when they changed.
+          next_map_check = now.t + kMapCheckPeriod;
+          const long voxels = replanner->unexplained_voxels(sim);
+          if (voxels != map_voxels) {
+            map_voxels = voxels;
+            if (replanner->plan_blocked(plan_reference->trajectory(), t_ref, sim))
+              trigger("plan blocked", now.t, now.q);
+          }
+        }
+      }
+      if (phase == ReplanPhase::Braking && (speed < kBrakedSpeed || now.t - braking_since >= kMaxBraking)) {
+        pending.planned_at = now.t;
+        JointTrajectory next;
+        replanner->replan(now.q, sim, s.seed + static_cast<std::uint32_t>(rec.replans.size()) + 1, pending,
+                          next, around);
+        if (pending.status == "solved") pending_plan = std::move(next);
+        phase = ReplanPhase::Holding;
+        hold_ticks = static_cast<int>(std::ceil(s.replan_time / s.dt - 1e-9));
+      } else if (phase == ReplanPhase::Holding && --hold_ticks <= 0) {
+        // The planning budget has passed: track the new plan from its start (or, without one,
+        // resume the old plan where it was); either way a latched stop is cleared.
+        if (pending_plan) {
+          replanned.push_back(std::make_unique<JointTrajectory>(std::move(*pending_plan)));
+          pending_plan.reset();
+          plan_reference = std::make_unique<PlanReference>(model, *replanned.back(), scene.robot.tip_frame,
+                                                           scene.robot.X_TO.p);
+          ref = plan_reference.get();
+          t_ref = 0.0;
+          sigma = 1.0;
+          if (!(s.time_limit > 0))
+            time_limit = std::max(time_limit, now.t + ref->duration() + s.settle_time_limit);
+          // What the new plan clears at plan_clearance is treated as the known static obstacles
+          // are: admitted closer than that, λ ramping from 0 there.
+          for (int i : around) {
+            if (planned_static[i] || !(plan_clearance > 0.0) || !controller->activation()) continue;
+            planned_static[i] = 1;
+            controller->set_obstacle_activation(i, planned_params(*controller->activation()));
+          }
+        }
+        controller->reset();
+        rec.replans.push_back(pending);
+        next_replan_at = now.t + backoff;
+        backoff *= 2.0;
+        phase = ReplanPhase::Tracking;
+        stall_since = now.t;
+        stall_error = std::numeric_limits<double>::infinity();
+      }
+    }
     if (controller->protective_stop_latched()) {
       rec.protective_stop = true;
-      if (now.qd.cwiseAbs().maxCoeff() < 1e-3) {
+      // At rest: the end, unless a replan is under way or may still come.
+      const bool may_replan = replanner && (phase != ReplanPhase::Tracking ||
+                                            static_cast<int>(rec.replans.size()) < s.max_replans);
+      if (at_rest && !may_replan) {
         rec.ended_by = "protective stop";
         break;
       }
     }
     const bool at_goal = ep <= scene.goal.position_tolerance && eo <= scene.goal.orientation_tolerance;
-    settled = (t_ref >= ref.duration() && at_goal && now.qd.cwiseAbs().maxCoeff() < 0.05) ? settled + 1 : 0;
+    settled = (t_ref >= ref->duration() && at_goal && speed < 0.05) ? settled + 1 : 0;
     if (settled >= static_cast<int>(0.2 / s.dt)) {
       rec.ended_by = "goal reached";
       break;
     }
   }
+  if (phase != ReplanPhase::Tracking) rec.replans.push_back(pending);  // cut short by the clock
+  for (const auto& p : replanned) episode.replanned.push_back(*p);
   {
     forward_kinematics(model, data, sim.state().q);
     const Transform X = scene.operational_point(data);

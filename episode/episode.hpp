@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "nullspace/episode/run_record.hpp"
 #include "nullspace/episode/run_settings.hpp"
@@ -36,11 +37,12 @@ enum class EpisodeStatus {
 
 struct Episode {
   EpisodeStatus status = EpisodeStatus::Finished;
-  std::string message;     // NoPlan: the planner's reason
-  RunSettings settings;    // what ran
-  JointTrajectory plan;    // global, hybrid: the plan tracked (planned, or the given path)
-  RunRecord record;        // every tick
-  nlohmann::json metrics;  // run_metrics plus the multi-task controller's (docs/commands.md)
+  std::string message;   // NoPlan: the planner's reason
+  RunSettings settings;  // what ran
+  JointTrajectory plan;  // global, hybrid, replan: the first plan tracked (planned, or the given path)
+  std::vector<JointTrajectory> replanned;  // replan: the plans solved online, in order (record.replans)
+  RunRecord record;                        // every tick
+  nlohmann::json metrics;                  // run_metrics plus the multi-task controller's (docs/commands.md)
   bool success() const { return status == EpisodeStatus::Finished && metrics.value("success", false); }
 };
 

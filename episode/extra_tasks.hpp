@@ -99,6 +99,11 @@ class MultiTaskRun {
                                         Clock clock, std::span<const ProximityPair> pairs,
                                         const Eigen::VectorXd* q_ref);
   const reactive::MultiTaskController& controller() const { return controller_; }
+  /// Clears a latched protective stop.
+  void reset() { controller_.reset(); }
+  void set_obstacle_activation(int obstacle, const reactive::ActivationParams& params) {
+    controller_.set_obstacle_activation(obstacle, params);
+  }
 
   /// Each extra task's errors: the final one against its target at q, the largest against
   /// its reference over the run.

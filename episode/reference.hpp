@@ -91,6 +91,7 @@ class PlanReference : public TaskReference {
   void joints_at(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qd) const {
     trajectory_.sample(t, q, qd);
   }
+  const JointTrajectory& trajectory() const { return trajectory_; }
   /// q̈ of the plan at t: the central difference of q̇ over ±0.5 ms (clamped to [0, duration]).
   void joint_acceleration_at(double t, Eigen::Ref<Eigen::VectorXd> qdd);
 

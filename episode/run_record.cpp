@@ -165,7 +165,19 @@ nlohmann::json run_metrics(const RunRecord& r, const Scene& scene) {
   m["max_torque_ratio"] = r.torque_mode ? nlohmann::json(torque_ratio) : nlohmann::json(nullptr);
   m["max_joint_acceleration_ratio"] = acceleration_ratio;
   m["limits_exceeded"] = exceeded;
-  m["replans"] = 0;  // no strategy replans yet
+  m["replans"] = r.replans.size();
+  nlohmann::json events = nlohmann::json::array();
+  for (const ReplanEvent& e : r.replans) {
+    events.push_back({{"t", e.t},
+                      {"trigger", e.trigger},
+                      {"planned_at", e.planned_at},
+                      {"plan_time_s", e.plan_time_s},
+                      {"status", e.status},
+                      {"message", e.message},
+                      {"perceived", e.perceived},
+                      {"p_op_m", point_json(e.p_op)}});
+  }
+  m["replan_events"] = events;
   m["control_step_us"] = {{"mean", mean_tick},
                           {"p99", percentile(ticks, 0.99)},
                           {"max", ticks.empty() ? 0.0 : *std::max_element(ticks.begin(), ticks.end())}};

@@ -66,6 +66,18 @@ struct StopEvent {
   Eigen::Vector3d p_op = Eigen::Vector3d::Zero();   // the operational point then, world
 };
 
+/// One replan of a `replan` run (metrics.json `replan_events`; episode/replanner.hpp).
+struct ReplanEvent {
+  double t = 0.0;            // s, simulated: when it was triggered
+  std::string trigger;       // "stall" | "protective stop" | "plan blocked"
+  double planned_at = 0.0;   // s, simulated: when the robot was at rest (or braked 2 s) and the planner ran
+  double plan_time_s = 0.0;  // the planner's wall-clock time (solve, simplify, time)
+  std::string status;        // "solved" | "not found" | "invalid start" | "invalid goal"
+  std::string message;       // the planner's one line on a failure, else empty
+  int perceived = 0;         // obstacles (exact) or voxels (octomap) planned around beyond the known
+  Eigen::Vector3d p_op = Eigen::Vector3d::Zero();  // the operational point when triggered, world
+};
+
 /// What tells two runs apart beyond the scene and the strategy (metrics.json).
 struct RunIdentity {
   std::uint32_t seed = 0;
@@ -101,7 +113,8 @@ struct RunRecord {
   std::optional<ContactEvent> first_contact;    // robot–obstacle; the deepest of its step
   std::optional<ContactEvent> deepest_contact;  // robot–obstacle, over the run
   std::optional<ContactEvent> first_self_contact;
-  std::optional<StopEvent> stop;  // the protective stop's latch
+  std::optional<StopEvent> stop;     // the protective stop's latch (the first)
+  std::vector<ReplanEvent> replans;  // replan strategy: every replan, in order
 
   /// Notes the contacts of the step that ended at t (first, deepest, first self-contact).
   void note_contacts(double t, const GroundTruth& truth);

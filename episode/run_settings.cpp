@@ -13,6 +13,11 @@
 
 namespace nullspace::episode {
 
+const std::vector<std::string>& strategy_names() {
+  static const std::vector<std::string> names = {"global", "local", "hybrid", "replan"};
+  return names;
+}
+
 const std::vector<std::string>& avoidance_methods(const std::string& controller) {
   static const std::vector<std::string> kinematic = {"exact", "redefined", "approximate", "none"};
   static const std::vector<std::string> dynamic = {"virtual-force", "impedance", "none"};
@@ -65,7 +70,9 @@ PlanSection plan_section_from_scene(const Scene& scene) {
   if (it == scene.sections.end()) return p;
   const YamlReader r(scene.path);
   const YAML::Node& c = it->second;
-  r.expect_map(c, "plan", {"planner", "time", "margin", "velocity_scale", "objective", "seed"});
+  r.expect_map(
+      c, "plan",
+      {"planner", "time", "margin", "velocity_scale", "objective", "seed", "replan_time", "replans"});
   if (const YAML::Node n = YamlReader::optional(c, "planner")) {
     const std::string v = r.string(n, "plan.planner");
     const auto& names = planner_names();
@@ -92,6 +99,13 @@ PlanSection plan_section_from_scene(const Scene& scene) {
     const double v = r.non_negative(n, "plan.seed");
     if (v != std::floor(v) || v > 4294967295.0) r.fail(n, "plan.seed", "must be a whole number below 2^32");
     p.seed = static_cast<std::uint32_t>(v);
+  }
+  if (const YAML::Node n = YamlReader::optional(c, "replan_time"))
+    p.replan_time = r.positive(n, "plan.replan_time");
+  if (const YAML::Node n = YamlReader::optional(c, "replans")) {
+    const double v = r.non_negative(n, "plan.replans");
+    if (v != std::floor(v) || v > 100.0) r.fail(n, "plan.replans", "must be a whole number from 0 to 100");
+    p.replans = static_cast<int>(v);
   }
   return p;
 }
@@ -137,6 +151,8 @@ RunSettings settings_from_scene(const Scene& scene) {
   if (plan.velocity_scale) s.plan_velocity_scale = *plan.velocity_scale;
   if (plan.seed) s.seed = *plan.seed;
   if (plan.objective) s.plan_objective = *plan.objective;
+  if (plan.replan_time) s.replan_time = *plan.replan_time;
+  if (plan.replans) s.max_replans = *plan.replans;
   const auto it = scene.sections.find("control");
   if (it == scene.sections.end()) return s;
   const YamlReader r(scene.path);
@@ -171,7 +187,7 @@ RunSettings settings_from_scene(const Scene& scene) {
   auto non_negative = [&](const char* key, double& out) {
     if (const YAML::Node n = YamlReader::optional(c, key)) out = r.non_negative(n, ctx + "." + key);
   };
-  choice("strategy", s.strategy, {"global", "local", "hybrid"});
+  choice("strategy", s.strategy, {"global", "local", "hybrid", "replan"});
   choice("controller", s.controller, {"kinematic", "dynamic"});
   choice("avoidance", s.avoidance,
          {"exact", "redefined", "approximate", "virtual-force", "impedance", "none"});
@@ -298,6 +314,8 @@ nlohmann::json to_json(const RunSettings& s) {
       {"plan_velocity_scale", s.plan_velocity_scale},
       {"planner", s.planner},
       {"plan_time", s.plan_time},
+      {"replan_time", s.replan_time},
+      {"max_replans", s.max_replans},
       {"dynamic",
        {{"kp_position", d.kp_position},
         {"kv_position", d.kv_position},

@@ -42,7 +42,7 @@ struct DynamicSettings {
 };
 
 struct RunSettings {
-  std::string strategy = "hybrid";       // global | local | hybrid
+  std::string strategy = "hybrid";       // global | local | hybrid | replan
   std::string controller = "kinematic";  // kinematic | dynamic
   // exact | redefined | approximate (kinematic) | virtual-force | impedance (dynamic) | none;
   // empty: the controller's default (exact, virtual-force)
@@ -89,6 +89,10 @@ struct RunSettings {
   double plan_velocity_scale = 0.5;       // fraction of the URDF velocity limits the plan is timed with
   std::string planner = "rrtconnect";
   double plan_time = 2.0;  // s
+  // replan (episode/replanner.hpp): each replan's planning budget, s (plan.replan_time), and how
+  // many replans a run may make (plan.replans).
+  double replan_time = 0.05;
+  int max_replans = 5;
   DynamicSettings dynamic;
 };
 
@@ -110,6 +114,13 @@ reactive::ActivationParams activation_params(const RunSettings& settings);
 /// The null-space objective's weights of the settings (gain 1, cap 1 rad/s, no posture term).
 reactive::NullSpaceObjective null_space_objective(const RunSettings& settings);
 
+/// The strategies by name: global, local, hybrid, replan (hybrid with online replanning).
+const std::vector<std::string>& strategy_names();
+/// Hybrid and replan: a plan tracked in task space with online avoidance.
+inline bool tracks_plan_with_avoidance(const std::string& strategy) {
+  return strategy == "hybrid" || strategy == "replan";
+}
+
 /// The avoidance methods of a controller ("kinematic", "dynamic"), its default first, "none" last.
 const std::vector<std::string>& avoidance_methods(const std::string& controller);
 
@@ -125,6 +136,8 @@ struct PlanSection {
   std::optional<double> velocity_scale;  // fraction of the URDF velocity limits the plan is timed with
   std::optional<std::string> objective;  // length | clearance (optimizing planners)
   std::optional<std::uint32_t> seed;
+  std::optional<double> replan_time;  // replan: each replan's planning budget, s
+  std::optional<int> replans;         // replan: most replans a run makes
 };
 PlanSection plan_section_from_scene(const Scene& scene);
 

@@ -145,7 +145,7 @@ StudySpec load_study_spec(const std::string& path) {
   if (s.families.empty()) r.fail(families, "families", "expected at least one family with a count above 0");
 
   if (const YAML::Node st = YamlReader::optional(root, "strategies"))
-    s.strategies = names(r, st, "strategies", {"global", "local", "hybrid"});
+    s.strategies = names(r, st, "strategies", {"global", "local", "hybrid", "replan"});
   if (const YAML::Node m = YamlReader::optional(root, "methods")) {
     r.expect_map(m, "methods", {"kinematic", "dynamic"});
     s.methods.clear();

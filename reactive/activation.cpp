@@ -22,4 +22,12 @@ double avoidance_speed(double d, const ActivationParams& p) {
   return std::min(p.max_speed, p.nominal_speed * (r * r - 1.0));
 }
 
+void set_obstacle_activation(std::vector<ActivationParams>& per_obstacle, int obstacle,
+                             const ActivationParams& base, const ActivationParams& params) {
+  if (obstacle < 0) return;
+  const auto k = static_cast<std::size_t>(obstacle);
+  if (per_obstacle.size() <= k) per_obstacle.resize(k + 1, base);
+  per_obstacle[k] = params;
+}
+
 }  // namespace nullspace::reactive

@@ -9,6 +9,8 @@
 // λ is C¹: its derivative vanishes at d_m and d_o.
 #pragma once
 
+#include <vector>
+
 namespace nullspace::reactive {
 
 struct ActivationParams {
@@ -22,5 +24,10 @@ struct ActivationParams {
 double activation(double d, const ActivationParams& p);
 /// v(d) ≥ 0, m/s, away from the obstacle.
 double avoidance_speed(double d, const ActivationParams& p);
+
+/// Sets obstacle `obstacle`'s entry of a per-obstacle table (the controllers' obstacle_activation),
+/// growing it with `base` (the default every other obstacle keeps). May allocate.
+void set_obstacle_activation(std::vector<ActivationParams>& per_obstacle, int obstacle,
+                             const ActivationParams& base, const ActivationParams& params);
 
 }  // namespace nullspace::reactive

@@ -570,4 +570,8 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   return out_;
 }
 
+void DynamicController::set_obstacle_activation(int obstacle, const ActivationParams& params) {
+  reactive::set_obstacle_activation(options_.obstacle_activation, obstacle, options_.activation, params);
+}
+
 }  // namespace nullspace::reactive

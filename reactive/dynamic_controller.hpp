@@ -188,6 +188,9 @@ class DynamicController {
 
   /// Clears a latched protective stop.
   void reset() { latched_ = false, stop_pair_ = -1, yield_ = 0.0; }
+  /// Obstacle `obstacle`'s pairs take `params` from now on (obstacle_activation; the others keep
+  /// theirs). Outside the tick: it may allocate.
+  void set_obstacle_activation(int obstacle, const ActivationParams& params);
   bool protective_stop_latched() const { return latched_; }
   /// While latched: the pair that latched the stop, as an index into the `pairs` of that
   /// update() (the one whose distance, now or one period ahead, was smallest); −1 otherwise.

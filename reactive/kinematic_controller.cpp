@@ -198,4 +198,9 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   return out_;
 }
 
+void KinematicController::set_obstacle_activation(int obstacle, const ActivationParams& params) {
+  reactive::set_obstacle_activation(options_.obstacle_activation, obstacle, options_.avoidance.activation,
+                                    params);
+}
+
 }  // namespace nullspace::reactive

@@ -180,6 +180,9 @@ class KinematicController {
 
   /// Clears a latched protective stop.
   void reset() { command_.reset(), yield_ = 0.0; }
+  /// Obstacle `obstacle`'s pairs take `params` from now on (obstacle_activation; the others keep
+  /// theirs). Outside the tick: it may allocate.
+  void set_obstacle_activation(int obstacle, const ActivationParams& params);
   bool protective_stop_latched() const { return command_.latched(); }
   /// While latched: the pair that latched the stop, as an index into the `pairs` of that
   /// update() (the one that breached worst, JointVelocityLimits::breach); −1 otherwise.

@@ -219,4 +219,9 @@ const ControlOutput& MultiTaskController::update(const RobotState& state, const 
   return out_;
 }
 
+void MultiTaskController::set_obstacle_activation(int obstacle, const ActivationParams& params) {
+  reactive::set_obstacle_activation(options_.obstacle_activation, obstacle, options_.avoidance.activation,
+                                    params);
+}
+
 }  // namespace nullspace::reactive

@@ -94,6 +94,9 @@ class MultiTaskController {
 
   /// Clears a latched protective stop.
   void reset() { command_.reset(); }
+  /// Obstacle `obstacle`'s pairs take `params` from now on (obstacle_activation; the others keep
+  /// theirs). Outside the tick: it may allocate.
+  void set_obstacle_activation(int obstacle, const ActivationParams& params);
   bool protective_stop_latched() const { return command_.latched(); }
   /// While latched: the pair that latched the stop, as an index into the `pairs` of that
   /// update() (JointVelocityLimits::breach); −1 otherwise.

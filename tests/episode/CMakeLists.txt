@@ -7,3 +7,9 @@ nullspace_add_test(episode_reference_test
 nullspace_add_test(episode_study_test
   SOURCES study_test.cpp
   LIBS nullspace::episode)
+
+# The replan strategy: hybrid stuck at an unknown wall, replan through; replanned paths re-checked
+# densely in Bullet; the replan budget and back-off; determinism; the plan: section's keys.
+nullspace_add_test(episode_replan_test
+  SOURCES replan_test.cpp
+  LIBS nullspace::episode nullspace::world)

@@ -618,6 +618,45 @@ TEST(VirtualForces, AnObstacleOfItsOwnActivationRampsFromZeroThere) {
   EXPECT_NEAR(force_at(0.02, 0), o.virtual_force.nominal_force, 1e-9) << "f_nom at its own d_m";
 }
 
+// The same set at run time (the replan strategy, once a new plan clears a perceived obstacle):
+// set_obstacle_activation gives obstacle 3 its own shaping; the obstacles the table grows over
+// (0 to 2) keep the default.
+TEST(VirtualForces, AnActivationSetAtRunTimeAppliesToThatObstacleOnly) {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
+  DynamicControllerOptions o;
+  o.pose.frame = test::tip_frame_of(model);
+  o.safety_distance = 0.0;
+  o.avoidance = DynamicAvoidance::VirtualForce;
+  DynamicController controller(model, o);
+  ActivationParams planned = o.activation;
+  planned.influence_distance = 0.03;
+  planned.unity_gain_distance = 0.02;
+  std::mt19937 rng(29);
+  RobotState state;
+  state.q = test::random_configuration(model, rng, 0.5);
+  state.qd = Eigen::VectorXd::Zero(model.dof());
+  const auto pair = random_pairs(model, state.q, 1, rng);
+  PoseReference ref;
+  RobotData data(model);
+  forward_kinematics(model, data, state.q);
+  ref.X_WD = frame_pose(model, data, o.pose.frame);
+  auto force_at = [&](double d, int obstacle) {
+    ProximityPair p = pair[0];
+    p.obstacle = obstacle;
+    p.distance = d;
+    p.p_obstacle = p.p_robot - d * p.normal;
+    const std::vector<ProximityPair> pairs{p};
+    controller.update(state, ref, pairs);
+    return controller.forces().force(0);
+  };
+  const double before = force_at(0.0301, 3);
+  EXPECT_GT(before, 0.9 * o.virtual_force.nominal_force) << "the default shaping pushes there";
+  controller.set_obstacle_activation(3, planned);
+  EXPECT_EQ(force_at(0.0301, 3), 0.0) << "beyond its own d_o";
+  EXPECT_NEAR(force_at(0.02, 3), o.virtual_force.nominal_force, 1e-9) << "f_nom at its own d_m";
+  for (int other : {0, 1, 2, 4}) EXPECT_EQ(force_at(0.0301, other), before) << other;
+}
+
 TEST(VirtualForces, ImpedanceGivesTheApparentMassTimesTheDesiredAcceleration) {
   const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
   const int n = model.dof();

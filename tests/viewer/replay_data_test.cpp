@@ -130,21 +130,33 @@ TEST(ReplayDocument, SeriesReadBackEqualTheRecord) {
   EXPECT_EQ(doc["runs"][0]["metrics"], r.e.metrics);
 }
 
-TEST(ReplayDocument, EventsNameTheContactAndTheStop) {
+TEST(ReplayDocument, EventsNameTheContactTheStopAndTheReplans) {
   const SceneRun r = run_scene("crossing", 14);
   episode::RunRecord rec = r.e.record;
   rec.first_contact = episode::ContactEvent{0.5, 3, 1, -1, 0.002, Eigen::Vector3d(0.1, 0.2, 0.3)};
   rec.stop =
       episode::StopEvent{0.25, 4, 1, -1, 0.004, Eigen::Vector3d(0.3, 0.2, 0.1), Eigen::Vector3d::Zero()};
+  episode::ReplanEvent replan;
+  replan.t = 0.4;
+  replan.trigger = "plan blocked";
+  replan.planned_at = 0.45;
+  replan.status = "solved";
+  replan.p_op = Eigen::Vector3d(0.5, 0.0, 0.4);
+  rec.replans = {replan};
   const apps::ReplayRun run{"x", &rec, &r.e.metrics};
   const json doc = apps::replay_document(r.scene, {&run, 1}, "t", apps::ReplayMeshes::Auto);
   const json& events = doc["runs"][0]["events"];
-  ASSERT_EQ(events.size(), 2u);
+  ASSERT_EQ(events.size(), 3u);
   EXPECT_EQ(events[0]["type"], "protective_stop");  // by time
   EXPECT_EQ(events[0]["link"], r.scene.model.bodies()[4].name);
   EXPECT_EQ(events[0]["obstacle"], r.scene.world.obstacles[1].name);
-  EXPECT_EQ(events[1]["type"], "first_contact");
-  EXPECT_EQ(events[1]["point"], json({0.1, 0.2, 0.3}));
+  EXPECT_EQ(events[1]["type"], "replan");
+  EXPECT_EQ(events[1]["trigger"], "plan blocked");
+  EXPECT_EQ(events[1]["status"], "solved");
+  EXPECT_EQ(events[1]["planned_at"], 0.45);
+  EXPECT_EQ(events[1]["point"], json({0.5, 0.0, 0.4}));
+  EXPECT_EQ(events[2]["type"], "first_contact");
+  EXPECT_EQ(events[2]["point"], json({0.1, 0.2, 0.3}));
 }
 
 TEST(ReplayDocument, MeshesEmbeddedOrWrittenBesideThePageByteForByte) {

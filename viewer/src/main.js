@@ -150,11 +150,16 @@ class RunView {
     const group = new THREE.Group();
     const contact = new THREE.MeshBasicMaterial({ color: 0xd62728 });
     const stop = new THREE.MeshBasicMaterial({ color: 0xc51b7d });
+    const replan = new THREE.MeshBasicMaterial({ color: 0x1f77b4 });
+    // Contacts: red spheres; protective stops: magenta octahedra; replans: blue cubes.
+    const look = {
+      protective_stop: [() => new THREE.OctahedronGeometry(0.018), stop],
+      replan: [() => new THREE.BoxGeometry(0.024, 0.024, 0.024), replan],
+    };
     for (const e of this.run.events) {
       if (!e.point) continue;
-      const shape =
-        e.type === 'protective_stop' ? new THREE.OctahedronGeometry(0.018) : new THREE.SphereGeometry(0.012, 16, 8);
-      const marker = new THREE.Mesh(shape, e.type === 'protective_stop' ? stop : contact);
+      const [geometry, material] = look[e.type] || [() => new THREE.SphereGeometry(0.012, 16, 8), contact];
+      const marker = new THREE.Mesh(geometry(), material);
       marker.position.set(...e.point);
       marker.userData = e;
       group.add(marker);

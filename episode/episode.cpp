@@ -506,8 +506,8 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   double braking_since = 0.0, next_replan_at = 0.0, backoff = kReplanBackoff;
   int hold_ticks = 0;
   double stall_since = 0.0, stall_error = std::numeric_limits<double>::infinity();
-  double next_map_check = 0.0;
-  long map_voxels = 0;
+  double clock_since = 0.0, clock_ref = 0.0;
+  double next_perception_check = 0.0;
   auto trigger = [&](const char* why, double t_now, const Eigen::VectorXd& q_now) {
     if (phase != ReplanPhase::Tracking || static_cast<int>(rec.replans.size()) >= s.max_replans ||
         t_now < next_replan_at - 1e-12)
@@ -564,13 +564,8 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     }
     pairs.clear();
     if (controller->senses()) {
-      sim.sense(pairs);  // exact sensing includes the obstacles' velocities
-      // Replan, exact sensing: an obstacle the plan did not know, sensed for the first time, is
-      // checked against the rest of the plan.
-      if (replanner && replanner->note_pairs(pairs) && phase == ReplanPhase::Tracking &&
-          replanner->plan_blocked(plan_reference->trajectory(), t_ref, sim)) {
-        trigger("plan blocked", t_tick, state.q);
-      }
+      sim.sense(pairs);                             // exact sensing includes the obstacles' velocities
+      if (replanner) replanner->note_pairs(pairs);  // replan, exact sensing: what it has perceived
       // Hybrid: the plan already keeps the known static obstacles at plan_clearance; the online
       // avoidance takes them up only where the robot has come closer than that (it left the
       // plan's shape, e.g. avoiding an unknown one). Unknown and moving obstacles always count.
@@ -675,19 +670,23 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
           stall_since = now.t;
           stall_error = e;
         }
+        // ... or the plan's clock, while it runs, advanced less than kStallClock within kStallWindow
+        // (the controller scaled its task to nearly nothing: held by the avoidance or the limits).
+        if (past_end || t_ref - clock_ref >= kStallClock) {
+          clock_since = now.t;
+          clock_ref = t_ref;
+        }
         if (stopped && at_rest) {
           trigger("protective stop", now.t, now.q);
-        } else if (!stopped && now.t - stall_since >= kStallWindow) {
+        } else if (!stopped && (now.t - stall_since >= kStallWindow || now.t - clock_since >= kStallWindow)) {
           trigger("stall", now.t, now.q);
-        } else if (sim.perceived_grid() && now.t >= next_map_check) {
-          // Octomap: the map's voxels the known obstacles do not explain, when they changed.
-          next_map_check = now.t + kMapCheckPeriod;
-          const long voxels = replanner->unexplained_voxels(sim);
-          if (voxels != map_voxels) {
-            map_voxels = voxels;
-            if (replanner->plan_blocked(plan_reference->trajectory(), t_ref, sim))
-              trigger("plan blocked", now.t, now.q);
-          }
+        } else if (now.t >= next_perception_check) {
+          // What is perceived changed: does it block the rest of the plan? (Octomap: the map is
+          // compared every kMapCheckPeriod; exact: every tick, allocation-free until it changed.)
+          if (sim.perceived_grid()) next_perception_check = now.t + kMapCheckPeriod;
+          if (replanner->perception_changed(sim) &&
+              replanner->plan_blocked(plan_reference->trajectory(), t_ref, sim))
+            trigger("plan blocked", now.t, now.q);
         }
       }
       if (phase == ReplanPhase::Braking && (speed < kBrakedSpeed || now.t - braking_since >= kMaxBraking)) {
@@ -724,8 +723,9 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
         next_replan_at = now.t + backoff;
         backoff *= 2.0;
         phase = ReplanPhase::Tracking;
-        stall_since = now.t;
+        stall_since = clock_since = now.t;
         stall_error = std::numeric_limits<double>::infinity();
+        clock_ref = t_ref;
       }
     }
     if (controller->protective_stop_latched()) {

@@ -25,19 +25,39 @@ Replanner::Replanner(const Scene& scene, const RunSettings& settings, double pla
     : scene_(scene),
       settings_(settings),
       plan_clearance_(plan_clearance),
-      seen_(scene.world.obstacles.size(), 0) {}
+      seen_(scene.world.obstacles.size(), 0),
+      resting_(scene.world.obstacles.size(), 0) {}
 
 Replanner::~Replanner() = default;
 
-bool Replanner::note_pairs(std::span<const ProximityPair> pairs) {
-  bool fresh = false;
+void Replanner::note_pairs(std::span<const ProximityPair> pairs) {
   for (const ProximityPair& p : pairs) {
     if (p.obstacle < 0 || p.obstacle >= static_cast<int>(seen_.size())) continue;
     if (planned_around(scene_.world.obstacles[p.obstacle]) || seen_[p.obstacle]) continue;
     seen_[p.obstacle] = 1;
-    fresh = true;
+    fresh_ = true;
   }
-  return fresh;
+}
+
+bool Replanner::perception_changed(const Simulation& sim) {
+  if (sim.perceived_grid()) {
+    const long voxels = unexplained_voxels(sim);
+    const bool changed = voxels != voxels_;
+    voxels_ = voxels;
+    return changed;
+  }
+  bool changed = fresh_;
+  fresh_ = false;
+  for (std::size_t i = 0; i < seen_.size(); ++i) {
+    const Obstacle& o = scene_.world.obstacles[i];
+    if (!seen_[i] || !o.moving()) continue;
+    const char resting = o.velocity_at(sim.time()).squaredNorm() == 0.0;
+    if (resting != resting_[i]) {
+      resting_[i] = resting;
+      changed = changed || resting;
+    }
+  }
+  return changed;
 }
 
 long Replanner::unexplained_voxels(const Simulation& sim) const {
@@ -69,7 +89,9 @@ std::unique_ptr<Scene> Replanner::perceived_scene(const Simulation& sim, const E
       if (with_known) copy->world.obstacles.push_back(o);
       continue;
     }
-    if (sim.perceived_grid() || !seen_[i] || (o.moving() && !with_moving)) continue;
+    // A moving obstacle blocks a plan only while it stands still (it stopped where it is).
+    const bool in_motion = o.moving() && o.velocity_at(t).squaredNorm() > 0.0;
+    if (sim.perceived_grid() || !seen_[i] || (in_motion && !with_moving)) continue;
     Obstacle now = o;  // as perceived: static at its pose now, in the planner's map
     now.X_WO = o.pose_at(t);
     now.motion.clear();
@@ -86,7 +108,8 @@ std::unique_ptr<Scene> Replanner::perceived_scene(const Simulation& sim, const E
       if (owner < 0) continue;
       if (owner < num) {
         const Obstacle& o = scene_.world.obstacles[owner];
-        if (planned_around(o) || (o.moving() && !with_moving)) continue;
+        const bool in_motion = o.moving() && o.velocity_at(t).squaredNorm() > 0.0;
+        if (planned_around(o) || (in_motion && !with_moving)) continue;
         if (around && !o.moving() && std::find(around->begin(), around->end(), owner) == around->end())
           around->push_back(owner);
       }
@@ -149,7 +172,10 @@ void Replanner::replan(const Eigen::VectorXd& q, const Simulation& sim, std::uin
   PlannerOptions po;
   po.timing = default_timing(scene_.model, settings_.plan_velocity_scale);
   po.planner = settings_.planner;
-  po.time = settings_.replan_time;
+  // Found or not by a count of iterations, so that a replan's verdict does not depend on the
+  // machine; the clock (20 × the latency) is a safety net.
+  po.max_iterations = settings_.replan_iterations;
+  po.time = 20.0 * settings_.replan_time;
   po.seed = seed;
   po.objective = settings_.plan_objective == "clearance" ? PlanObjective::Clearance : PlanObjective::Length;
   Planner planner(scene_.model, checker, po);

@@ -33,9 +33,11 @@ namespace nullspace::episode {
 /// The loop's replanning rules (episode.cpp; docs/replanning.md).
 inline constexpr double kBrakedSpeed = 0.02;          // rad/s: every joint slower: braked, the planner runs
 inline constexpr double kReplanTrackingError = 0.05;  // m: tracking error a stall is judged above
-inline constexpr double kMaxBraking = 2.0;            // s: plan anyway after braking this long
-inline constexpr double kReplanBackoff = 1.0;         // s after the first replan, doubled after each
-inline constexpr double kMapCheckPeriod = 0.25;       // s: octomap, how often the map is compared
+inline constexpr double kStallClock =
+    0.1;  // s of plan time a running reference must advance per kStallWindow
+inline constexpr double kMaxBraking = 2.0;       // s: plan anyway after braking this long
+inline constexpr double kReplanBackoff = 1.0;    // s after the first replan, doubled after each
+inline constexpr double kMapCheckPeriod = 0.25;  // s: octomap, how often the map is compared
 
 class Replanner {
  public:
@@ -46,16 +48,21 @@ class Replanner {
   Replanner(const Replanner&) = delete;
   Replanner& operator=(const Replanner&) = delete;
 
-  /// Exact sensing: notes the obstacles these pairs name (a tick's sensed pairs). Returns true
-  /// when one of them was not perceived before. Allocation-free.
-  bool note_pairs(std::span<const ProximityPair> pairs);
+  /// Exact sensing: notes the obstacles these pairs name (a tick's sensed pairs). Allocation-free.
+  void note_pairs(std::span<const ProximityPair> pairs);
+
+  /// Whether what is perceived changed since the last call in a way that can block the plan:
+  /// exact sensing, an obstacle perceived for the first time or a perceived moving one come to
+  /// rest (allocation-free, every tick); octomap sensing, the number of unexplained voxels
+  /// (the caller calls it every kMapCheckPeriod).
+  bool perception_changed(const Simulation& sim);
 
   /// Octomap sensing: voxels of the online map the known static obstacles do not explain.
   long unexplained_voxels(const Simulation& sim) const;
 
   /// Whether `plan` from time t_from to its end passes closer than the safety distance to a
-  /// perceived static obstacle (moving ones are left to the reactive layer: they will have
-  /// moved). Sampled every `kCheckStep` of the plan's time.
+  /// perceived obstacle that stands still now (ones in motion are left to the reactive layer:
+  /// they will have moved). Sampled every `kCheckStep` of the plan's time.
   bool plan_blocked(const JointTrajectory& plan, double t_from, const Simulation& sim);
 
   /// A new plan from q (at rest) to the scene's goal over the known obstacles plus everything
@@ -70,7 +77,7 @@ class Replanner {
 
  private:
   /// The scene's copy the worlds are built on: the known static obstacles (with_known), the
-  /// perceived ones as static at their pose now (moving ones only if with_moving), start q.
+  /// perceived ones as static at their pose now (ones in motion now only if with_moving), start q.
   std::unique_ptr<Scene> perceived_scene(const Simulation& sim, const Eigen::VectorXd& q, bool with_known,
                                          bool with_moving, int& perceived,
                                          std::vector<int>* around = nullptr) const;
@@ -78,7 +85,10 @@ class Replanner {
   const Scene& scene_;
   const RunSettings& settings_;
   double plan_clearance_;
-  std::vector<char> seen_;  // exact: per obstacle, perceived
+  std::vector<char> seen_;     // exact: per obstacle, perceived
+  std::vector<char> resting_;  // exact: per perceived moving obstacle, at rest at the last check
+  bool fresh_ = false;         // exact: an obstacle perceived since the last check
+  long voxels_ = 0;            // octomap: unexplained voxels at the last check
 };
 
 }  // namespace nullspace::episode

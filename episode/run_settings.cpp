@@ -70,9 +70,9 @@ PlanSection plan_section_from_scene(const Scene& scene) {
   if (it == scene.sections.end()) return p;
   const YamlReader r(scene.path);
   const YAML::Node& c = it->second;
-  r.expect_map(
-      c, "plan",
-      {"planner", "time", "margin", "velocity_scale", "objective", "seed", "replan_time", "replans"});
+  r.expect_map(c, "plan",
+               {"planner", "time", "margin", "velocity_scale", "objective", "seed", "replan_time",
+                "replan_iterations", "replans"});
   if (const YAML::Node n = YamlReader::optional(c, "planner")) {
     const std::string v = r.string(n, "plan.planner");
     const auto& names = planner_names();
@@ -102,6 +102,12 @@ PlanSection plan_section_from_scene(const Scene& scene) {
   }
   if (const YAML::Node n = YamlReader::optional(c, "replan_time"))
     p.replan_time = r.positive(n, "plan.replan_time");
+  if (const YAML::Node n = YamlReader::optional(c, "replan_iterations")) {
+    const double v = r.positive(n, "plan.replan_iterations");
+    if (v != std::floor(v) || v > 1e9)
+      r.fail(n, "plan.replan_iterations", "must be a whole number from 1 to 10^9");
+    p.replan_iterations = static_cast<long>(v);
+  }
   if (const YAML::Node n = YamlReader::optional(c, "replans")) {
     const double v = r.non_negative(n, "plan.replans");
     if (v != std::floor(v) || v > 100.0) r.fail(n, "plan.replans", "must be a whole number from 0 to 100");
@@ -153,6 +159,7 @@ RunSettings settings_from_scene(const Scene& scene) {
   if (plan.objective) s.plan_objective = *plan.objective;
   if (plan.replan_time) s.replan_time = *plan.replan_time;
   if (plan.replans) s.max_replans = *plan.replans;
+  if (plan.replan_iterations) s.replan_iterations = *plan.replan_iterations;
   const auto it = scene.sections.find("control");
   if (it == scene.sections.end()) return s;
   const YamlReader r(scene.path);
@@ -315,6 +322,7 @@ nlohmann::json to_json(const RunSettings& s) {
       {"planner", s.planner},
       {"plan_time", s.plan_time},
       {"replan_time", s.replan_time},
+      {"replan_iterations", s.replan_iterations},
       {"max_replans", s.max_replans},
       {"dynamic",
        {{"kp_position", d.kp_position},

@@ -89,9 +89,12 @@ struct RunSettings {
   double plan_velocity_scale = 0.5;       // fraction of the URDF velocity limits the plan is timed with
   std::string planner = "rrtconnect";
   double plan_time = 2.0;  // s
-  // replan (episode/replanner.hpp): each replan's planning budget, s (plan.replan_time), and how
-  // many replans a run may make (plan.replans).
+  // replan (episode/replanner.hpp): each replan's latency, s (plan.replan_time: the simulated
+  // time the arm holds while the planner runs, and the solve's wall-clock safety net ×20), its
+  // solve budget in planner iterations (plan.replan_iterations: a count, so that a run repeats on
+  // any machine), and how many replans a run may make (plan.replans).
   double replan_time = 0.05;
+  long replan_iterations = 2000;
   int max_replans = 5;
   DynamicSettings dynamic;
 };
@@ -136,8 +139,9 @@ struct PlanSection {
   std::optional<double> velocity_scale;  // fraction of the URDF velocity limits the plan is timed with
   std::optional<std::string> objective;  // length | clearance (optimizing planners)
   std::optional<std::uint32_t> seed;
-  std::optional<double> replan_time;  // replan: each replan's planning budget, s
-  std::optional<int> replans;         // replan: most replans a run makes
+  std::optional<double> replan_time;      // replan: each replan's latency, s
+  std::optional<long> replan_iterations;  // replan: each replan's solve budget, planner iterations
+  std::optional<int> replans;             // replan: most replans a run makes
 };
 PlanSection plan_section_from_scene(const Scene& scene);
 

@@ -82,6 +82,8 @@ struct Box {
   std::string name;
   Eigen::Vector3d size, centre;
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // written as rpy
+  bool known = true;                                // blocked, moving-blocker: the unknown wall
+  std::vector<MotionWaypoint> motion;               // moving-blocker: its slide into the corridor
 };
 
 struct Context {
@@ -339,10 +341,19 @@ std::string scene_yaml(const Context& c, const Draft& d) {
   y += fmt::format("  bounds: {{min: {}, max: {}}}\n", vec3(c.bounds_min, 2), vec3(c.bounds_max, 2));
   y += "  obstacles:\n";
   for (const Box& b : d.boxes) {
-    y += fmt::format("    - {{name: {}, shape: box, size: {}, pose: {{xyz: {}", b.name, vec3(b.size),
-                     vec3(b.centre));
-    y += b.R != Eigen::Matrix3d::Identity() ? fmt::format(", rpy: {}}}}}\n", vec3(rpy_from_rotation(b.R)))
-                                            : "}}\n";
+    const std::string rpy =
+        b.R != Eigen::Matrix3d::Identity() ? fmt::format(", rpy: {}", vec3(rpy_from_rotation(b.R))) : "";
+    if (b.motion.empty()) {
+      y += fmt::format("    - {{name: {}, shape: box, size: {}, pose: {{xyz: {}{}}}{}}}\n", b.name,
+                       vec3(b.size), vec3(b.centre), rpy, b.known ? "" : ", known: false");
+    } else {
+      y += fmt::format("    - name: {}\n      shape: box\n      size: {}\n      pose: {{xyz: {}{}}}\n",
+                       b.name, vec3(b.size), vec3(b.centre), rpy);
+      if (!b.known) y += "      known: false\n";
+      y += "      motion:\n";
+      for (const MotionWaypoint& w : b.motion)
+        y += fmt::format("        - {{t: {}, xyz: {}}}\n", num(w.t, 3), vec3(w.xyz));
+    }
   }
   if (d.ball) {
     const Ball& b = *d.ball;
@@ -424,6 +435,10 @@ Obstacle ball_obstacle(const Ball& b) {
 // The known structures of the families trap, shelf, window and clutter, placed around the
 // start's and the goal's operational points.
 
+bool blocker_family(ProblemFamily f) {
+  return f == ProblemFamily::Blocked || f == ProblemFamily::MovingBlocker;
+}
+
 bool structure_family(ProblemFamily f) {
   return f == ProblemFamily::Trap || f == ProblemFamily::Shelf || f == ProblemFamily::Window ||
          f == ProblemFamily::Clutter;
@@ -435,6 +450,8 @@ Obstacle box_obstacle(const Box& b) {
   o.shape = ObstacleShape::Box;
   o.size = b.size;
   o.X_WO = Transform(b.R, b.centre);
+  o.known = b.known;
+  o.motion = b.motion;
   return o;
 }
 
@@ -614,6 +631,140 @@ ProblemDraw reject(std::string reason) {
   return d;
 }
 
+// Blocked and moving-blocker: an unknown wall (a plate kPlate thick, 25–45 cm wide and high; a
+// planar arm: 60 cm out of its plane) across the planned motion where the plan's tip passes at a
+// fraction 0.3–0.7 of its duration, its face normal to the tip's direction of travel there, so
+// that the tip's own path runs into it. moving-blocker: the wall starts beside the corridor (its
+// centre half its width plus kBlockerOffset away, across the travel) and slides in at
+// 10–30 cm/s, arriving when the plan is halfway to the meeting time, then stays. Checked: the
+// start (over the first fifth of the meeting time) and the goal clear of the wall by
+// unknown_clearance, the robot on its plan clear of a sliding wall until it has arrived, and
+// another route: a certified plan over the known obstacles plus the wall where it ends up.
+constexpr double kBlockerOffset = 0.1;                            // m
+constexpr double kBlockerSpeedMin = 0.1, kBlockerSpeedMax = 0.3;  // m/s
+
+template <class Accepted>
+ProblemDraw place_blocker(const Context& c, Rng& frng, Draft& d, const Scene& scene,
+                          const std::string& scene_path, const JointTrajectory& traj,
+                          const PlannerOptions& po, const std::vector<Eigen::VectorXd>& goals,
+                          Accepted&& accepted) {
+  const ProblemSpec& spec = c.spec;
+  const RobotModel& model = c.model;
+  const bool moving = spec.family == ProblemFamily::MovingBlocker;
+  const bool planar = c.motion_axes.size() == 2;
+  const double duration = traj.duration();
+  const Eigen::VectorXd& end_q = traj.points.back().q;
+  auto round3 = [](double t) { return std::round(1e3 * t) / 1e3; };
+  auto round4 = [](const Eigen::Vector3d& p) -> Eigen::Vector3d {
+    return (p * 1e4).array().round().matrix() / 1e4;
+  };
+  RobotData data(model);
+  Eigen::VectorXd q(model.dof()), qd(model.dof());
+  auto tip_at = [&](double t) {
+    traj.sample(std::clamp(t, 0.0, duration), q, qd);
+    forward_kinematics(model, data, q);
+    return frame_pose(model, data, c.tip_frame).p;
+  };
+  std::string last_failure = "no placement of the blocking wall";
+  for (int attempt = 0; attempt < spec.placement_tries; ++attempt) {
+    const double fraction = frng.uniform(spec.fraction_min, spec.fraction_max);
+    const double width = frng.uniform(0.25, 0.45);
+    const double height = planar ? 0.6 : frng.uniform(0.25, 0.45);
+    const double speed = frng.uniform(kBlockerSpeedMin, kBlockerSpeedMax);
+    const double side = frng.uniform() < 0.5 ? -1.0 : 1.0;
+    const double t_meet = round3(fraction * duration);
+    const double h = std::min(0.02, 0.5 * t_meet);
+    const Eigen::Vector3d P = round4(tip_at(t_meet));
+    Eigen::Matrix3d F;
+    if (!structure_frame(c, tip_at(t_meet + h) - tip_at(t_meet - h), F)) {
+      last_failure = "the plan's tip does not move there";
+      continue;
+    }
+    Box wall = frame_box(moving ? "blocker" : "wall", F, P, kPlate, width, height);
+    wall.known = false;
+    double t_arrive = 0.0;
+    if (moving) {
+      t_arrive = round3(0.5 * t_meet);
+      const double offset = 0.5 * width + kBlockerOffset;
+      const double t_start = round3(t_arrive - offset / speed);
+      if (t_start < 0.0) {
+        last_failure = "the blocker cannot close the corridor in time";
+        continue;
+      }
+      const Eigen::Vector3d A = round4(P + side * offset * F.col(1));
+      wall.centre = A;
+      wall.motion.push_back({0.0, A});
+      if (t_start > 0.0) wall.motion.push_back({t_start, A});
+      wall.motion.push_back({t_arrive, P});
+    }
+    Simulation sim(model, {box_obstacle(wall)}, SimulationOptions{});
+    double start_min = simulated_clearance(sim, scene.robot.start, 0.0);
+    for (int k = 1; k <= 10; ++k)
+      start_min = std::min(start_min, simulated_clearance(sim, scene.robot.start, 0.2 * t_meet * k / 10));
+    if (start_min < spec.unknown_clearance) {
+      last_failure = "blocking wall near the start";
+      continue;
+    }
+    if (simulated_clearance(sim, end_q, std::max(duration, t_arrive)) < spec.unknown_clearance) {
+      last_failure = "blocking wall near the goal";
+      continue;
+    }
+    bool swept_clear = true;  // a sliding wall must not run into the arm on its way in
+    for (double t = 0.0; moving && t <= t_arrive && swept_clear; t += 0.02) {
+      traj.sample(t, q, qd);
+      swept_clear = simulated_clearance(sim, q, t) >= spec.unknown_clearance;
+    }
+    if (!swept_clear) {
+      last_failure = "the blocker runs into the arm";
+      continue;
+    }
+    // Another route: a certified plan with the wall known where it ends up.
+    Draft known = d;
+    Box placed = wall;
+    placed.known = true;
+    placed.motion.clear();
+    placed.centre = P;
+    known.boxes.push_back(placed);
+    Scene with_wall;
+    try {
+      with_wall = load_scene_from_string(scene_yaml(c, known), scene_path);
+    } catch (const InputError&) {
+      last_failure = "scene does not load";
+      continue;
+    }
+    PlanningWorld world(with_wall);
+    world.set_margin(run_plan_margin(world, with_wall, spec.safety_distance + spec.plan_margin));
+    Planner planner(model, world.checker(), po);
+    if (planner.plan(with_wall.robot.start, goals).status != PlanStatus::Solved) {
+      last_failure = "no route around the blocking wall";
+      continue;
+    }
+    d.boxes.push_back(wall);
+    const std::string family(to_string(spec.family));
+    d.comment = fmt::format(
+        "# Generated by nullspace's problem generator (planning/problem_generator.hpp): family {}, seed {}.\n"
+        "# An unknown wall ({} x {} m) across the plan where its tip passes at t = {} s (fraction {:.2f} of "
+        "{:.3f} s){}:\n"
+        "# the tip's own path runs into it; a route around it exists.\n",
+        family, d.name.substr(d.name.rfind('-') + 1), num(width, 3), num(height, 3), num(t_meet, 3),
+        t_meet / duration, duration,
+        moving ? fmt::format(", sliding in at {} m/s until t = {} s", num(speed, 3), num(t_arrive, 3))
+               : std::string());
+    ProblemDraw out = accepted();
+    GeneratedProblem& g = out.problem;
+    g.meet_time = t_meet;
+    g.meet_fraction = t_meet / duration;
+    traj.sample(t_meet, q, qd);
+    g.meet_q = q;
+    g.meet_link = model.bodies()[model.frames()[c.tip_frame].body].name;
+    g.meet_point = P;
+    g.speed = moving ? speed : 0.0;
+    g.unknown_obstacle = g.scene.world.find(wall.name);
+    return out;
+  }
+  return reject(last_failure);
+}
+
 ProblemDraw draw(const Context& c, std::uint64_t seed) {
   const ProblemSpec& spec = c.spec;
   const RobotModel& model = c.model;
@@ -755,6 +906,9 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
         family, seed, names, duration);
     return accepted();
   }
+
+  if (blocker_family(spec.family))
+    return place_blocker(c, frng, d, scene, scene_path, traj, po, goals, accepted);
 
   // The unknown ball.
   std::vector<double> weights;
@@ -926,13 +1080,17 @@ std::string_view to_string(ProblemFamily family) {
       return "window";
     case ProblemFamily::Clutter:
       return "clutter";
+    case ProblemFamily::Blocked:
+      return "blocked";
+    case ProblemFamily::MovingBlocker:
+      return "moving-blocker";
   }
   return "?";
 }
 
 const std::vector<std::string>& problem_family_names() {
-  static const std::vector<std::string> names = {"surprise", "crossing", "trap",
-                                                 "shelf",    "window",   "clutter"};
+  static const std::vector<std::string> names = {"surprise", "crossing", "trap",    "shelf",
+                                                 "window",   "clutter",  "blocked", "moving-blocker"};
   return names;
 }
 
@@ -943,6 +1101,8 @@ ProblemFamily problem_family(std::string_view name) {
   if (name == "shelf") return ProblemFamily::Shelf;
   if (name == "window") return ProblemFamily::Window;
   if (name == "clutter") return ProblemFamily::Clutter;
+  if (name == "blocked") return ProblemFamily::Blocked;
+  if (name == "moving-blocker") return ProblemFamily::MovingBlocker;
   throw std::invalid_argument("unknown problem family '" + std::string(name) + "'");
 }
 

@@ -14,10 +14,16 @@
 //             the way the goal's last link points (world/scenes/shelf.yaml);
 //   window    a known wall (a rim of 20–35 cm) across the straight line halfway, with a square
 //             opening (25–40 cm) near the line (a planar arm: a gap in a wall across its plane);
-//   clutter   3–6 more known boxes (5–20 cm) around the straight line.
+//   clutter   3–6 more known boxes (5–20 cm) around the straight line;
+//   blocked   an unknown wall across the planned motion where the plan's tip passes at a random
+//             fraction 0.3–0.7 of its duration, its face normal to the tip's travel (the tip's
+//             own path runs into it), with a route around it (a certified plan exists with the
+//             wall known): what the `replan` strategy is for;
+//   moving-blocker  the same wall, sliding in from beside the corridor at 10–30 cm/s and
+//             closing it when the plan is halfway to the meeting time, then staying.
 //
-// In surprise and crossing, tracking the plan blindly (the `global` strategy) hits the unknown
-// ball; the other families have known obstacles only, where the plan is what matters. Every draw
+// In surprise, crossing, blocked and moving-blocker, tracking the plan blindly (the `global` strategy) hits
+// the unknown ball; the other families have known obstacles only, where the plan is what matters. Every draw
 // is checked before use: the start and the goal within the joint limits, clear of the known
 // obstacles and of the robot itself, clear of the unknown ball by a distance, a certified plan
 // over the known obstacles. A rejected draw is redrawn from the next seed and counted with its
@@ -46,7 +52,7 @@
 
 namespace nullspace {
 
-enum class ProblemFamily { Surprise, Crossing, Trap, Shelf, Window, Clutter };
+enum class ProblemFamily { Surprise, Crossing, Trap, Shelf, Window, Clutter, Blocked, MovingBlocker };
 
 std::string_view to_string(ProblemFamily family);
 /// The families by name, in enum order.

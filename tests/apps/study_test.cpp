@@ -221,5 +221,43 @@ TEST_F(StudyCommand, BadInputIsOneErrorLineAndExitTwo) {
   EXPECT_FALSE(fs::exists(dir_.file("o5")));
 }
 
+// The replan strategy in a study: on the blocked families it replans, its events are in
+// study.json without their wall-clock planning time (that is in timing.json), and the bytes are
+// the same whatever --jobs.
+TEST(StudyReplan, EventsWithoutWallClockAndSameBytesWhateverTheJobs) {
+  TempDir dir;
+  const std::string spec =
+      dir.write("replan.yaml", "name: rp\nseed: 2\nrobot: {urdf: " + std::string(NULLSPACE_SOURCE_DIR) +
+                                   "/models/urdf/panda.urdf, tip: panda_link8}\n"
+                                   "families: {blocked: 2, moving-blocker: 1}\nstrategies: [hybrid, replan]\n"
+                                   "methods: {kinematic: [exact]}\n");
+  auto study = [&](const std::string& out, const std::string& flags) {
+    return run_nullspace("study '" + spec + "' -o '" + dir.file(out) + "' " + flags);
+  };
+  ASSERT_EQ(study("one", "--jobs 1").status, 0);
+  ASSERT_EQ(study("two", "--jobs 2").status, 0);
+  EXPECT_EQ(read_file(dir.file("one/study.json")), read_file(dir.file("two/study.json")));
+  const nlohmann::json result = nlohmann::json::parse(read_file(dir.file("one/study.json")));
+  const nlohmann::json timing = nlohmann::json::parse(read_file(dir.file("one/timing.json")));
+  int replans = 0;
+  for (const nlohmann::json& run : result["runs"]) {
+    if (run["strategy"] != "replan") {
+      EXPECT_EQ(run["replans"], 0);
+      continue;
+    }
+    replans += run["replans"].get<int>();
+    ASSERT_EQ(run["replan_events"].size(), run["replans"].get<std::size_t>());
+    for (const nlohmann::json& e : run["replan_events"]) {
+      EXPECT_FALSE(e.contains("plan_time_s"));
+      EXPECT_TRUE(e.contains("trigger"));
+    }
+  }
+  EXPECT_GT(replans, 0);
+  std::size_t timed = 0;
+  for (const nlohmann::json& t : timing["runs"])
+    timed += t.value("replan_plan_time_s", nlohmann::json::array()).size();
+  EXPECT_EQ(timed, static_cast<std::size_t>(replans));
+}
+
 }  // namespace
 }  // namespace nullspace::test

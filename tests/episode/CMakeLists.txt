@@ -12,4 +12,4 @@ nullspace_add_test(episode_study_test
 # densely in Bullet; the replan budget and back-off; determinism; the plan: section's keys.
 nullspace_add_test(episode_replan_test
   SOURCES replan_test.cpp
-  LIBS nullspace::episode nullspace::world)
+  LIBS nullspace::episode nullspace::world nullspace::planning)

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -13,6 +14,7 @@
 #include "nullspace/episode/episode.hpp"
 #include "nullspace/episode/replanner.hpp"
 #include "nullspace/models/error.hpp"
+#include "nullspace/planning/problem_generator.hpp"
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/simulation.hpp"
 #include "test_util.hpp"
@@ -104,6 +106,41 @@ TEST(Replan, EveryReplannedPathClearsEveryObstacleWhenReCheckedDensely) {
       const double d = dense_clearance(scene, path);
       EXPECT_GT(d, 0.0) << "a replanned path passes through an obstacle";
     }
+  }
+}
+
+// Generated problems nobody tuned for (planning/problem_generator.hpp): an unknown wall across
+// the plan with a route around it, static or sliding in. replan never touches it, keeps every
+// limit, and every path it plans around a static wall clears it in a dense Bullet re-check.
+TEST(Replan, OnGeneratedBlockedProblemsItNeverTouchesTheWallAndKeepsEveryLimit) {
+  int successes = 0, hybrid_successes = 0, runs = 0;
+  for (ProblemFamily family : {ProblemFamily::Blocked, ProblemFamily::MovingBlocker}) {
+    ProblemSpec spec;
+    spec.urdf = test::source_path("models/urdf/panda.urdf");
+    spec.scene_dir = testing::TempDir();
+    spec.family = family;
+    for (const GeneratedProblem& g : generate_problems(spec, 7, test::kSanitized ? 1 : 5)) {
+      SCOPED_TRACE(g.scene.name);
+      RunOverrides o;
+      o.strategy = "replan";
+      const RunSettings settings = resolve_settings(g.scene, o);
+      const Episode e = run_episode(g.scene, settings, &g.plan, g.plan_time_s);
+      ++runs;
+      EXPECT_EQ(e.metrics["contact_steps"], 0) << e.metrics["end_detail"].dump();
+      EXPECT_TRUE(e.metrics["limits_exceeded"].empty()) << e.metrics["limits_exceeded"].dump();
+      successes += e.success();
+      o.strategy = "hybrid";
+      hybrid_successes +=
+          run_episode(g.scene, resolve_settings(g.scene, o), &g.plan, g.plan_time_s).success();
+      if (family != ProblemFamily::Blocked) continue;
+      for (const JointTrajectory& path : e.replanned) EXPECT_GT(dense_clearance(g.scene, path), 0.0);
+    }
+  }
+  std::printf("replan %d of %d successes, hybrid %d\n", successes, runs, hybrid_successes);
+  if (test::kSanitized) {
+    EXPECT_GE(successes, hybrid_successes);  // two problems only
+  } else {
+    EXPECT_GT(successes, hybrid_successes);
   }
 }
 

@@ -12,6 +12,9 @@
 #include <string>
 
 #include "nullspace/models/kinematics.hpp"
+#include "nullspace/planning/planner.hpp"
+#include "nullspace/planning/planning_world.hpp"
+#include "nullspace/planning/time_parameterization.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene_states.hpp"
@@ -31,7 +34,9 @@ void PrintTo(const Case& c, std::ostream* os) {
 }
 
 std::string case_name(const testing::TestParamInfo<Case>& info) {
-  return info.param.robot + "_" + std::string(to_string(info.param.family));
+  std::string name = info.param.robot + "_" + std::string(to_string(info.param.family));
+  std::replace(name.begin(), name.end(), '-', '_');  // moving-blocker: a test name has no '-'
+  return name;
 }
 
 ProblemSpec spec_for(const Case& c) {
@@ -56,12 +61,68 @@ bool has_ball(ProblemFamily f) {
   return f == ProblemFamily::Surprise || f == ProblemFamily::Crossing;
 }
 
-// Under the sanitizers, one problem per case and the ball families only (the structures' draws
-// cost the most, and run the same code).
+bool is_blocker(ProblemFamily f) {
+  return f == ProblemFamily::Blocked || f == ProblemFamily::MovingBlocker;
+}
+
+// Blocked and moving-blocker: an unknown wall that the plan's tip runs into at the meeting time
+// (where a sliding one has arrived by then), clear of the start and the goal, that does not run
+// into the arm on its way in, with a route around it: a plan over the scene with the wall known
+// where it ends up, which a dense Bullet re-check finds clear of it.
+void check_blocker(const GeneratedProblem& g, const ProblemSpec& spec, bool moving) {
+  const Scene& scene = g.scene;
+  ASSERT_GE(g.unknown_obstacle, 0);
+  const Obstacle& wall = scene.world.obstacles[g.unknown_obstacle];
+  EXPECT_FALSE(wall.known);
+  EXPECT_EQ(wall.shape, ObstacleShape::Box);
+  EXPECT_EQ(wall.moving(), moving);
+  const Eigen::VectorXd& start = scene.robot.start;
+  const Eigen::VectorXd& end = g.plan.points.back().q;
+  const double duration = g.plan.duration();
+  const double settled = moving ? wall.motion.back().t : 0.0;
+  EXPECT_GE(clearance(scene, {wall}, start, 0.0), spec.unknown_clearance - 1e-3);
+  EXPECT_GE(clearance(scene, {wall}, end, std::max(duration, settled)), spec.unknown_clearance - 1e-3);
+  EXPECT_GE(g.meet_fraction, spec.fraction_min - 1e-3);
+  EXPECT_LE(g.meet_fraction, spec.fraction_max + 1e-3);
+  EXPECT_LE(settled, g.meet_time) << "a sliding wall has closed the corridor before the tip gets there";
+  EXPECT_LT((wall.pose_at(g.meet_time).p - g.meet_point).norm(), 2e-3);
+  EXPECT_LT(clearance(scene, {wall}, g.meet_q, g.meet_time), 0.0) << "the plan runs into the wall";
+  const int n = scene.model.dof();
+  Eigen::VectorXd q(n), qd(n);
+  for (double t = 0.0; moving && t <= settled; t += 0.01) {
+    g.plan.sample(t, q, qd);
+    EXPECT_GE(clearance(scene, {wall}, q, t), 0.0) << "the sliding wall hits the arm at " << t;
+  }
+  // A route around it.
+  Scene known = scene;
+  Obstacle& placed = known.world.obstacles[g.unknown_obstacle];
+  placed.known = true;
+  placed.X_WO = wall.pose_at(1e9);
+  placed.motion.clear();
+  PlanningWorld world(known);
+  world.set_margin(run_plan_margin(world, known, spec.safety_distance + spec.plan_margin));
+  PlannerOptions po;
+  po.timing = default_timing(scene.model, spec.plan_velocity_scale);
+  po.max_iterations = spec.plan_iterations;
+  po.time = 30.0;
+  po.seed = spec.plan_seed;
+  Planner planner(scene.model, world.checker(), po);
+  const PlanResult r = planner.plan(start, {scene.goal.joints});
+  ASSERT_EQ(r.status, PlanStatus::Solved) << r.message;
+  double least = 1e9;
+  for (double t = 0.0; t <= r.trajectory.duration(); t += 2e-3) {
+    r.trajectory.sample(t, q, qd);
+    least = std::min(least, clearance(known, {placed}, q, 0.0));
+  }
+  EXPECT_GT(least, 0.0) << "the route around the wall is clear of it";
+}
+
+// Under the sanitizers, one problem per case and the ball and blocker families only (the
+// structures' draws cost the most, and run the same code).
 class ProblemGenerator : public testing::TestWithParam<Case> {
  protected:
   void SetUp() override {
-    if (test::kSanitized && !has_ball(GetParam().family))
+    if (test::kSanitized && !has_ball(GetParam().family) && !is_blocker(GetParam().family))
       GTEST_SKIP() << "sanitized tree: ball families only";
   }
 };
@@ -129,6 +190,10 @@ TEST_P(ProblemGenerator, EveryProblemIsValidAndItsBallIsOnThePlannedMotion) {
     } else {
       EXPECT_EQ(scene.goal.axes, (std::vector<int>{0, 1, 2}));
     }
+    if (is_blocker(GetParam().family)) {
+      check_blocker(g, spec, GetParam().family == ProblemFamily::MovingBlocker);
+      continue;
+    }
     if (!has_ball(GetParam().family)) {
       // Known obstacles only: the family's own are there, named after it.
       EXPECT_EQ(g.unknown_obstacle, -1);
@@ -188,6 +253,15 @@ INSTANTIATE_TEST_SUITE_P(
                     Case{"panda", ProblemFamily::Trap}, Case{"panda", ProblemFamily::Shelf},
                     Case{"panda", ProblemFamily::Window}, Case{"panda", ProblemFamily::Clutter}),
     case_name);
+
+// The unknown walls that close the planned corridor (what the replan strategy is for).
+INSTANTIATE_TEST_SUITE_P(Blockers, ProblemGenerator,
+                         testing::Values(Case{"planar4r", ProblemFamily::Blocked},
+                                         Case{"lwr4", ProblemFamily::Blocked},
+                                         Case{"panda", ProblemFamily::Blocked},
+                                         Case{"panda", ProblemFamily::MovingBlocker},
+                                         Case{"lwr4", ProblemFamily::MovingBlocker}),
+                         case_name);
 
 TEST(ProblemGenerator, FamiliesOfOneSeedShareStartGoalAndKnownObstacles) {
   ProblemSpec spec = spec_for({"lwr4", ProblemFamily::Surprise});

@@ -87,7 +87,8 @@ constexpr const char* kReadingGuide = R"(
 - **hybrid** plans like global, then tracks the plan's operational-point path with online
   avoidance, which takes care of what the plan did not know.
 - **replan** is hybrid that plans again, from rest, over what it has perceived when the plan is
-  blocked, progress stalls or a protective stop halts it (at most 5 times, with back-off).
+  blocked, progress stalls or a protective stop halts it (at most `plan.replans` times, 5 by
+  default, with back-off).
 
 Verdicts: **success** (goal reached within tolerance, no contact, no protective stop),
 **collided (D deep)** (the robot touched an obstacle; D is the deepest penetration over the run),

@@ -290,6 +290,12 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   }
   const bool hybrid = tracks_plan_with_avoidance(s.strategy);  // hybrid, replan
   const bool replanning = s.strategy == "replan";
+  if (replanning && multi.active()) {
+    throw InputError(fmt::format(
+        "--strategy replan: {}: control.tasks are not taken by the replan strategy (their references run "
+        "on the plan's clock, which a replan restarts; expected --strategy hybrid)",
+        scene.path));
+  }
   Episode episode;
   episode.settings = s;
 
@@ -453,7 +459,9 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   rec.identity.settings_digest =
       settings_digest({{"run", to_json(s)}, {"sensing", to_json(so.sensing)}, {"tasks", to_json(multi)}});
 
-  // Everything a tick touches is sized here: nothing allocates inside the loop but the record.
+  // Everything a tick touches is sized here: nothing allocates inside a tick but the record
+  // (replan: the blocked-plan check and the planner run between ticks, when perception changed
+  // or a trigger fired).
   std::vector<ProximityPair> pairs;
   pairs.reserve(static_cast<std::size_t>(sim.max_pairs()));  // every pair the sensor can give
   Eigen::VectorXd q_ref = Eigen::VectorXd::Zero(n), qd_ref = Eigen::VectorXd::Zero(n),
@@ -508,10 +516,14 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   double stall_since = 0.0, stall_error = std::numeric_limits<double>::infinity();
   double clock_since = 0.0, clock_ref = 0.0;
   double next_perception_check = 0.0;
+  // A trigger is taken while tracking, within the budget, after the back-off. Perception is
+  // compared only then, so that a change seen during the back-off is still seen after it.
+  auto can_trigger = [&](double t_now) {
+    return phase == ReplanPhase::Tracking && static_cast<int>(rec.replans.size()) < s.max_replans &&
+           t_now >= next_replan_at - 1e-12;
+  };
   auto trigger = [&](const char* why, double t_now, const Eigen::VectorXd& q_now) {
-    if (phase != ReplanPhase::Tracking || static_cast<int>(rec.replans.size()) >= s.max_replans ||
-        t_now < next_replan_at - 1e-12)
-      return false;
+    if (!can_trigger(t_now)) return false;
     phase = ReplanPhase::Braking;
     braking_since = t_now;
     X_hold = X_op_tick;
@@ -527,6 +539,14 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     const double t_tick = state.t;
     const double t = t_ref;
     const bool holding = phase != ReplanPhase::Tracking;
+    if (phase == ReplanPhase::Braking && state.qd.cwiseAbs().maxCoeff() >= kHoldSpeed) {
+      // Braking: the reference follows the arm, at rest, while it is fast, so that the
+      // controller brings it to rest within its acceleration limits from where it is instead of
+      // pulling it back to where the trigger fired; below kHoldSpeed it holds there (against the
+      // avoidance, which would otherwise keep it creeping away from a close obstacle).
+      X_hold = X_op_tick;
+      q_hold = state.q;
+    }
     Transform X_WD;
     Vector6d V_WD;
     if (holding) {
@@ -537,7 +557,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     }
     in.state = &state;
     in.t_ref = t;
-    in.rate = sigma;
+    in.rate = holding ? 0.0 : sigma;
     in.pose.X_WD = Transform(X_WD.R * R_TO.transpose(), X_WD.p);
     if (path_frame) in.pose.R_WT = ref->task_frame(t);
     in.pose.V_WD = sigma * V_WD;
@@ -680,7 +700,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
           trigger("protective stop", now.t, now.q);
         } else if (!stopped && (now.t - stall_since >= kStallWindow || now.t - clock_since >= kStallWindow)) {
           trigger("stall", now.t, now.q);
-        } else if (now.t >= next_perception_check) {
+        } else if (can_trigger(now.t) && now.t >= next_perception_check) {
           // What is perceived changed: does it block the rest of the plan? (Octomap: the map is
           // compared every kMapCheckPeriod; exact: every tick, allocation-free until it changed.)
           if (sim.perceived_grid()) next_perception_check = now.t + kMapCheckPeriod;
@@ -745,7 +765,14 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
       break;
     }
   }
-  if (phase != ReplanPhase::Tracking) rec.replans.push_back(pending);  // cut short by the clock
+  if (phase != ReplanPhase::Tracking) {   // the run ended while a replan was under way
+    if (phase == ReplanPhase::Braking) {  // nothing planned yet
+      pending.status = "cut short";
+      pending.planned_at = sim.time();
+    }
+    rec.replans.push_back(pending);
+    if (pending_plan) replanned.push_back(std::make_unique<JointTrajectory>(std::move(*pending_plan)));
+  }
   for (const auto& p : replanned) episode.replanned.push_back(*p);
   {
     forward_kinematics(model, data, sim.state().q);

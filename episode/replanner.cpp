@@ -65,10 +65,18 @@ long Replanner::unexplained_voxels(const Simulation& sim) const {
   if (!grid) return 0;
   long n = 0;
   const int num = static_cast<int>(scene_.world.obstacles.size());
+  const double t = sim.time();
   for (std::uint16_t owner : grid->owners()) {
     if (owner == 0) continue;
     const int k = owner - 1;
-    n += k >= num || !planned_around(scene_.world.obstacles[k]);
+    if (k >= num) {
+      ++n;
+      continue;
+    }
+    // Neither the known static obstacles' voxels nor those of one in motion (they cannot block
+    // the plan: plan_blocked leaves them out, and counting them would rebuild its world each check).
+    const Obstacle& o = scene_.world.obstacles[k];
+    n += !planned_around(o) && !(o.moving() && o.velocity_at(t).squaredNorm() > 0.0);
   }
   return n;
 }
@@ -173,9 +181,10 @@ void Replanner::replan(const Eigen::VectorXd& q, const Simulation& sim, std::uin
   po.timing = default_timing(scene_.model, settings_.plan_velocity_scale);
   po.planner = settings_.planner;
   // Found or not by a count of iterations, so that a replan's verdict does not depend on the
-  // machine; the clock (20 × the latency) is a safety net.
+  // machine or its load; the clock is a safety net that should never bind (as the problem
+  // generator's).
   po.max_iterations = settings_.replan_iterations;
-  po.time = 20.0 * settings_.replan_time;
+  po.time = kReplanTimeSafetyNet;
   po.seed = seed;
   po.objective = settings_.plan_objective == "clearance" ? PlanObjective::Clearance : PlanObjective::Length;
   Planner planner(scene_.model, checker, po);

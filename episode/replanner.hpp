@@ -31,13 +31,15 @@
 namespace nullspace::episode {
 
 /// The loop's replanning rules (episode.cpp; docs/replanning.md).
+inline constexpr double kHoldSpeed = 0.1;  // rad/s: braking holds the pose it has once every joint is slower
 inline constexpr double kBrakedSpeed = 0.02;          // rad/s: every joint slower: braked, the planner runs
 inline constexpr double kReplanTrackingError = 0.05;  // m: tracking error a stall is judged above
 inline constexpr double kStallClock =
     0.1;  // s of plan time a running reference must advance per kStallWindow
-inline constexpr double kMaxBraking = 2.0;       // s: plan anyway after braking this long
-inline constexpr double kReplanBackoff = 1.0;    // s after the first replan, doubled after each
-inline constexpr double kMapCheckPeriod = 0.25;  // s: octomap, how often the map is compared
+inline constexpr double kMaxBraking = 2.0;            // s: plan anyway after braking this long
+inline constexpr double kReplanBackoff = 1.0;         // s after the first replan, doubled after each
+inline constexpr double kMapCheckPeriod = 0.25;       // s: octomap, how often the map is compared
+inline constexpr double kReplanTimeSafetyNet = 30.0;  // s of wall clock a replan's solve may take at most
 
 class Replanner {
  public:
@@ -53,8 +55,8 @@ class Replanner {
 
   /// Whether what is perceived changed since the last call in a way that can block the plan:
   /// exact sensing, an obstacle perceived for the first time or a perceived moving one come to
-  /// rest (allocation-free, every tick); octomap sensing, the number of unexplained voxels
-  /// (the caller calls it every kMapCheckPeriod).
+  /// rest (allocation-free, every tick); octomap sensing, the number of unexplained voxels of obstacles not
+  /// in motion (the caller calls it every kMapCheckPeriod).
   bool perception_changed(const Simulation& sim);
 
   /// Octomap sensing: voxels of the online map the known static obstacles do not explain.
@@ -69,7 +71,8 @@ class Replanner {
   /// perceived, every obstacle at its pose now, within settings.replan_time. Fills the event's
   /// status, planning time and perceived count; `trajectory` is set when solved, and `around` to
   /// the perceived static obstacles it was planned around (in octomap mode: the owners of the
-  /// voxels), which it clears by the plan's margin.
+  /// voxels), which it clears by its margin (the first plan's, or less where the current state's
+  /// clearance capped it).
   void replan(const Eigen::VectorXd& q, const Simulation& sim, std::uint32_t seed, ReplanEvent& event,
               JointTrajectory& trajectory, std::vector<int>& around);
 

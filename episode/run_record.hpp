@@ -72,7 +72,7 @@ struct ReplanEvent {
   std::string trigger;       // "stall" | "protective stop" | "plan blocked"
   double planned_at = 0.0;   // s, simulated: when the robot was at rest (or braked 2 s) and the planner ran
   double plan_time_s = 0.0;  // the planner's wall-clock time (solve, simplify, time)
-  std::string status;        // "solved" | "not found" | "invalid start" | "invalid goal"
+  std::string status;        // "solved" | "not found" | "invalid start" | "invalid goal" | "cut short"
   std::string message;       // the planner's one line on a failure, else empty
   int perceived = 0;         // obstacles (exact) or voxels (octomap) planned around beyond the known
   Eigen::Vector3d p_op = Eigen::Vector3d::Zero();  // the operational point when triggered, world

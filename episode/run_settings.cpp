@@ -276,7 +276,10 @@ RunSettings settings_from_scene(const Scene& scene) {
   return s;
 }
 
-nlohmann::json to_json(const RunSettings& s) {
+namespace {
+
+// Every field but the replan strategy's (to_json adds those for it).
+nlohmann::json settings_json(const RunSettings& s) {
   const DynamicSettings& d = s.dynamic;
   return {
       {"strategy", s.strategy},
@@ -321,9 +324,6 @@ nlohmann::json to_json(const RunSettings& s) {
       {"plan_velocity_scale", s.plan_velocity_scale},
       {"planner", s.planner},
       {"plan_time", s.plan_time},
-      {"replan_time", s.replan_time},
-      {"replan_iterations", s.replan_iterations},
-      {"max_replans", s.max_replans},
       {"dynamic",
        {{"kp_position", d.kp_position},
         {"kv_position", d.kv_position},
@@ -342,6 +342,18 @@ nlohmann::json to_json(const RunSettings& s) {
         {"torque_scale", d.torque_scale},
         {"brake_bandwidth", d.brake_bandwidth},
         {"model_error", d.model_error}}}};
+}
+
+}  // namespace
+
+nlohmann::json to_json(const RunSettings& s) {
+  nlohmann::json j = settings_json(s);
+  if (s.strategy == "replan") {  // only there, so that the other strategies' digests stay as they were
+    j["replan_time"] = s.replan_time;
+    j["replan_iterations"] = s.replan_iterations;
+    j["max_replans"] = s.max_replans;
+  }
+  return j;
 }
 
 nlohmann::json to_json(const SensingSettings& s) {

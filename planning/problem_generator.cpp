@@ -724,6 +724,15 @@ ProblemDraw place_blocker(const Context& c, Rng& frng, Draft& d, const Scene& sc
     placed.known = true;
     placed.motion.clear();
     placed.centre = P;
+    {
+      // The plan runs into it there (its tip's own path crosses the wall's face).
+      Simulation at_rest(model, {box_obstacle(placed)}, SimulationOptions{});
+      traj.sample(t_meet, q, qd);
+      if (simulated_clearance(at_rest, q, t_meet) >= 0.0) {
+        last_failure = "the plan misses the blocking wall";
+        continue;
+      }
+    }
     known.boxes.push_back(placed);
     Scene with_wall;
     try {

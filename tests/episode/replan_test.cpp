@@ -39,7 +39,7 @@ Episode run(const Scene& scene, const std::string& strategy, RunOverrides o = {}
 }
 
 // The smallest true distance (Bullet, exact) from the robot to any obstacle of the scene over the
-// trajectory, sampled every millisecond of its time; the obstacles at their pose at time t_obstacles.
+// trajectory, sampled every millisecond of its time; the obstacles at their pose at time 0.
 double dense_clearance(const Scene& scene, const JointTrajectory& path) {
   SimulationOptions so;
   so.self_collision = false;
@@ -80,7 +80,8 @@ TEST(Replan, HybridIsStuckAtAnUnknownWallAndReplanReachesTheGoalWithoutContact) 
     EXPECT_EQ(first["perceived"], 1);  // the wall
     // The wall is sensed only once a link comes within d_o: not at the start.
     EXPECT_GT(first["t"].get<double>(), 0.1);
-    EXPECT_GE(first["planned_at"].get<double>(), first["t"].get<double>());
+    // Braked within kMaxBraking, then planned.
+    EXPECT_LE(first["planned_at"].get<double>() - first["t"].get<double>(), kMaxBraking + 2e-3);
     ASSERT_EQ(replan.replanned.size(), replan.metrics["replans"].get<std::size_t>());
   }
 }
@@ -159,11 +160,79 @@ TEST(Replan, TheBudgetOfReplansAndItsBackOffHold) {
   const nlohmann::json& events = e.metrics["replan_events"];
   ASSERT_EQ(e.metrics["replans"], 3) << events.dump(1);
   ASSERT_EQ(events.size(), 3u);
+  EXPECT_EQ(events[0]["status"], "solved");  // around the wall
+  for (std::size_t k = 1; k < events.size(); ++k) EXPECT_EQ(events[k]["status"], "invalid goal");
+  const double latency = resolve_settings(scene, {}).replan_time;
   double gap = kReplanBackoff;
   for (std::size_t k = 1; k < events.size(); ++k) {
-    // Each replan waits for the back-off after the hand-over of the one before, doubled each time.
-    EXPECT_GE(events[k]["t"].get<double>() - events[k - 1]["planned_at"].get<double>(), gap - 1e-9);
+    // Each replan waits for the back-off after the hand-over of the one before (the planning
+    // latency after it planned), doubled each time.
+    const double handed_over = events[k - 1]["planned_at"].get<double>() + latency;
+    EXPECT_GE(events[k]["t"].get<double>() - handed_over, gap - 2e-3) << k;
     gap *= 2.0;
+  }
+}
+
+// A second unknown obstacle on the new plan's way, perceived while the back-off after the first
+// replan runs: the blocked plan is still seen (and replanned) once the back-off is over, not
+// left to a stall.
+TEST(Replan, AnObstacleSeenDuringTheBackOffStillBlocksThePlanAfterIt) {
+  const Scene scene =
+      scene_from(blocked_wall_text() +
+                 "    - {name: ball, shape: sphere, radius: 0.04, pose: {xyz: [0.614, 0.10, 0.57]}, "
+                 "known: false}\n");
+  const Episode e = run(scene, "replan");
+  const nlohmann::json& events = e.metrics["replan_events"];
+  ASSERT_GE(events.size(), 2u) << events.dump(1);
+  EXPECT_EQ(events[0]["trigger"], "plan blocked");
+  EXPECT_EQ(events[1]["trigger"], "plan blocked") << events.dump(1);
+  EXPECT_TRUE(e.success()) << e.metrics.dump(1);
+}
+
+// Braking brings the arm to rest where it is: it does not go back to where the trigger fired.
+TEST(Replan, BrakingStopsTheArmWithoutPullingItBack) {
+  const Scene scene = scene_from(blocked_wall_text());
+  for (const char* controller : {"kinematic", "dynamic"}) {
+    SCOPED_TRACE(controller);
+    RunOverrides o;
+    o.controller = controller;
+    const Episode e = run(scene, "replan", o);
+    ASSERT_FALSE(e.record.replans.empty());
+    const ReplanEvent& ev = e.record.replans.front();
+    // The operational point's speed along its path while braking never rises by more than it
+    // can within one tick's acceleration, and the arm is at rest within kMaxBraking.
+    EXPECT_LT(ev.planned_at - ev.t, kMaxBraking - 1e-3) << "braked before the time cap";
+    double previous = -1.0, rise = 0.0, ahead = 0.0, back = 0.0;
+    Eigen::Vector3d p0 = Eigen::Vector3d::Zero(), v0 = Eigen::Vector3d::Zero();
+    for (std::size_t k = 1; k < e.record.samples.size(); ++k) {
+      const RunSample& a = e.record.samples[k - 1];
+      const RunSample& b = e.record.samples[k];
+      if (b.t <= ev.t || b.t > ev.planned_at) continue;
+      if (previous < 0.0) {
+        p0 = a.p_op;
+        v0 = (b.p_op - a.p_op).normalized();
+      }
+      const double speed = (b.p_op - a.p_op).norm() / (b.t - a.t);
+      if (previous >= 0.0) rise = std::max(rise, speed - previous);
+      previous = speed;
+      // How far along its direction of travel the point has come, and how much of it it gave back.
+      const double along = (b.p_op - p0).dot(v0);
+      ahead = std::max(ahead, along);
+      back = std::max(back, ahead - along);
+    }
+    EXPECT_LT(rise, 0.01) << "m/s within a tick: the arm speeds up while braking";
+    EXPECT_LT(back, 1e-3) << "m: braking pulled the arm back toward where the trigger fired";
+  }
+}
+
+TEST(Replan, ExtraTasksAreRefused) {
+  const Scene scene =
+      scene_from(blocked_wall_text() + "control:\n  tasks:\n    - {kind: posture, priority: 3}\n");
+  try {
+    run(scene, "replan");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("control.tasks"), std::string::npos) << e.what();
   }
 }
 

@@ -109,7 +109,7 @@ braked to rest), **not reached** (no contact and no stop, but the time limit cam
 | duration [s] | simulated time until the run ended |
 | plan time [s] | planning time (– without a plan) |
 | tick mean, tick p99 [µs] | the controller's compute time per 1 ms control step |
-| why it ended | the cause, named: the first contact (time, link, obstacle) and the deepest one, the pair that latched the protective stop, or the final error at the time limit and whether progress had stalled |
+| why it ended | the cause, named: the first contact (time, link, obstacle) and the deepest one, the pair that latched the protective stop, or the final error at the time limit and whether progress had stalled; then, for replan, each replan's trigger, time and outcome |
 )";
 
 // The deepest penetration of a collided run (end_detail; older metrics: −min_clearance_m).
@@ -386,7 +386,8 @@ int run_compare(const CompareArgs& a) {
         cell(m, "protective_stop", ""), clearance_cell(m), cell(m, "final_position_error_m", "{:.4f}"),
         cell(m, "duration_s", "{:.2f}"), cell(m, "plan_time_s", "{:.3f}"),
         m["control_step_us"]["mean"].get<double>(), m["control_step_us"]["p99"].get<double>(),
-        table_text(episode::end_cause(m)),
+        table_text(episode::end_cause(m) +
+                   (episode::replan_summary(m).empty() ? std::string() : "; " + episode::replan_summary(m))),
         std::filesystem::exists(j.dir + "/replay.html") ? fmt::format("[replay]({}/replay.html)", rel)
                                                         : std::string("–"));
   }

@@ -578,6 +578,40 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
       for (const auto& [detail, n] : by) md += fmt::format("| {} | {} | {} |\n", cause, detail, n);
     md += "\n";
   }
+  // Replans (the replan strategy): per method, how many, by trigger and by outcome.
+  std::map<std::string, std::map<std::string, int>> triggers, outcomes;  // method → name → count
+  std::map<std::string, int> replanned_runs;
+  for (const auto& r : runs) {
+    const nlohmann::json events = r.value("replan_events", nlohmann::json::array());
+    if (events.empty()) continue;
+    const std::string m = fmt::format("{}-{}-{}", r["strategy"].get<std::string>(),
+                                      r["controller"].get<std::string>(), r["avoidance"].get<std::string>());
+    replanned_runs[m] += 1;
+    for (const auto& e : events) {
+      triggers[m][e.value("trigger", std::string())] += 1;
+      outcomes[m][e.value("status", std::string())] += 1;
+    }
+  }
+  if (!replanned_runs.empty()) {
+    md +=
+        "## Replans\n\n| method | runs that replanned | replans by trigger | by outcome "
+        "|\n|---|---|---|---|\n";
+    auto list = [](const std::map<std::string, int>& counts) {
+      std::string text;
+      int total = 0;
+      for (const auto& [name, n] : counts) {
+        text += fmt::format("{}{} {}", text.empty() ? "" : ", ", name, n);
+        total += n;
+      }
+      return fmt::format("{} ({})", total, text);
+    };
+    for (const StudyMethod& m : methods) {
+      if (!replanned_runs.count(m.id())) continue;
+      md += fmt::format("| {} | {} | {} | {} |\n", m.id(), replanned_runs[m.id()], list(triggers[m.id()]),
+                        list(outcomes[m.id()]));
+    }
+    md += "\n";
+  }
   md += fmt::format(
       "Replay any run: `nullspace run DIR/problems/ID.yaml --strategy S --controller C --avoidance M`.\n\n");
   if (wall_s > 0.0 && runs_run > 0)

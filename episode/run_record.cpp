@@ -280,22 +280,36 @@ std::string end_cause(const nlohmann::json& m) {
   return reason;
 }
 
+std::string replan_summary(const nlohmann::json& m) {
+  const nlohmann::json events = m.value("replan_events", nlohmann::json::array());
+  if (events.empty()) return "";
+  std::string list;
+  for (const nlohmann::json& e : events) {
+    list += fmt::format("{}{} at {:.3f} s: {}", list.empty() ? "" : "; ", e.value("trigger", std::string()),
+                        e.value("t", 0.0), e.value("status", std::string()));
+  }
+  return fmt::format("{} replan{} ({})", events.size(), events.size() == 1 ? "" : "s", list);
+}
+
 std::string run_summary(const nlohmann::json& m) {
   auto num = [&](const char* key) {
     return m[key].is_null() ? std::string("n/a") : fmt::format("{:.4g}", m[key].get<double>());
   };
   return fmt::format(
-      "{} on {} ({} controller, avoidance {}): {} after {} s: {}. Minimum clearance {} m, {} contact "
-      "step(s); "
-      "final error {} m / {} rad; tracking error RMS {} m; plan time {} s; control tick mean {:.1f} us, p99 "
-      "{:.1f} us; "
-      "wall time {:.2f} s.",
-      m["strategy"].get<std::string>(), m["scene"].get<std::string>(), m["controller"].get<std::string>(),
-      m["avoidance"].get<std::string>(), m["success"].get<bool>() ? "SUCCESS" : "FAILURE", num("duration_s"),
-      end_cause(m), num("min_clearance_m"), m["contact_steps"].get<int>(), num("final_position_error_m"),
-      num("final_orientation_error_rad"), num("tracking_error_rms_m"), num("plan_time_s"),
-      m["control_step_us"]["mean"].get<double>(), m["control_step_us"]["p99"].get<double>(),
-      m["wall_time_s"].get<double>());
+             "{} on {} ({} controller, avoidance {}): {} after {} s: {}. Minimum clearance {} m, {} contact "
+             "step(s); "
+             "final error {} m / {} rad; tracking error RMS {} m; plan time {} s; control tick mean {:.1f} "
+             "us, p99 "
+             "{:.1f} us; "
+             "wall time {:.2f} s.",
+             m["strategy"].get<std::string>(), m["scene"].get<std::string>(),
+             m["controller"].get<std::string>(), m["avoidance"].get<std::string>(),
+             m["success"].get<bool>() ? "SUCCESS" : "FAILURE", num("duration_s"), end_cause(m),
+             num("min_clearance_m"), m["contact_steps"].get<int>(), num("final_position_error_m"),
+             num("final_orientation_error_rad"), num("tracking_error_rms_m"), num("plan_time_s"),
+             m["control_step_us"]["mean"].get<double>(), m["control_step_us"]["p99"].get<double>(),
+             m["wall_time_s"].get<double>()) +
+         (replan_summary(m).empty() ? std::string() : " " + replan_summary(m) + ".");
 }
 
 }  // namespace nullspace::episode

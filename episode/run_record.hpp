@@ -145,7 +145,11 @@ std::string depth_text(double depth_m);
 /// link 'panda_link5' 4.9 mm from obstacle 'ball'"); the bare end_reason for a success.
 std::string end_cause(const nlohmann::json& metrics);
 
-/// A one-paragraph summary for people.
+/// The replans of a run in words ("2 replans (plan blocked at 0.398 s: solved; stall at 2.240 s:
+/// not found)"); empty without any.
+std::string replan_summary(const nlohmann::json& metrics);
+
+/// A one-paragraph summary for people (with the replans, if any).
 std::string run_summary(const nlohmann::json& metrics);
 
 }  // namespace nullspace::episode

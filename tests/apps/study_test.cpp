@@ -257,6 +257,26 @@ TEST(StudyReplan, EventsWithoutWallClockAndSameBytesWhateverTheJobs) {
   for (const nlohmann::json& t : timing["runs"])
     timed += t.value("replan_plan_time_s", nlohmann::json::array()).size();
   EXPECT_EQ(timed, static_cast<std::size_t>(replans));
+  // The report counts them, by trigger and outcome.
+  const std::string report = read_file(dir.file("one/report.md"));
+  EXPECT_NE(report.find("## Replans"), std::string::npos);
+  EXPECT_NE(report.find("| replan-kinematic-exact | "), std::string::npos);
+}
+
+// compare's report names each replan in the run's "why it ended" cell; run's summary too.
+TEST(CompareReplan, TheReportAndTheSummaryNameTheReplans) {
+  TempDir dir;
+  const std::string scene = std::string(NULLSPACE_SOURCE_DIR) + "/world/scenes/blocked_wall.yaml";
+  const CommandResult c = run_nullspace(
+      "compare '" + scene + "' --strategies hybrid,replan --controller kinematic --avoidance exact -o '" +
+      dir.file("c") + "'");
+  ASSERT_EQ(c.status, 0) << c.err;
+  const std::string report = read_file(dir.file("c/report.md"));
+  EXPECT_NE(report.find("1 replan (plan blocked at "), std::string::npos) << report;
+  EXPECT_NE(report.find("**replan** is hybrid"), std::string::npos);
+  const CommandResult r = run_nullspace("run '" + scene + "' --strategy replan -o '" + dir.file("r") + "'");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("1 replan (plan blocked at "), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -83,7 +83,7 @@ struct Box {
   Eigen::Vector3d size, centre;
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // written as rpy
   bool known = true;                                // blocked, moving-blocker: the unknown wall
-  std::vector<MotionWaypoint> motion;               // moving-blocker: its slide into the corridor
+  std::vector<MotionWaypoint> motion{};             // moving-blocker: its slide into the corridor
 };
 
 struct Context {
@@ -631,6 +631,20 @@ ProblemDraw reject(std::string reason) {
   return d;
 }
 
+// Where the unknown obstacle meets the planned motion (GeneratedProblem's meet_* fields).
+void set_meeting(GeneratedProblem& g, const JointTrajectory& traj, double t_meet, const std::string& link,
+                 const Eigen::Vector3d& point, double speed, const std::string& obstacle) {
+  g.meet_time = t_meet;
+  g.meet_fraction = t_meet / traj.duration();
+  Eigen::VectorXd q(traj.points.front().q.size()), qd(q.size());
+  traj.sample(t_meet, q, qd);
+  g.meet_q = q;
+  g.meet_link = link;
+  g.meet_point = point;
+  g.speed = speed;
+  g.unknown_obstacle = g.scene.world.find(obstacle);
+}
+
 // Blocked and moving-blocker: an unknown wall (a plate kPlate thick, 25–45 cm wide and high; a
 // planar arm: 60 cm out of its plane) across the planned motion where the plan's tip passes at a
 // fraction 0.3–0.7 of its duration, its face normal to the tip's direction of travel there, so
@@ -760,15 +774,8 @@ ProblemDraw place_blocker(const Context& c, Rng& frng, Draft& d, const Scene& sc
         moving ? fmt::format(", sliding in at {} m/s until t = {} s", num(speed, 3), num(t_arrive, 3))
                : std::string());
     ProblemDraw out = accepted();
-    GeneratedProblem& g = out.problem;
-    g.meet_time = t_meet;
-    g.meet_fraction = t_meet / duration;
-    traj.sample(t_meet, q, qd);
-    g.meet_q = q;
-    g.meet_link = model.bodies()[model.frames()[c.tip_frame].body].name;
-    g.meet_point = P;
-    g.speed = moving ? speed : 0.0;
-    g.unknown_obstacle = g.scene.world.find(wall.name);
+    set_meeting(out.problem, traj, t_meet, model.bodies()[model.frames()[c.tip_frame].body].name, P,
+                moving ? speed : 0.0, wall.name);
     return out;
   }
   return reject(last_failure);
@@ -1058,16 +1065,9 @@ ProblemDraw draw(const Context& c, std::uint64_t seed) {
         spec.family == ProblemFamily::Crossing ? fmt::format(", {} m/s", num(speed, 3)) : std::string(),
         model.bodies()[body].name, num(t_meet, 3), t_meet / duration, duration);
     ProblemDraw out = accepted();
-    GeneratedProblem& g = out.problem;
-    g.meet_time = t_meet;
-    g.meet_fraction = t_meet / duration;
-    traj.sample(t_meet, q, qd);
-    g.meet_q = q;
-    g.meet_link = model.bodies()[body].name;
-    g.meet_point = P_round;
-    g.radius = ball.radius;
-    g.speed = spec.family == ProblemFamily::Crossing ? speed : 0.0;
-    g.unknown_obstacle = g.scene.world.find(ball.name);
+    set_meeting(out.problem, traj, t_meet, model.bodies()[body].name, P_round,
+                spec.family == ProblemFamily::Crossing ? speed : 0.0, ball.name);
+    out.problem.radius = ball.radius;
     return out;
   }
   return reject(last_failure);

@@ -23,8 +23,8 @@
 //             closing it when the plan is halfway to the meeting time, then staying.
 //
 // In surprise, crossing, blocked and moving-blocker, tracking the plan blindly (the `global` strategy) hits
-// the unknown ball or wall; the other families have known obstacles only, where the plan is what matters. Every draw
-// is checked before use: the start and the goal within the joint limits, clear of the known
+// the unknown ball or wall; the other families have known obstacles only, where the plan is what matters.
+// Every draw is checked before use: the start and the goal within the joint limits, clear of the known
 // obstacles and of the robot itself, clear of the unknown ball by a distance, a certified plan
 // over the known obstacles. A rejected draw is redrawn from the next seed and counted with its
 // reason. The families of one seed share its start, goal and random known boxes (paired

@@ -5,6 +5,18 @@ option(NULLSPACE_TESTS "Build the tests" ON)
 option(NULLSPACE_BENCHMARKS "Build the benchmarks in tests/benchmarks" ON)
 option(NULLSPACE_LONG_TESTS "Build the long test suites (ctest label long)" ON)
 option(NULLSPACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The libFuzzer targets of tests/fuzz (docs/reliability.md): Clang only; implies the sanitizers and
+# instruments every library for coverage; builds nothing but the libraries and those targets.
+option(NULLSPACE_FUZZ "Build the libFuzzer targets in tests/fuzz (Clang; ASan+UBSan)" OFF)
+if(NULLSPACE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "NULLSPACE_FUZZ needs Clang's libFuzzer (configure with -DCMAKE_CXX_COMPILER=clang++; "
+                        "scripts/fuzz does)")
+  endif()
+  set(NULLSPACE_SANITIZE ON)
+  set(NULLSPACE_TESTS OFF)
+  set(NULLSPACE_BENCHMARKS OFF)
+endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -46,6 +58,9 @@ if(NULLSPACE_SANITIZE)
   # aligned SSE2 loads (movapd) fault at once, in either build.
   target_compile_options(nullspace_options INTERFACE -fsanitize=address,undefined -fno-sanitize=alignment
                                                      -fno-omit-frame-pointer)
+  if(NULLSPACE_FUZZ)  # coverage feedback for libFuzzer from every library
+    target_compile_options(nullspace_options INTERFACE -fsanitize=fuzzer-no-link)
+  endif()
   target_link_options(nullspace_options INTERFACE -fsanitize=address,undefined -fno-sanitize=alignment)
   # Under AddressSanitizer Eigen stops trusting glibc's 16-byte malloc alignment and switches to
   # its own offset allocator. Our binaries would then free (or allocate) Eigen buffers differently
@@ -72,6 +87,11 @@ set_target_properties(nullspace_all PROPERTIES EXPORT_NAME nullspace)
 add_library(nullspace::nullspace ALIAS nullspace_all)
 install(TARGETS nullspace_all EXPORT nullspace-all-targets)
 install(EXPORT nullspace-all-targets NAMESPACE nullspace:: DESTINATION ${NULLSPACE_CMAKE_DIR})
+
+if(NULLSPACE_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 add_subdirectory(viewer)
 add_subdirectory(apps)

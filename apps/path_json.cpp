@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "nullspace/models/error.hpp"
 
@@ -22,13 +23,25 @@ std::string joint_list(const RobotModel& model) {
 
 JointTrajectory read_path_json(const std::string& path, const RobotModel& model,
                                const Eigen::VectorXd& start) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot read the file (expected a PATH.json from `nullspace plan`)", path));
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw InputError(
+        fmt::format("{}: cannot read the file (expected a PATH.json from `nullspace plan`)", path));
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_path_json(text.str(), path, model, start);
+}
+
+JointTrajectory parse_path_json(const std::string& text, const std::string& path, const RobotModel& model,
+                                const Eigen::VectorXd& start) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(fmt::format("{}: not valid JSON (byte {})", path, e.byte));
+  } catch (const nlohmann::json::exception& e) {  // a number beyond a double's range, say
+    throw InputError(fmt::format("{}: not readable JSON: {} (expected a PATH.json from `nullspace plan`)",
+                                 path, e.what()));
   }
   const int n = model.dof();
   JointTrajectory traj;
@@ -57,6 +70,13 @@ JointTrajectory read_path_json(const std::string& path, const RobotModel& model,
       }
       point.q = Eigen::Map<const Eigen::VectorXd>(q.data(), n);
       point.qd = Eigen::Map<const Eigen::VectorXd>(qd.data(), n);
+      // JSON has no NaN or infinity, but a number beyond the double range reads as one.
+      if (!std::isfinite(point.t) || !point.q.allFinite() || !point.qd.allFinite()) {
+        throw InputError(
+            fmt::format("{}: points[{}]: t, q and qd must be finite numbers (expected values within "
+                        "the range of a double)",
+                        path, traj.points.size()));
+      }
       if (!traj.points.empty() && !(point.t > traj.points.back().t)) {
         throw InputError(
             fmt::format("{}: points[{}]: times must increase strictly", path, traj.points.size()));
@@ -72,7 +92,8 @@ JointTrajectory read_path_json(const std::string& path, const RobotModel& model,
       traj.points.push_back(point);
     }
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: {} (expected the PATH.json keys joint_names, points with t, q, qd)", path, e.what()));
+    throw InputError(fmt::format("{}: {} (expected the PATH.json keys joint_names, points with t, q, qd)",
+                                 path, e.what()));
   }
   if (traj.points.empty()) throw InputError(fmt::format("{}: no points", path));
   const Eigen::VectorXd& q0 = traj.points.front().q;

@@ -21,6 +21,9 @@ constexpr double kPathStartTolerance = 1e-6;
 /// mismatch) otherwise.
 JointTrajectory read_path_json(const std::string& path, const RobotModel& model,
                                const Eigen::VectorXd& start);
+/// The same from the file's text; `path` names it in messages.
+JointTrajectory parse_path_json(const std::string& text, const std::string& path, const RobotModel& model,
+                                const Eigen::VectorXd& start);
 
 void write_path_json(const std::string& path, const JointTrajectory& trajectory, const std::string& planner,
                      double plan_time_s, std::uint32_t seed, double min_clearance_m = -1.0);

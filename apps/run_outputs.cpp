@@ -302,7 +302,7 @@ void write_time_series_csv(const std::string& path, const RunRecord& r, const Sc
   for (const Joint& j : model.joints()) out << ",qd_" << j.name;
   out << ",x,y,z,x_ref,y_ref,z_ref,position_error,orientation_error,min_clearance,closest_link,closest_"
          "obstacle,"
-         "closest_distance,contacts,self_contacts,tick_us,acceleration_ratio";
+         "closest_distance,contacts,self_contacts,acceleration_ratio";
   for (const auto& name : r.task_names) out << ",activation_" << name;
   out << "\n";
   for (const RunSample& s : r.samples) {
@@ -316,7 +316,7 @@ void write_time_series_csv(const std::string& path, const RunRecord& r, const Sc
     out << "," << csv_field(link_name(scene, s.closest_body)) << ","
         << csv_field(obstacle_name(scene, s.closest_obstacle)) << ","
         << (closest ? fmt::format("{:.9g}", s.min_clearance) : std::string());
-    out << fmt::format(",{},{},{:.3f},{:.6g}", s.contacts, s.self_contacts, s.tick_us, s.acceleration_ratio);
+    out << fmt::format(",{},{},{:.6g}", s.contacts, s.self_contacts, s.acceleration_ratio);
     for (std::size_t k = 0; k < r.task_names.size(); ++k) {
       out << fmt::format(",{:.6g}", k < s.activations.size() ? s.activations[k] : 0.0);
     }
@@ -376,10 +376,17 @@ void write_run_plots(const std::string& dir, const RunRecord& r, const Scene& sc
   write_file(dir + "/top_view.svg", render_drawing(scene_view(r, scene, true), 640, 480));
   write_file(dir + "/side_view.svg", render_drawing(scene_view(r, scene, false), 640, 480));
 }
+void write_timing_csv(const std::string& path, const RunRecord& r) {
+  std::ofstream out(path);
+  out << "t,tick_us\n";
+  for (const RunSample& s : r.samples) out << fmt::format("{:.6f},{:.3f}\n", s.t, s.tick_us);
+}
+
 void write_run_outputs(const std::string& dir, const Scene& scene, const episode::Episode& e,
                        const RunOutputOptions& options) {
   write_file_atomically(dir + "/metrics.json", "-o", e.metrics.dump(2) + "\n");
   write_time_series_csv(dir + "/timeseries.csv", e.record, scene);
+  write_timing_csv(dir + "/timing.csv", e.record);
   write_run_plots(dir, e.record, scene);
   if (!e.plan.points.empty()) {
     write_path_json(dir + "/path.json", e.plan, e.settings.planner, e.record.plan_time_s.value_or(0.0),

@@ -29,7 +29,10 @@ void write_run_outputs(const std::string& dir, const Scene& scene, const episode
 
 /// time, q_i, qd_i, operational point and reference, errors, clearance and the closest pair
 /// (link, obstacle, distance), contacts, activations.
+/// Everything but wall-clock figures: the same seed gives the same bytes.
 void write_time_series_csv(const std::string& path, const RunRecord& record, const Scene& scene);
+/// The wall-clock figures per step, apart: t and the controller's tick time (µs).
+void write_timing_csv(const std::string& path, const RunRecord& record);
 
 /// clearance.svg, tracking_error.svg, joints.svg, top_view.svg, side_view.svg in dir.
 void write_run_plots(const std::string& dir, const RunRecord& record, const Scene& scene);

@@ -39,6 +39,8 @@ struct StudySpec {
 /// strategy, controller or method, a count below 0, an unreadable URDF or tip: InputError
 /// "FILE:LINE:COL: ...".
 StudySpec load_study_spec(const std::string& path);
+/// The same from text; `path` names the file in messages and anchors the robot's relative path.
+StudySpec load_study_spec_from_string(const std::string& text, const std::string& path);
 
 /// One problem of the study: its place in the order of all of them (the families in order,
 /// then k), its family, k, its id (`surprise-0007`) and the seed it is generated from.

@@ -4,11 +4,20 @@
 #include <assimp/scene.h>
 #include <fmt/format.h>
 
+#include <tinyxml.h>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <assimp/Importer.hpp>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <limits>
+#include <sstream>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 #include "nullspace/models/error.hpp"
 
@@ -19,26 +28,121 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 using Vec3 = Eigen::Vector3d;
 
-void collect(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent, const Vec3& scale,
-             MeshPoints& out) {
-  const aiMatrix4x4 X = parent * node.mTransformation;
-  for (unsigned m = 0; m < node.mNumMeshes; ++m) {
-    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
-    const int first = static_cast<int>(out.points.size());
-    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
-      const aiVector3D p = X * mesh.mVertices[v];
-      out.points.emplace_back(scale.x() * p.x, scale.y() * p.y, scale.z() * p.z);
+// Every mesh under the root with the transforms of its nodes (iteratively: a file may nest nodes
+// deeper than the stack would allow). Indices are checked, not trusted: a corrupted file must not
+// make us read past an array.
+void collect(const aiScene& scene, const aiNode& root, const Vec3& scale, const std::string& what,
+             const std::string& path, MeshPoints& out) {
+  auto corrupt = [&](const std::string& detail) {
+    return ModelError(fmt::format("{} '{}' is corrupted: {} (expected a consistent STL, COLLADA or OBJ mesh)",
+                                  what, path, detail));
+  };
+  std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack{{&root, root.mTransformation}};
+  while (!stack.empty()) {
+    const auto [node, X] = stack.back();
+    stack.pop_back();
+    for (unsigned m = 0; m < node->mNumMeshes; ++m) {
+      if (node->mMeshes[m] >= scene.mNumMeshes) throw corrupt("a node names a mesh the file does not have");
+      const aiMesh& mesh = *scene.mMeshes[node->mMeshes[m]];
+      const int first = static_cast<int>(out.points.size());
+      for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+        const aiVector3D p = X * mesh.mVertices[v];
+        const Vec3 q(scale.x() * p.x, scale.y() * p.y, scale.z() * p.z);
+        if (!q.allFinite()) throw corrupt(fmt::format("vertex {} is not a finite point", v));
+        out.points.push_back(q);
+      }
+      for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+        const aiFace& face = mesh.mFaces[f];
+        if (face.mNumIndices != 3) continue;
+        for (unsigned k = 0; k < 3; ++k) {
+          if (face.mIndices[k] >= mesh.mNumVertices)
+            throw corrupt(fmt::format("face {} names a vertex it does not have", f));
+        }
+        ++out.triangles;
+        out.faces.push_back({first + static_cast<int>(face.mIndices[0]),
+                             first + static_cast<int>(face.mIndices[1]),
+                             first + static_cast<int>(face.mIndices[2])});
+      }
     }
-    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
-      const aiFace& face = mesh.mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      ++out.triangles;
-      out.faces.push_back({first + static_cast<int>(face.mIndices[0]),
-                           first + static_cast<int>(face.mIndices[1]),
-                           first + static_cast<int>(face.mIndices[2])});
-    }
+    for (unsigned c = node->mNumChildren; c-- > 0;)  // the first child on top: the file's order
+      stack.emplace_back(node->mChildren[c], X * node->mChildren[c]->mTransformation);
   }
-  for (unsigned c = 0; c < node.mNumChildren; ++c) collect(scene, *node.mChildren[c], X, scale, out);
+}
+
+// Assimp's COLLADA reader trusts the file: a count attribute or a number list it cannot parse
+// (one flipped character in an index list) has made it allocate gigabytes for a 1 kB file. So
+// the arrays are checked first: every count attribute at most the file's size in bytes (each
+// counted item needs one), every float_array a list of numbers of its count, every index list
+// (p, vcount, v, int_array) a list of whole numbers, and the whole file well-formed XML.
+void check_collada_arrays(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string xml = text.str();
+  TiXmlDocument doc;
+  // Byte by byte (TinyXML's legacy encoding): its UTF-8 mode reads past the end of a character
+  // cut short there; the arrays checked are ASCII either way.
+  doc.Parse(xml.c_str(), nullptr, TIXML_ENCODING_LEGACY);
+  if (doc.Error()) {  // Assimp's own reader is more lenient, and then trusts what it half read
+    throw ModelError(
+        fmt::format("{} '{}':{}:{}: malformed XML: {} (expected a COLLADA file: an XML document)", what, path,
+                    doc.ErrorRow(), doc.ErrorCol(), doc.ErrorDesc()));
+  }
+  auto fail = [&](const TiXmlElement* e, const std::string& detail) {
+    throw ModelError(
+        fmt::format("{} '{}':{}:{}: <{}>: {} (expected a COLLADA file whose arrays hold the numbers "
+                    "they declare)",
+                    what, path, e->Row(), e->Column(), e->Value(), detail));
+  };
+  std::vector<const TiXmlElement*> stack;
+  if (doc.RootElement() != nullptr) stack.push_back(doc.RootElement());
+  while (!stack.empty()) {
+    const TiXmlElement* e = stack.back();
+    stack.pop_back();
+    const std::string name = e->Value();
+    std::size_t count = 0;
+    const bool counted = e->Attribute("count") != nullptr;
+    for (const char* attr : {"count", "stride"}) {
+      const char* v = e->Attribute(attr);
+      if (v == nullptr) continue;
+      char* end = nullptr;
+      errno = 0;
+      const unsigned long long n = std::strtoull(v, &end, 10);
+      if (end == v || *end != '\0' || errno != 0 || v[0] == '-' || n > xml.size())
+        fail(e, fmt::format("{}=\"{}\" (at most {}, the file's size in bytes)", attr, v, xml.size()));
+      if (std::string_view(attr) == "count") count = static_cast<std::size_t>(n);
+    }
+    const bool reals = name == "float_array";
+    const bool whole = name == "p" || name == "vcount" || name == "v" || name == "int_array";
+    if (reals || whole) {
+      const char* body = e->GetText();
+      std::istringstream tokens(body != nullptr ? body : "");
+      std::string token;
+      std::size_t n = 0;
+      while (tokens >> token) {
+        char* end = nullptr;
+        if (reals) {
+          std::strtod(token.c_str(), &end);
+        } else {
+          std::strtoll(token.c_str(), &end, 10);
+        }
+        if (end == token.c_str() || *end != '\0')
+          fail(e, fmt::format("'{}' is not a {}", token.substr(0, 20), reals ? "number" : "whole number"));
+        ++n;
+      }
+      if (reals && counted && n != count) fail(e, fmt::format("count=\"{}\" but {} numbers", count, n));
+    }
+    for (const TiXmlElement* c = e->FirstChildElement(); c != nullptr; c = c->NextSiblingElement())
+      stack.push_back(c);
+  }
+}
+
+bool has_extension(const std::string& path, std::string_view ext) {
+  if (path.size() < ext.size()) return false;
+  for (std::size_t i = 0; i < ext.size(); ++i) {
+    if (std::tolower(static_cast<unsigned char>(path[path.size() - ext.size() + i])) != ext[i]) return false;
+  }
+  return true;
 }
 
 // The part of [a, b] inside { x : n_k·x <= d_k for all k } as parameters [t0, t1]; false if empty.
@@ -222,13 +326,16 @@ MeshPoints load_mesh_points(const std::string& path, const Eigen::Vector3d& scal
   // Collada files declare their up axis; robot descriptions mean the file's own axes (what
   // RViz and the URDF convention show), so the up-axis rotation is not applied.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+  if (has_extension(path, ".dae")) check_collada_arrays(path, what);
+  // ValidateDataStructure: Assimp's own check of the scene it read (indices in range and the like).
+  const aiScene* scene = importer.ReadFile(
+      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_ValidateDataStructure);
   if (scene == nullptr || scene->mRootNode == nullptr) {
     throw ModelError(fmt::format("{} '{}' cannot be read: {} (expected an STL, COLLADA or OBJ mesh)", what,
                                  path, importer.GetErrorString()));
   }
   MeshPoints out;
-  collect(*scene, *scene->mRootNode, aiMatrix4x4(), scale, out);
+  collect(*scene, *scene->mRootNode, scale, what, path, out);
   if (out.triangles == 0) {
     throw ModelError(fmt::format("{} '{}' has no triangles (expected a surface mesh)", what, path));
   }

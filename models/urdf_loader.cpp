@@ -136,6 +136,40 @@ struct XmlSummary {
   std::map<std::string, std::vector<std::pair<int, int>>> collision_rows;
 };
 
+// The offset of the first byte that does not begin or continue a well-formed UTF-8 character
+// (RFC 3629: no overlong forms, no surrogates, nothing above U+10FFFF), npos if there is none.
+std::size_t invalid_utf8(const std::string& text) {
+  const auto* b = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    const unsigned c = b[i];
+    int len = 0;
+    unsigned lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      len = 3;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      len = 4;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    } else {
+      return i;
+    }
+    if (i + len > n || b[i + 1] < lo || b[i + 1] > hi) return i;
+    for (int k = 2; k < len; ++k) {
+      if (b[i + k] < 0x80 || b[i + k] > 0xBF) return i;
+    }
+    i += len;
+  }
+  return std::string::npos;
+}
+
 // What is wrong with input that is not XML at all (empty, binary, another format), before
 // TinyXML reports it as an empty document; "" if it looks like XML.
 std::string not_xml(const std::string& xml) {
@@ -150,6 +184,12 @@ std::string not_xml(const std::string& xml) {
     if (u < 0x20 && c != '\t' && c != '\n' && c != '\r') {
       return fmt::format("binary data (byte 0x{:02x}), not a URDF (expected an XML <robot> document)", u);
     }
+  }
+  // TinyXML (behind urdfdom too) reads a multi-byte character whole from its first byte: one cut
+  // short by the end of the text makes it read past the buffer. XML text is UTF-8 here.
+  if (const std::size_t bad = invalid_utf8(xml); bad != std::string::npos) {
+    return fmt::format("byte {} is not UTF-8 text (0x{:02x}; expected an XML <robot> document in UTF-8)", bad,
+                       static_cast<unsigned char>(xml[bad]));
   }
   if (xml[begin] != '<') {
     std::string head = xml.substr(begin, std::min<std::size_t>(xml.find('\n', begin) - begin, 40));

@@ -5,10 +5,14 @@
 #include <octomap/OcTree.h>
 #include <octomap/OcTreeStamped.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <sstream>
 
 #include "nullspace/models/error.hpp"
@@ -16,24 +20,66 @@
 namespace nullspace {
 namespace {
 
-/// Redirects std::cerr (where OctoMap reports read failures) into a string while alive.
-class CerrCapture {
+/// Captures what OctoMap reports while alive: it writes read failures to std::cerr and, through
+/// OCTOMAP_ERROR, with fprintf to the standard error stream, which would put lines of its own
+/// beside our one `error:` line. Both are redirected (the stream buffer, and file descriptor 2 to a
+/// temporary file); one capture at a time.
+class StderrCapture {
  public:
-  CerrCapture() : old_(std::cerr.rdbuf(buffer_.rdbuf())) {}
-  ~CerrCapture() { std::cerr.rdbuf(old_); }
-  CerrCapture(const CerrCapture&) = delete;
-  CerrCapture& operator=(const CerrCapture&) = delete;
-  std::string first_line() const {
+  StderrCapture() : lock_(mutex()), old_(std::cerr.rdbuf(buffer_.rdbuf())) {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    saved_ = file_ != nullptr ? ::dup(2) : -1;
+    if (saved_ >= 0) ::dup2(::fileno(file_), 2);
+  }
+  ~StderrCapture() {
+    restore();
+    if (file_ != nullptr) std::fclose(file_);
+    std::cerr.rdbuf(old_);
+  }
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+  /// The first line reported (without OctoMap's "ERROR: "); ends the capture of the descriptor.
+  std::string first_line() {
+    restore();
     std::string s = buffer_.str();
+    if (file_ != nullptr) {
+      std::rewind(file_);
+      char line[512];
+      if (std::fgets(line, sizeof line, file_) != nullptr) s = line + s;
+    }
     s = s.substr(0, s.find('\n'));
     if (s.rfind("ERROR: ", 0) == 0) s = s.substr(7);
     return s;
   }
 
  private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  void restore() {
+    if (saved_ < 0) return;
+    std::fflush(stderr);
+    ::dup2(saved_, 2);
+    ::close(saved_);
+    saved_ = -1;
+  }
+  std::lock_guard<std::mutex> lock_;
   std::ostringstream buffer_;
   std::streambuf* old_;
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
 };
+
+/// A tree whose resolution is not a positive finite number (a header such as "res -1" or
+/// "res nan" reads without complaint) cannot place a voxel.
+void check_resolution(const octomap::AbstractOcTree& tree, const std::string& path) {
+  const double r = tree.getResolution();
+  if (!(std::isfinite(r) && r > 0.0))
+    throw InputError(
+        fmt::format("{}: OctoMap resolution {} (expected a positive number of metres)", path, r));
+}
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -69,19 +115,20 @@ std::shared_ptr<octomap::OcTree> read_octomap_file(const std::string& path) {
         fmt::format("{}: cannot read the file (expected a readable OctoMap .bt or .ot file)", path));
   if (ends_with(path, ".bt")) {
     auto tree = std::make_shared<octomap::OcTree>(0.1);
-    CerrCapture capture;
+    StderrCapture capture;
     if (!tree->readBinary(in) || in.bad()) {
       const std::string why = capture.first_line();
       throw InputError(
           fmt::format("{}: not a readable OctoMap binary tree{}", path, why.empty() ? "" : " (" + why + ")"));
     }
+    check_resolution(*tree, path);
     return tree;
   }
   if (ends_with(path, ".ot")) {
     std::unique_ptr<octomap::AbstractOcTree> tree;
     std::string why;
     {
-      CerrCapture capture;
+      StderrCapture capture;
       tree.reset(octomap::AbstractOcTree::read(in));
       why = capture.first_line();
     }
@@ -89,6 +136,7 @@ std::shared_ptr<octomap::OcTree> read_octomap_file(const std::string& path) {
       throw InputError(
           fmt::format("{}: not a readable OctoMap .ot file{}", path, why.empty() ? "" : " (" + why + ")"));
     }
+    check_resolution(*tree, path);
     if (auto* t = dynamic_cast<octomap::OcTree*>(tree.get())) {
       tree.release();
       return std::shared_ptr<octomap::OcTree>(t);

@@ -21,6 +21,12 @@ nullspace_add_test(apps_check_test
 
 nullspace_add_test(apps_run_test
   SOURCES run_test.cpp
+  LIBS nlohmann_json::nlohmann_json Eigen3::Eigen nullspace::models nullspace::models
+  LABELS e2e
+  CLI)
+
+nullspace_add_test(apps_determinism_test
+  SOURCES determinism_test.cpp
   LIBS nlohmann_json::nlohmann_json Eigen3::Eigen nullspace::models
   LABELS e2e
   CLI)

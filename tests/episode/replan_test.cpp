@@ -140,7 +140,9 @@ TEST(Replan, OnGeneratedBlockedProblemsItNeverTouchesTheWallAndKeepsEveryLimit) 
   std::printf("replan %d of %d successes, hybrid %d\n", successes, runs, hybrid_successes);
   // Over the ten problems replan succeeds more often than hybrid (7 against 4 when written); the
   // sanitized tree runs two, too few for a comparison, and checks the safety properties only.
-  if (!test::kSanitized) EXPECT_GT(successes, hybrid_successes);
+  if (!test::kSanitized) {
+    EXPECT_GT(successes, hybrid_successes);
+  }
 }
 
 TEST(Replan, TheBudgetOfReplansAndItsBackOffHold) {

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "../mesh_util.hpp"
+#include "../temp_dir.hpp"
 #include "../test_util.hpp"
 #include "nullspace/models/convex_hull.hpp"
 #include "nullspace/models/error.hpp"
@@ -127,6 +128,51 @@ TEST(ConvexHull, AFlatMeshIsAnErrorThatNamesIt) {
         << e.what();
     EXPECT_NE(std::string(e.what()).find("no volume"), std::string::npos) << e.what();
   }
+}
+
+// Found by fuzzing (tests/fuzz/regressions/mesh/): one character changed in a COLLADA file's index
+// list, or an attribute repeated, made Assimp allocate gigabytes for a 1 kB file. Such a file is
+// refused before Assimp reads it, with the element and its line.
+TEST(ConvexHull, ACorruptedColladaFileIsRefusedBeforeAssimpReadsIt) {
+  const test::TempDir dir;
+  auto collada = [](const std::string& positions, const std::string& indices, const std::string& count) {
+    return R"(<?xml version="1.0"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <library_geometries><geometry id="g"><mesh>
+    <source id="s"><float_array id="a" count=")" +
+           count + R"(">)" + positions + R"(</float_array>
+      <technique_common><accessor source="#a" count="4" stride="3"><param name="X" type="float"/>
+        <param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+    <vertices id="v"><input semantic="POSITION" source="#s"/></vertices>
+    <triangles count="4"><input semantic="VERTEX" source="#v" offset="0"/><p>)" +
+           indices + R"(</p></triangles>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="vs"><node id="n"><instance_geometry url="#g"/></node></visual_scene>
+  </library_visual_scenes><scene><instance_visual_scene url="#vs"/></scene>
+</COLLADA>
+)";
+  };
+  const std::string positions = "0 0 0 1 0 0 0 1 0 0 0 1", indices = "0 2 1 0 1 3 0 3 2 1 2 3";
+  auto load = [&](const std::string& text) {
+    std::ofstream(dir.path() + "/m.dae") << text;
+    return load_mesh_points(dir.path() + "/m.dae", Eigen::Vector3d::Ones(), "test mesh");
+  };
+  EXPECT_EQ(load(collada(positions, indices, "12")).triangles, 4);  // the well-formed tetrahedron
+  auto expect_refused = [&](const std::string& text, const std::string& fragment) {
+    try {
+      load(text);
+      FAIL() << "no error; expected " << fragment;
+    } catch (const ModelError& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect_refused(collada(positions, "0 2 1 0 1\"3 0 3 2 1 2 3", "12"), "<p>: '1\"3' is not a whole number");
+  expect_refused(collada(positions, indices, "1000000000"), "count=\"1000000000\"");
+  expect_refused(collada(positions, indices, "11"), "count=\"11\" but 12 numbers");
+  expect_refused(collada("0 0 0 1 0 0 0 1 0 0 0 x", indices, "12"), "'x' is not a number");
+  std::string repeated = collada(positions, indices, "12");
+  repeated.insert(repeated.find("version=\"1.4.1\""), "version=\"1\" ");
+  expect_refused(repeated, "malformed XML");
 }
 
 std::string mesh_urdf(const std::string& filename, const std::string& scale = "") {

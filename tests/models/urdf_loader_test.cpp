@@ -11,7 +11,9 @@
 namespace nullspace {
 namespace {
 
-std::string wrap(const std::string& body) { return "<?xml version=\"1.0\"?>\n<robot name=\"t\">\n" + body + "</robot>\n"; }
+std::string wrap(const std::string& body) {
+  return "<?xml version=\"1.0\"?>\n<robot name=\"t\">\n" + body + "</robot>\n";
+}
 
 const char* kTwoLinks = R"(  <link name="a"/>
   <link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
@@ -28,7 +30,8 @@ void expect_error(const std::string& xml, std::initializer_list<std::string> fra
     const std::string what = e.what();
     EXPECT_EQ(what.find('\n'), std::string::npos) << what;
     EXPECT_EQ(what.rfind("bad.urdf", 0), 0u) << what;
-    for (const auto& f : fragments) EXPECT_NE(what.find(f), std::string::npos) << "'" << f << "' not in: " << what;
+    for (const auto& f : fragments)
+      EXPECT_NE(what.find(f), std::string::npos) << "'" << f << "' not in: " << what;
   }
 }
 
@@ -50,9 +53,44 @@ TEST(UrdfLoader, MissingFile) {
   }
 }
 
-TEST(UrdfLoader, MalformedXmlNamesLine) { expect_error("<robot name=\"x\">\n<link name=\"a\">\n</robot>", {"bad.urdf:", "malformed XML"}); }
+TEST(UrdfLoader, MalformedXmlNamesLine) {
+  expect_error("<robot name=\"x\">\n<link name=\"a\">\n</robot>", {"bad.urdf:", "malformed XML"});
+}
 
-TEST(UrdfLoader, NotARobot) { expect_error("<model/>", {"<robot>"}); }
+// Found by fuzzing (tests/fuzz/regressions/urdf/): an attribute value with a newline made a
+// two-line message; a multi-byte character cut short by the end of the text made TinyXML read
+// past its buffer.
+TEST(UrdfLoader, MessagesStayOneLineWhateverTheyQuote) {
+  expect_error(wrap(R"(  <link name="a"><inertial><mass value="1
+2"/></inertial></link>
+)"),
+               {"\\n", "expected 1 number"});
+}
+
+TEST(UrdfLoader, TextThatIsNotUtf8IsRefusedBeforeParsing) {
+  expect_error(wrap(kTwoLinks) + "<!-- \xCE", {"byte", "not UTF-8"});
+  expect_error(wrap("  <link name=\"\xC0\xAF\"/>\n"), {"not UTF-8"});      // an overlong form
+  expect_error(wrap("  <link name=\"\xED\xA0\x80\"/>\n"), {"not UTF-8"});  // a surrogate
+  EXPECT_NO_THROW(RobotModel::from_urdf_string(
+      wrap("  <link name=\"\xCE\xB1-\xE2\x82\xAC-\xF0\x9F\xA4\x96\"/>\n"), "ok.urdf"));
+}
+
+TEST(InputError, ControlCharactersAreEscapedAndLongMessagesKeepTheirEnd) {
+  EXPECT_STREQ(InputError("a\nb\tc\x01"
+                          "d\re")
+                   .what(),
+               "a\\nb\\tc\\x01d\\re");
+  const std::string long_text = "file: " + std::string(5000, 'x') + "\xCE\xB1 (expected the end)";
+  const std::string what = InputError(long_text).what();
+  EXPECT_LE(what.size(), InputError::kMaxLength);
+  EXPECT_EQ(what.rfind("file: xxx", 0), 0u);
+  EXPECT_NE(what.find(" ... "), std::string::npos);
+  EXPECT_EQ(what.substr(what.size() - 18), "(expected the end)");
+}
+
+TEST(UrdfLoader, NotARobot) {
+  expect_error("<model/>", {"<robot>"});
+}
 
 TEST(UrdfLoader, MissingParentOrChild) {
   expect_error(wrap(R"(<link name="a"/><link name="b"/>
@@ -90,15 +128,21 @@ TEST(UrdfLoader, NonNumericAndNonFiniteValues) {
 <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
 <limit lower="-1" upper="inf" effort="1" velocity="1"/></joint>)"),
                {"joint 'j'", "not finite"});
-  expect_error(wrap(R"(<link name="a"><inertial><mass value="nan"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>)"),
-               {"link 'a'", "not finite"});
-  expect_error(wrap(R"(<link name="a"><collision><origin xyz="0 0"/><geometry><sphere radius="0.1"/></geometry></collision></link>)"),
-               {"link 'a'", "expected 3 numbers, got 2"});
+  expect_error(
+      wrap(
+          R"(<link name="a"><inertial><mass value="nan"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>)"),
+      {"link 'a'", "not finite"});
+  expect_error(
+      wrap(
+          R"(<link name="a"><collision><origin xyz="0 0"/><geometry><sphere radius="0.1"/></geometry></collision></link>)"),
+      {"link 'a'", "expected 3 numbers, got 2"});
 }
 
 TEST(UrdfLoader, NegativeMass) {
-  expect_error(wrap(R"(<link name="a"><inertial><mass value="-2"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>)"),
-               {"link 'a'", "negative mass"});
+  expect_error(
+      wrap(
+          R"(<link name="a"><inertial><mass value="-2"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>)"),
+      {"link 'a'", "negative mass"});
 }
 
 TEST(UrdfLoader, OtherBadInput) {
@@ -114,8 +158,9 @@ TEST(UrdfLoader, OtherBadInput) {
 <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
 <limit lower="1" upper="-1" effort="1" velocity="1"/></joint>)"),
                {"lower limit"});
-  expect_error(wrap(R"(<link name="a"><collision><geometry><sphere radius="-1"/></geometry></collision></link>)"),
-               {"must be positive"});
+  expect_error(
+      wrap(R"(<link name="a"><collision><geometry><sphere radius="-1"/></geometry></collision></link>)"),
+      {"must be positive"});
   expect_error(wrap(R"(<link name="a"/><link name="b"/>)"), {"root links"});
 }
 
@@ -140,7 +185,7 @@ TEST(UrdfLoader, FixedJointsAreMergedAndOrderFollowsTheFile) {
   EXPECT_EQ(m.joints()[1].name, "j_right");
   EXPECT_EQ(m.joints()[1].type, JointType::Continuous);
   EXPECT_EQ(m.num_bodies(), 3);
-  EXPECT_NEAR(m.bodies()[0].inertia.m, 3.0, 1e-15);  // base + mount merged
+  EXPECT_NEAR(m.bodies()[0].inertia.m, 3.0, 1e-15);      // base + mount merged
   EXPECT_NEAR(m.bodies()[0].inertia.h.z(), 1.5, 1e-15);  // mount COM at z = 1.5
   const int tool = m.frame_index("tool");
   ASSERT_GE(tool, 0);
@@ -158,7 +203,8 @@ TEST(UrdfLoader, FixedJointsAreMergedAndOrderFollowsTheFile) {
 }
 
 TEST(UrdfLoader, CylindersBecomeCapsules) {
-  const std::string xml = wrap(R"(<link name="a"><collision><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.05" length="0.4"/></geometry></collision>
+  const std::string xml = wrap(
+      R"(<link name="a"><collision><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.05" length="0.4"/></geometry></collision>
 <collision><geometry><box size="0.1 0.2 0.3"/></geometry></collision></link>)");
   const RobotModel m = RobotModel::from_urdf_string(xml, "t.urdf");
   ASSERT_EQ(m.collision_shapes().size(), 2u);
@@ -201,7 +247,8 @@ TEST(UrdfLoader, LinksWithoutCollisionGeometryGetSkeletonCapsulesWithAWarning) {
 TEST(UrdfLoader, SpherizedPandaKeepsEverySphere) {
   const RobotModel m = RobotModel::from_urdf_file(test::mbm_path("panda_spherized.urdf"));
   int spheres = 0;
-  for (const auto& s : m.collision_shapes()) spheres += s.type == CollisionShape::Type::Sphere && !s.generated;
+  for (const auto& s : m.collision_shapes())
+    spheres += s.type == CollisionShape::Type::Sphere && !s.generated;
   EXPECT_EQ(spheres, 59);
 }
 

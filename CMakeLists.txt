@@ -8,6 +8,8 @@ option(NULLSPACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 # The libFuzzer targets of tests/fuzz (docs/reliability.md): Clang only; implies the sanitizers and
 # instruments every library for coverage; builds nothing but the libraries and those targets.
 option(NULLSPACE_FUZZ "Build the libFuzzer targets in tests/fuzz (Clang; ASan+UBSan)" OFF)
+# ThreadSanitizer (scripts/test --tsan): the command line only, for `compare --jobs` and `study --jobs`.
+option(NULLSPACE_TSAN "Build with ThreadSanitizer" OFF)
 if(NULLSPACE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "NULLSPACE_FUZZ needs Clang's libFuzzer (configure with -DCMAKE_CXX_COMPILER=clang++; "
@@ -68,6 +70,10 @@ if(NULLSPACE_SANITIZE)
   # ProjectionMatrix::ComputeRandom frees a JacobiSVD buffer that our instantiation allocated:
   # "attempting free on address which was not malloc()-ed"). Keep the ordinary scheme.
   target_compile_definitions(nullspace_options INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
+if(NULLSPACE_TSAN)
+  target_compile_options(nullspace_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(nullspace_options INTERFACE -fsanitize=thread)
 endif()
 set_target_properties(nullspace_options PROPERTIES EXPORT_NAME options)
 install(TARGETS nullspace_options EXPORT nullspace-models-targets)

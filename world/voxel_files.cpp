@@ -72,6 +72,19 @@ class StderrCapture {
   int saved_ = -1;
 };
 
+/// Runs OctoMap's reader with the stream throwing at its end. OctoMap reads a tree's nodes without
+/// checking the stream: past the end of a truncated or corrupted file it goes on making the
+/// children the last byte it read announced, to the tree's full depth (a 467-byte file made it
+/// allocate more than 8 GB). Reading past the end now throws std::ios_base::failure out of it, and
+/// the nodes made so far belong to the tree, which frees them.
+template <class Read>
+bool read_to_the_end(Read&& read, std::istream& in) {
+  in.exceptions(std::ios::badbit | std::ios::failbit | std::ios::eofbit);
+  const bool ok = read();
+  in.exceptions(std::ios::goodbit);
+  return ok;
+}
+
 /// A tree whose resolution is not a positive finite number (a header such as "res -1" or
 /// "res nan" reads without complaint) cannot place a voxel.
 void check_resolution(const octomap::AbstractOcTree& tree, const std::string& path) {
@@ -116,7 +129,14 @@ std::shared_ptr<octomap::OcTree> read_octomap_file(const std::string& path) {
   if (ends_with(path, ".bt")) {
     auto tree = std::make_shared<octomap::OcTree>(0.1);
     StderrCapture capture;
-    if (!tree->readBinary(in) || in.bad()) {
+    bool read = false;
+    try {
+      read = read_to_the_end([&] { return tree->readBinary(in); }, in);
+    } catch (const std::ios_base::failure&) {
+      throw InputError(
+          fmt::format("{}: not a readable OctoMap binary tree (the file ends before its tree does)", path));
+    }
+    if (!read || in.bad()) {
       const std::string why = capture.first_line();
       throw InputError(
           fmt::format("{}: not a readable OctoMap binary tree{}", path, why.empty() ? "" : " (" + why + ")"));
@@ -129,7 +149,17 @@ std::shared_ptr<octomap::OcTree> read_octomap_file(const std::string& path) {
     std::string why;
     {
       StderrCapture capture;
-      tree.reset(octomap::AbstractOcTree::read(in));
+      try {
+        read_to_the_end(
+            [&] {
+              tree.reset(octomap::AbstractOcTree::read(in));
+              return tree != nullptr;
+            },
+            in);
+      } catch (const std::ios_base::failure&) {
+        throw InputError(
+            fmt::format("{}: not a readable OctoMap .ot file (the file ends before its tree does)", path));
+      }
       why = capture.first_line();
     }
     if (!tree) {

@@ -7,12 +7,15 @@
 
 #include <Eigen/Geometry>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <set>
 #include <tuple>
 
+#include "nullspace/models/error.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
+#include "nullspace/world/voxel_files.hpp"
 #include "nullspace/world/voxel_grid.hpp"
 #include "temp_dir.hpp"
 #include "test_util.hpp"
@@ -158,6 +161,34 @@ TEST(VoxelMap, OctomapSourcesFollowTheirPose) {
   ASSERT_NE(exact.field(), nullptr);
   EXPECT_EQ(exact.field()->occupied_count(), 3);
   EXPECT_TRUE(exact.primitives().empty());
+}
+
+// Found by fuzzing (tests/fuzz/regressions/voxel_file/): OctoMap reads a tree's nodes without
+// checking its stream, so past the end of a cut file it built the full-depth tree the last byte
+// announced (gigabytes). A file cut anywhere in its data is one error, and fast.
+TEST(VoxelMap, AnOctomapFileCutShortIsOneErrorNotAFullDepthTree) {
+  TempDir dir;
+  octomap::OcTree tree(0.05);
+  for (int i = 0; i < 50; ++i) tree.updateNode(octomap::point3d(0.05f * i, 0.02f * i, 0.1f), true);
+  ASSERT_TRUE(tree.writeBinary(dir.file("full.bt")));
+  ASSERT_TRUE(tree.write(dir.file("full.ot")));
+  for (const char* name : {"full.bt", "full.ot"}) {
+    std::ifstream in(dir.file(name), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(read_octomap_file(dir.file(name))->size(), tree.size()) << name;  // whole: read as written
+    const std::size_t data = bytes.find("data\n") + 5;
+    ASSERT_LT(data, bytes.size()) << name;
+    for (const std::size_t cut : {data + 1, data + (bytes.size() - data) / 2, bytes.size() - 1}) {
+      const std::string file = dir.file(std::string("cut-") + std::to_string(cut) + "-" + name);
+      std::ofstream(file, std::ios::binary) << bytes.substr(0, cut);
+      try {
+        read_octomap_file(file);
+        ADD_FAILURE() << name << " cut at " << cut << " of " << bytes.size() << " was read";
+      } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("not a readable OctoMap"), std::string::npos) << e.what();
+      }
+    }
+  }
 }
 
 TEST(VoxelMap, BinaryRoundTripKeepsEveryVoxel) {

@@ -78,7 +78,9 @@ void check_collada_arrays(const std::string& path, const std::string& what) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();
-  const std::string xml = text.str();
+  std::string xml = text.str();
+  if (xml.empty()) return;  // unreadable or empty: Assimp's message says so
+  if (xml.compare(0, 3, "\xEF\xBB\xBF") == 0) xml.erase(0, 3);  // a UTF-8 byte order mark
   TiXmlDocument doc;
   // Byte by byte (TinyXML's legacy encoding): its UTF-8 mode reads past the end of a character
   // cut short there; the arrays checked are ASCII either way.

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "nullspace/models/error.hpp"
+#include "nullspace/models/utf8.hpp"
 
 namespace nullspace {
 
@@ -15,8 +16,14 @@ std::vector<std::pair<std::string, std::string>> read_srdf_disabled_collisions(c
   if (!in) throw ModelError(fmt::format("{}: cannot read the file (expected a readable SRDF file)", path));
   std::ostringstream text;
   text << in.rdbuf();
+  const std::string xml = text.str();
+  if (const std::size_t bad = invalid_utf8(xml); bad != std::string::npos) {
+    throw ModelError(
+        fmt::format("{}: byte {} is not UTF-8 text (0x{:02x}; expected an SRDF <robot> document in UTF-8)",
+                    path, bad, static_cast<unsigned char>(xml[bad])));
+  }
   TiXmlDocument doc;
-  doc.Parse(text.str().c_str(), nullptr, TIXML_ENCODING_UTF8);
+  doc.Parse(xml.c_str(), nullptr, TIXML_ENCODING_UTF8);
   if (doc.Error()) {
     throw ModelError(fmt::format("{}:{}:{}: malformed XML: {} (expected an SRDF <robot> document)", path,
                                  doc.ErrorRow(), doc.ErrorCol(), doc.ErrorDesc()));

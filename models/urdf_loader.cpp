@@ -20,6 +20,7 @@
 #include "nullspace/models/convex_decomposition.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/robot_model.hpp"
+#include "nullspace/models/utf8.hpp"
 
 namespace nullspace {
 namespace {
@@ -135,40 +136,6 @@ struct XmlSummary {
   // Where each link's <collision> elements are (row, column), in file order.
   std::map<std::string, std::vector<std::pair<int, int>>> collision_rows;
 };
-
-// The offset of the first byte that does not begin or continue a well-formed UTF-8 character
-// (RFC 3629: no overlong forms, no surrogates, nothing above U+10FFFF), npos if there is none.
-std::size_t invalid_utf8(const std::string& text) {
-  const auto* b = reinterpret_cast<const unsigned char*>(text.data());
-  const std::size_t n = text.size();
-  for (std::size_t i = 0; i < n;) {
-    const unsigned c = b[i];
-    int len = 0;
-    unsigned lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
-    if (c < 0x80) {
-      ++i;
-      continue;
-    } else if (c >= 0xC2 && c <= 0xDF) {
-      len = 2;
-    } else if (c >= 0xE0 && c <= 0xEF) {
-      len = 3;
-      if (c == 0xE0) lo = 0xA0;
-      if (c == 0xED) hi = 0x9F;
-    } else if (c >= 0xF0 && c <= 0xF4) {
-      len = 4;
-      if (c == 0xF0) lo = 0x90;
-      if (c == 0xF4) hi = 0x8F;
-    } else {
-      return i;
-    }
-    if (i + len > n || b[i + 1] < lo || b[i + 1] > hi) return i;
-    for (int k = 2; k < len; ++k) {
-      if (b[i + k] < 0x80 || b[i + k] > 0xBF) return i;
-    }
-    i += len;
-  }
-  return std::string::npos;
-}
 
 // What is wrong with input that is not XML at all (empty, binary, another format), before
 // TinyXML reports it as an empty document; "" if it looks like XML.

@@ -5,14 +5,10 @@
 #include <octomap/OcTree.h>
 #include <octomap/OcTreeStamped.h>
 
-#include <unistd.h>
-
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
-#include <mutex>
 #include <sstream>
 
 #include "nullspace/models/error.hpp"
@@ -20,63 +16,56 @@
 namespace nullspace {
 namespace {
 
-/// Captures what OctoMap reports while alive: it writes read failures to std::cerr and, through
-/// OCTOMAP_ERROR, with fprintf to the standard error stream, which would put lines of its own
-/// beside our one `error:` line. Both are redirected (the stream buffer, and file descriptor 2 to a
-/// temporary file); one capture at a time.
-class StderrCapture {
- public:
-  StderrCapture() : lock_(mutex()), old_(std::cerr.rdbuf(buffer_.rdbuf())) {
-    std::fflush(stderr);
-    file_ = std::tmpfile();
-    saved_ = file_ != nullptr ? ::dup(2) : -1;
-    if (saved_ >= 0) ::dup2(::fileno(file_), 2);
-  }
-  ~StderrCapture() {
-    restore();
-    if (file_ != nullptr) std::fclose(file_);
-    std::cerr.rdbuf(old_);
-  }
-  StderrCapture(const StderrCapture&) = delete;
-  StderrCapture& operator=(const StderrCapture&) = delete;
-  /// The first line reported (without OctoMap's "ERROR: "); ends the capture of the descriptor.
-  std::string first_line() {
-    restore();
-    std::string s = buffer_.str();
-    if (file_ != nullptr) {
-      std::rewind(file_);
-      char line[512];
-      if (std::fgets(line, sizeof line, file_) != nullptr) s = line + s;
-    }
-    s = s.substr(0, s.find('\n'));
-    if (s.rfind("ERROR: ", 0) == 0) s = s.substr(7);
-    return s;
-  }
-
- private:
-  static std::mutex& mutex() {
-    static std::mutex m;
-    return m;
-  }
-  void restore() {
-    if (saved_ < 0) return;
-    std::fflush(stderr);
-    ::dup2(saved_, 2);
-    ::close(saved_);
-    saved_ = -1;
-  }
-  std::lock_guard<std::mutex> lock_;
-  std::ostringstream buffer_;
-  std::streambuf* old_;
-  std::FILE* file_ = nullptr;
-  int saved_ = -1;
+/// An OctoMap file's header (OctoMap's format: a first line naming the kind of file, then
+/// "id", "size", "res" in any order, '#' comments, and "data" before the nodes). Read here rather
+/// than by OctoMap, which prints its complaints to the standard error stream (beside our one
+/// `error:` line) and leaks the tree it made for a file that fails later.
+struct OctomapHeader {
+  std::string id;
+  unsigned long long size = 0;
+  double resolution = 0.0;
 };
 
-/// Runs OctoMap's reader with the stream throwing at its end. OctoMap reads a tree's nodes without
-/// checking the stream: past the end of a truncated or corrupted file it goes on making the
+OctomapHeader read_octomap_header(std::istream& in, const std::string& first_line, const std::string& path,
+                                  const std::string& what) {
+  auto fail = [&](const std::string& why) {
+    return InputError(fmt::format("{}: not a readable OctoMap {}: {}", path, what, why));
+  };
+  std::string line;
+  std::getline(in, line);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line.rfind(first_line, 0) != 0)
+    throw fail(fmt::format("the first line is not '{}'", first_line.substr(0, 40)));
+  OctomapHeader h;
+  bool id = false, res = false, data = false;
+  std::string token;
+  while (!data && in >> token) {
+    if (token == "data") {
+      data = true;
+      std::getline(in, line);  // the rest of the line; the nodes follow it
+    } else if (token == "id") {
+      id = static_cast<bool>(in >> h.id);
+    } else if (token == "size") {
+      if (!(in >> h.size)) throw fail("'size' is not a whole number");
+    } else if (token == "res") {
+      res = static_cast<bool>(in >> h.resolution);
+      if (!res) throw fail("'res' is not a number");
+    } else {
+      std::getline(in, line);  // a comment, or a keyword this reader does not know: skipped, as OctoMap does
+    }
+  }
+  if (!data) throw fail("the header has no 'data' line");
+  if (!id) throw fail("the header names no tree type ('id')");
+  if (!res || !(std::isfinite(h.resolution) && h.resolution > 0.0))
+    throw fail(fmt::format("resolution {} (expected a positive number of metres)", h.resolution));
+  return h;
+}
+
+/// Runs OctoMap's node reader with the stream throwing at its end. OctoMap reads a tree's nodes
+/// without checking the stream: past the end of a truncated or corrupted file it goes on making the
 /// children the last byte it read announced, to the tree's full depth (a 467-byte file made it
-/// allocate more than 8 GB). Reading past the end now throws std::ios_base::failure out of it, and
-/// the nodes made so far belong to the tree, which frees them.
+/// allocate more than 8 GB). Reading past the end now throws std::ios_base::failure out of it; the
+/// nodes made so far hang from the tree, which the caller owns and which frees them.
 template <class Read>
 bool read_to_the_end(Read&& read, std::istream& in) {
   in.exceptions(std::ios::badbit | std::ios::failbit | std::ios::eofbit);
@@ -85,21 +74,29 @@ bool read_to_the_end(Read&& read, std::istream& in) {
   return ok;
 }
 
-/// A tree whose resolution is not a positive finite number (a header such as "res -1" or
-/// "res nan" reads without complaint) cannot place a voxel.
-void check_resolution(const octomap::AbstractOcTree& tree, const std::string& path) {
-  const double r = tree.getResolution();
-  if (!(std::isfinite(r) && r > 0.0))
-    throw InputError(
-        fmt::format("{}: OctoMap resolution {} (expected a positive number of metres)", path, r));
-}
-
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
+/// The most finest-level voxels a ColorOcTree or OcTreeStamped file may expand to (each becomes a
+/// node of the copy: about 1 GB of OctoMap nodes at this bound).
+constexpr double kMaxExpandedVoxels = 1 << 24;
+
 template <typename Tree>
-std::shared_ptr<octomap::OcTree> occupied_copy(const Tree& in) {
+std::shared_ptr<octomap::OcTree> occupied_copy(const Tree& in, const std::string& path) {
+  // A pruned leaf high in the tree stands for a cube of finest voxels that grows eightfold per
+  // level (a leaf at the root: 2^48): counted before any is made.
+  double voxels = 0.0;
+  for (auto it = in.begin_leafs(), end = in.end_leafs(); it != end; ++it) {
+    if (in.isNodeOccupied(*it))
+      voxels += std::ldexp(1.0, 3 * static_cast<int>(in.getTreeDepth() - it.getDepth()));
+  }
+  if (voxels > kMaxExpandedVoxels) {
+    throw InputError(
+        fmt::format("{}: its occupied leaves cover {:.3g} voxels of {} m (expected at most {:.3g}: a "
+                    "tree pruned less coarsely, or an OcTree .bt file)",
+                    path, voxels, in.getResolution(), kMaxExpandedVoxels));
+  }
   auto out = std::make_shared<octomap::OcTree>(in.getResolution());
   for (auto it = in.begin_leafs(), end = in.end_leafs(); it != end; ++it) {
     if (!in.isNodeOccupied(*it)) continue;
@@ -127,56 +124,48 @@ std::shared_ptr<octomap::OcTree> read_octomap_file(const std::string& path) {
     throw InputError(
         fmt::format("{}: cannot read the file (expected a readable OctoMap .bt or .ot file)", path));
   if (ends_with(path, ".bt")) {
-    auto tree = std::make_shared<octomap::OcTree>(0.1);
-    StderrCapture capture;
-    bool read = false;
+    const OctomapHeader h = read_octomap_header(in, "# Octomap OcTree binary file", path, "binary tree");
+    if (h.id != "OcTree")
+      throw InputError(
+          fmt::format("{}: not a readable OctoMap binary tree: its type is '{}' (expected OcTree)", path,
+                      h.id.substr(0, 40)));
+    auto tree = std::make_shared<octomap::OcTree>(h.resolution);
     try {
-      read = read_to_the_end([&] { return tree->readBinary(in); }, in);
+      read_to_the_end([&] { return static_cast<bool>(tree->readBinaryData(in)); }, in);
     } catch (const std::ios_base::failure&) {
       throw InputError(
           fmt::format("{}: not a readable OctoMap binary tree (the file ends before its tree does)", path));
     }
-    if (!read || in.bad()) {
-      const std::string why = capture.first_line();
-      throw InputError(
-          fmt::format("{}: not a readable OctoMap binary tree{}", path, why.empty() ? "" : " (" + why + ")"));
-    }
-    check_resolution(*tree, path);
+    if (tree->size() != h.size)
+      throw InputError(fmt::format("{}: not a readable OctoMap binary tree: {} nodes, but its header says {}",
+                                   path, tree->size(), h.size));
     return tree;
   }
   if (ends_with(path, ".ot")) {
-    std::unique_ptr<octomap::AbstractOcTree> tree;
-    std::string why;
-    {
-      StderrCapture capture;
+    const OctomapHeader h = read_octomap_header(in, "# Octomap OcTree file", path, ".ot file");
+    if (h.id != "OcTree" && h.id != "ColorOcTree" && h.id != "OcTreeStamped") {
+      throw InputError(
+          fmt::format("{}: OctoMap tree type '{}' is not an occupancy tree (expected OcTree, ColorOcTree or "
+                      "OcTreeStamped)",
+                      path, h.id.substr(0, 40)));
+    }
+    std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::createTree(h.id, h.resolution));
+    if (!tree) throw InputError(fmt::format("{}: OctoMap cannot make a tree of type '{}'", path, h.id));
+    if (h.size > 0) {
       try {
-        read_to_the_end(
-            [&] {
-              tree.reset(octomap::AbstractOcTree::read(in));
-              return tree != nullptr;
-            },
-            in);
+        read_to_the_end([&] { return static_cast<bool>(tree->readData(in)); }, in);
       } catch (const std::ios_base::failure&) {
         throw InputError(
             fmt::format("{}: not a readable OctoMap .ot file (the file ends before its tree does)", path));
       }
-      why = capture.first_line();
     }
-    if (!tree) {
-      throw InputError(
-          fmt::format("{}: not a readable OctoMap .ot file{}", path, why.empty() ? "" : " (" + why + ")"));
-    }
-    check_resolution(*tree, path);
     if (auto* t = dynamic_cast<octomap::OcTree*>(tree.get())) {
       tree.release();
       return std::shared_ptr<octomap::OcTree>(t);
     }
-    if (auto* t = dynamic_cast<octomap::ColorOcTree*>(tree.get())) return occupied_copy(*t);
-    if (auto* t = dynamic_cast<octomap::OcTreeStamped*>(tree.get())) return occupied_copy(*t);
-    throw InputError(
-        fmt::format("{}: OctoMap tree type '{}' is not an occupancy tree (expected OcTree, ColorOcTree or "
-                    "OcTreeStamped)",
-                    path, tree->getTreeType()));
+    if (auto* t = dynamic_cast<octomap::ColorOcTree*>(tree.get())) return occupied_copy(*t, path);
+    if (auto* t = dynamic_cast<octomap::OcTreeStamped*>(tree.get())) return occupied_copy(*t, path);
+    throw InputError(fmt::format("{}: OctoMap tree type '{}' is not an occupancy tree", path, h.id));
   }
   throw InputError(fmt::format("{}: unknown OctoMap file extension (expected .bt or .ot)", path));
 }

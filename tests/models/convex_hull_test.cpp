@@ -158,6 +158,7 @@ TEST(ConvexHull, ACorruptedColladaFileIsRefusedBeforeAssimpReadsIt) {
     return load_mesh_points(dir.path() + "/m.dae", Eigen::Vector3d::Ones(), "test mesh");
   };
   EXPECT_EQ(load(collada(positions, indices, "12")).triangles, 4);  // the well-formed tetrahedron
+  EXPECT_EQ(load("\xEF\xBB\xBF" + collada(positions, indices, "12")).triangles, 4);  // with a byte order mark
   auto expect_refused = [&](const std::string& text, const std::string& fragment) {
     try {
       load(text);

@@ -6,7 +6,7 @@
 #   tests/tsan/check_jobs.sh NULLSPACE_BINARY SOURCE_DIR
 set -euo pipefail
 bin=$1 src=$2
-if ! nm "$bin" | grep -q __tsan_init; then
+if [ "$(nm "$bin" | grep -c __tsan_init)" -eq 0 ]; then  # grep -c reads it all: no SIGPIPE under pipefail
   echo "error: $bin is not built with ThreadSanitizer (expected build-tsan/apps/nullspace of scripts/test --tsan)" >&2
   exit 2
 fi

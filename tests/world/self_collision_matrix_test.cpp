@@ -9,6 +9,7 @@
 #include <fstream>
 #include <random>
 
+#include "nullspace/models/error.hpp"
 #include "nullspace/models/srdf.hpp"
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
@@ -136,6 +137,20 @@ TEST(SelfCollisionMatrix, SameSeedSameBytesAndAnotherSeedOtherSamples) {
   s.seed = 2;
   EXPECT_NE(pair_of(sample_self_collisions(model, s), "l0", "l3").contacts, contacts);
   EXPECT_THROW(sample_self_collisions(model, SelfCollisionSampling{0}), std::invalid_argument);
+}
+
+// TinyXML reads past its buffer on a UTF-8 character cut by the end of the text (found by fuzzing
+// the URDF loader): an SRDF is checked for UTF-8 before it is parsed, as a URDF is.
+TEST(SelfCollisionMatrix, AnSrdfThatIsNotUtf8IsOneError) {
+  test::TempDir dir;
+  const std::string path =
+      dir.write("cut.srdf", "<robot name=\"x\"><disable_collisions link1=\"a\" link2=\"b\"/>\xE2");
+  try {
+    read_srdf_disabled_collisions(path);
+    FAIL() << "no error";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("not UTF-8"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SelfCollisionMatrix, ItsSrdfLeavesTheCheckerExactlyTheCheckedPairs) {

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "nullspace/models/error.hpp"
+#include "nullspace/models/file_bytes.hpp"
 
 namespace nullspace::apps {
 
@@ -23,13 +24,11 @@ std::string joint_list(const RobotModel& model) {
 
 JointTrajectory read_path_json(const std::string& path, const RobotModel& model,
                                const Eigen::VectorXd& start) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
+  const std::optional<std::string> text = read_file_bytes(path);
+  if (!text)
     throw InputError(
         fmt::format("{}: cannot read the file (expected a PATH.json from `nullspace plan`)", path));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_path_json(text.str(), path, model, start);
+  return parse_path_json(*text, path, model, start);
 }
 
 JointTrajectory parse_path_json(const std::string& text, const std::string& path, const RobotModel& model,

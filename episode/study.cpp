@@ -93,20 +93,6 @@ void check_sensing_section(const YamlReader& r, const YAML::Node& node, const Ro
   }
 }
 
-StudySpec spec_from_yaml(const YAML::Node& root, const std::string& path);
-
-}  // namespace
-
-StudySpec load_study_spec(const std::string& path) {
-  return spec_from_yaml(YamlReader(path).load_file(), path);
-}
-
-StudySpec load_study_spec_from_string(const std::string& text, const std::string& path) {
-  return spec_from_yaml(YamlReader(path).load_string(text), path);
-}
-
-namespace {
-
 StudySpec spec_from_yaml(const YAML::Node& root, const std::string& path) {
   const YamlReader r(path);
   r.expect_map(root, "study spec",
@@ -208,6 +194,14 @@ StudySpec spec_from_yaml(const YAML::Node& root, const std::string& path) {
 }
 
 }  // namespace
+
+StudySpec load_study_spec(const std::string& path) {
+  return spec_from_yaml(YamlReader(path).load_file(), path);
+}
+
+StudySpec load_study_spec_from_string(const std::string& text, const std::string& path) {
+  return spec_from_yaml(YamlReader(path).load_string(text), path);
+}
 
 std::vector<StudyProblem> study_problems(const StudySpec& spec) {
   std::vector<StudyProblem> out;

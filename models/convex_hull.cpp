@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "nullspace/models/error.hpp"
+#include "nullspace/models/file_bytes.hpp"
 
 namespace nullspace {
 namespace {
@@ -75,10 +76,7 @@ void collect(const aiScene& scene, const aiNode& root, const Vec3& scale, const 
 // counted item needs one), every float_array a list of numbers of its count, every index list
 // (p, vcount, v, int_array) a list of whole numbers, and the whole file well-formed XML.
 void check_collada_arrays(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  std::string xml = text.str();
+  std::string xml = read_file_bytes(path).value_or("");
   if (xml.empty()) return;  // unreadable or empty: Assimp's message says so
   if (xml.compare(0, 3, "\xEF\xBB\xBF") == 0) xml.erase(0, 3);  // a UTF-8 byte order mark
   TiXmlDocument doc;

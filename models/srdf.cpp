@@ -7,21 +7,17 @@
 #include <sstream>
 
 #include "nullspace/models/error.hpp"
+#include "nullspace/models/file_bytes.hpp"
 #include "nullspace/models/utf8.hpp"
 
 namespace nullspace {
 
 std::vector<std::pair<std::string, std::string>> read_srdf_disabled_collisions(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelError(fmt::format("{}: cannot read the file (expected a readable SRDF file)", path));
-  std::ostringstream text;
-  text << in.rdbuf();
-  const std::string xml = text.str();
-  if (const std::size_t bad = invalid_utf8(xml); bad != std::string::npos) {
-    throw ModelError(
-        fmt::format("{}: byte {} is not UTF-8 text (0x{:02x}; expected an SRDF <robot> document in UTF-8)",
-                    path, bad, static_cast<unsigned char>(xml[bad])));
-  }
+  const std::optional<std::string> text = read_file_bytes(path);
+  if (!text) throw ModelError(fmt::format("{}: cannot read the file (expected a readable SRDF file)", path));
+  const std::string& xml = *text;
+  if (const std::string what = not_utf8_message(xml, "an SRDF <robot> document"); !what.empty())
+    throw ModelError(fmt::format("{}: {}", path, what));
   TiXmlDocument doc;
   doc.Parse(xml.c_str(), nullptr, TIXML_ENCODING_UTF8);
   if (doc.Error()) {

@@ -19,6 +19,7 @@
 
 #include "nullspace/models/convex_decomposition.hpp"
 #include "nullspace/models/error.hpp"
+#include "nullspace/models/file_bytes.hpp"
 #include "nullspace/models/robot_model.hpp"
 #include "nullspace/models/utf8.hpp"
 
@@ -154,10 +155,7 @@ std::string not_xml(const std::string& xml) {
   }
   // TinyXML (behind urdfdom too) reads a multi-byte character whole from its first byte: one cut
   // short by the end of the text makes it read past the buffer. XML text is UTF-8 here.
-  if (const std::size_t bad = invalid_utf8(xml); bad != std::string::npos) {
-    return fmt::format("byte {} is not UTF-8 text (0x{:02x}; expected an XML <robot> document in UTF-8)", bad,
-                       static_cast<unsigned char>(xml[bad]));
-  }
+  if (std::string what = not_utf8_message(xml, "an XML <robot> document"); !what.empty()) return what;
   if (xml[begin] != '<') {
     std::string head = xml.substr(begin, std::min<std::size_t>(xml.find('\n', begin) - begin, 40));
     return fmt::format("not a URDF: the text begins with '{}' (expected an XML <robot> document)", head);
@@ -675,11 +673,9 @@ RobotModel RobotModel::from_urdf_file(const std::string& path, const ModelOption
     throw ModelError(
         fmt::format("{}: is a directory, not a URDF file (expected a readable URDF file)", path));
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelError(fmt::format("{}: cannot read the file (expected a readable URDF file)", path));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return UrdfLoader::load(text.str(), path, options);
+  const std::optional<std::string> text = read_file_bytes(path);
+  if (!text) throw ModelError(fmt::format("{}: cannot read the file (expected a readable URDF file)", path));
+  return UrdfLoader::load(*text, path, options);
 }
 
 }  // namespace nullspace

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 #include <string_view>
 
 namespace nullspace {
@@ -40,6 +41,16 @@ inline std::size_t invalid_utf8(std::string_view text) {
     i += len;
   }
   return std::string_view::npos;
+}
+
+/// "" for well-formed UTF-8, else "byte N is not UTF-8 text (0xHH; expected EXPECTED in UTF-8)".
+inline std::string not_utf8_message(std::string_view text, std::string_view expected) {
+  const std::size_t bad = invalid_utf8(text);
+  if (bad == std::string_view::npos) return {};
+  static constexpr char kHex[] = "0123456789abcdef";
+  const auto u = static_cast<unsigned char>(text[bad]);
+  return "byte " + std::to_string(bad) + " is not UTF-8 text (0x" + kHex[u >> 4] + kHex[u & 15] +
+         "; expected " + std::string(expected) + " in UTF-8)";
 }
 
 }  // namespace nullspace

@@ -74,10 +74,6 @@ bool read_to_the_end(Read&& read, std::istream& in) {
   return ok;
 }
 
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 /// The most finest-level voxels a ColorOcTree or OcTreeStamped file may expand to (each becomes a
 /// node of the copy: about 1 GB of OctoMap nodes at this bound).
 constexpr double kMaxExpandedVoxels = 1 << 24;
@@ -123,7 +119,7 @@ std::shared_ptr<octomap::OcTree> read_octomap_file(const std::string& path) {
   if (!in)
     throw InputError(
         fmt::format("{}: cannot read the file (expected a readable OctoMap .bt or .ot file)", path));
-  if (ends_with(path, ".bt")) {
+  if (path.ends_with(".bt")) {
     const OctomapHeader h = read_octomap_header(in, "# Octomap OcTree binary file", path, "binary tree");
     if (h.id != "OcTree")
       throw InputError(
@@ -141,7 +137,7 @@ std::shared_ptr<octomap::OcTree> read_octomap_file(const std::string& path) {
                                    path, tree->size(), h.size));
     return tree;
   }
-  if (ends_with(path, ".ot")) {
+  if (path.ends_with(".ot")) {
     const OctomapHeader h = read_octomap_header(in, "# Octomap OcTree file", path, ".ot file");
     if (h.id != "OcTree" && h.id != "ColorOcTree" && h.id != "OcTreeStamped") {
       throw InputError(

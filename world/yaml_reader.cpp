@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "nullspace/models/error.hpp"
+#include "nullspace/models/file_bytes.hpp"
 
 namespace nullspace {
 
@@ -17,12 +18,10 @@ YAML::Node YamlReader::load_file() const {
   if (std::filesystem::is_directory(file_, ec)) {
     throw InputError(fmt::format("{}: is a directory, not a scene file (expected a YAML scene file)", file_));
   }
-  std::ifstream in(file_, std::ios::binary);
-  if (!in)
+  const std::optional<std::string> text = read_file_bytes(file_);
+  if (!text)
     throw InputError(fmt::format("{}: cannot read the file (expected a readable YAML scene file)", file_));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return load_string(text.str());
+  return load_string(*text);
 }
 
 YAML::Node YamlReader::load_string(const std::string& text) const {

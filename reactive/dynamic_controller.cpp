@@ -165,8 +165,10 @@ bool DynamicController::keep_joint_limits(const RobotState& state) {
     double alo = (-vmax_[i] - v) / horizon, ahi = (vmax_[i] - v) / horizon;
     const double qlo = model_.lower_limits()[i], qhi = model_.upper_limits()[i];
     const double brake = std::min(options_.max_deceleration, amax_[i]);
-    if (std::isfinite(qlo)) alo = std::max(alo, (-braking_speed(state.q[i] - qlo, brake, dt) - v) / dt);
-    if (std::isfinite(qhi)) ahi = std::min(ahi, (braking_speed(qhi - state.q[i], brake, dt) - v) / dt);
+    const double m =
+        std::isfinite(qlo) && std::isfinite(qhi) ? position_limit_margin(qlo, qhi) : kPositionLimitMargin;
+    if (std::isfinite(qlo)) alo = std::max(alo, (-braking_speed(state.q[i] - (qlo + m), brake, dt) - v) / dt);
+    if (std::isfinite(qhi)) ahi = std::min(ahi, (braking_speed((qhi - m) - state.q[i], brake, dt) - v) / dt);
     if (alo > ahi) alo = ahi = 0.5 * (alo + ahi);  // too fast for one of the bounds: between them
     // Within a_max; where the interval lies beyond it, the bound of a_max nearest to it.
     alo = std::clamp(alo, -amax_[i], amax_[i]);

@@ -70,8 +70,10 @@ void JointVelocityLimits::set_bounds(const Eigen::VectorXd& q) {
     const double qlo = model_.lower_limits()[i];
     const double qhi = model_.upper_limits()[i];
     const double a = std::min(max_deceleration_, amax_[i]);
-    if (std::isfinite(qlo)) lo = std::max(lo, -braking_speed(std::max(0.0, q[i] - qlo), a, dt_));
-    if (std::isfinite(qhi)) hi = std::min(hi, braking_speed(std::max(0.0, qhi - q[i]), a, dt_));
+    const double m =
+        std::isfinite(qlo) && std::isfinite(qhi) ? position_limit_margin(qlo, qhi) : kPositionLimitMargin;
+    if (std::isfinite(qlo)) lo = std::max(lo, -braking_speed(std::max(0.0, q[i] - (qlo + m)), a, dt_));
+    if (std::isfinite(qhi)) hi = std::min(hi, braking_speed(std::max(0.0, (qhi - m) - q[i]), a, dt_));
     lo_[i] = lo;
     hi_[i] = hi;
   }
@@ -104,7 +106,14 @@ JointVelocityLimits::Fit JointVelocityLimits::fit(const Eigen::VectorXd& qd_task
     if (change > room) gamma = std::min(gamma, room / change);
   }
   if (gamma < 1.0) qd = last_ + gamma * (qd - last_);
-  for (int i = 0; i < n; ++i) qd[i] = std::clamp(qd[i], lo_[i], hi_[i]);
+  // Within the bounds, but never by a change beyond a_max dt: where the arm has come nearer a
+  // position limit than the last command meant (a command applied late, a reading off), the
+  // braking it now asks for is taken at a_max and the joint spends part of the limit's margin
+  // (kPositionLimitMargin) instead of jumping.
+  for (int i = 0; i < n; ++i) {
+    const double room = amax_[i] * dt_;
+    qd[i] = std::clamp(std::clamp(qd[i], lo_[i], hi_[i]), last_[i] - room, last_[i] + room);
+  }
   Fit f;
   f.task_scale = s;
   f.null_scale = beta;

@@ -22,6 +22,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <span>
 
 #include "nullspace/models/robot_model.hpp"
@@ -34,6 +35,15 @@ namespace nullspace::reactive {
 /// that speed and then braking at `deceleration` still stop at the limit: the largest v with
 /// v dt + v²/(2a) ≤ distance.
 double braking_speed(double distance, double deceleration, double dt);
+
+/// How far short of a URDF position limit both controllers bring a joint to rest, rad (m for a
+/// prismatic joint): the arm's own motion past what the controller expects — a command applied
+/// a few periods late, a joint reading off by its noise — then ends before the limit instead of
+/// on the simulated arm's hard stop (docs/faults.md). At most a tenth of the joint's range.
+inline constexpr double kPositionLimitMargin = 1e-3;
+inline double position_limit_margin(double lower, double upper) {
+  return std::min(kPositionLimitMargin, 0.1 * (upper - lower));
+}
 
 /// The yield's blend weight μ ∈ [0, 1] (both controllers): rising from 0 as the predicted distance
 /// `ahead` falls below safety_distance + margin to 1 at safety_distance (at once when margin is 0),

@@ -125,18 +125,21 @@ TEST_F(KinematicControllerTest, JointPositionLimitsAreNeverCommandedPast) {
   PoseReference ref;
   ref.X_WD = tip_pose(q_start);
   RobotState s = state(q_start);
+  // The controller brings a joint to rest kPositionLimitMargin short of its limit (docs/commands.md).
+  const Eigen::VectorXd upper = model_->upper_limits().array() - kPositionLimitMargin;
+  const Eigen::VectorXd lower = model_->lower_limits().array() + kPositionLimitMargin;
   int at_limit = 0;
   for (int k = 0; k < 3000; ++k) {
     const ControlOutput& out = c.update(s, ref);
     s.q += o.dt * out.qd;
     s.qd = out.qd;
-    ASSERT_TRUE((s.q.array() <= model_->upper_limits().array() + 1e-12).all()) << "tick " << k;
-    ASSERT_TRUE((s.q.array() >= model_->lower_limits().array() - 1e-12).all()) << "tick " << k;
+    ASSERT_TRUE((s.q.array() <= upper.array() + 1e-12).all()) << "tick " << k;
+    ASSERT_TRUE((s.q.array() >= lower.array() - 1e-12).all()) << "tick " << k;
     for (int i = 0; i < 7; ++i) {
-      if (model_->upper_limits()[i] - s.q[i] < 1e-9 || s.q[i] - model_->lower_limits()[i] < 1e-9) ++at_limit;
+      if (upper[i] - s.q[i] < 1e-9 || s.q[i] - lower[i] < 1e-9) ++at_limit;
     }
   }
-  EXPECT_GT(at_limit, 0) << "the test must drive some joint onto a limit";
+  EXPECT_GT(at_limit, 0) << "the test must drive some joint onto a limit (less its margin)";
   // A joint already past a limit is not pushed further out.
   Eigen::VectorXd q = q0_;
   q[3] = model_->upper_limits()[3] + 0.01;

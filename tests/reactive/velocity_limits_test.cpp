@@ -40,11 +40,12 @@ TEST(JointVelocityLimits, BoundsReachButNeverCrossAPositionLimit) {
   q[0] = model.upper_limits()[0] - D;
   q[1] = model.lower_limits()[1] - 0.1;
   limits.set_bounds(q);
-  // One period at the bound and then braking at kDecel end exactly at the limit: v dt + v²/2a = D.
+  // One period at the bound and then braking at kDecel end exactly kPositionLimitMargin short of
+  // the limit: v dt + v²/2a = D − margin.
   const double v = limits.upper()[0];
   EXPECT_GT(v, 0.0);
   EXPECT_LT(v, 0.25 * vmax[0]);
-  EXPECT_NEAR(v * kDt + v * v / (2.0 * kDecel), D, 1e-12);
+  EXPECT_NEAR(v * kDt + v * v / (2.0 * kDecel), D - kPositionLimitMargin, 1e-12);
   EXPECT_DOUBLE_EQ(limits.lower()[0], -vmax[0]);
   EXPECT_DOUBLE_EQ(limits.lower()[1], 0.0);  // never further out
   EXPECT_DOUBLE_EQ(limits.upper()[1], vmax[1]);

@@ -89,6 +89,11 @@ Command add_run_command(CLI::App& app) {
   cmd->add_option("--model-error", a->overrides.model_error,
                   "dynamic: the controller's model has masses and inertias times this factor (default 1)")
       ->check(positive_number("a factor of the inertias"));
+  cmd->add_option("--fault", a->overrides.faults,
+                  "a fault in the loop, KIND[:KEY=VALUE,...] (repeatable; docs/faults.md), e.g. "
+                  "sensor-dropout:at=1,for=0.2")
+      ->expected(1)
+      ->take_all();
   cmd->add_option("--seed", a->overrides.seed, "seed of the planner (default 1)")->check(seed_number());
   cmd->add_option("-o,--output", a->out, "output folder (default out/run-SCENE-STRATEGY)");
   cmd->add_flag("--no-replay", a->no_replay, "write no replay.html");

@@ -36,6 +36,7 @@
 #include "apps/run_outputs.hpp"
 #include "apps/svg_plot.hpp"
 #include "nullspace/episode/episode.hpp"
+#include "nullspace/episode/faults.hpp"
 #include "nullspace/episode/study.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/planning/problem_generator.hpp"
@@ -241,6 +242,7 @@ nlohmann::json run_problem(const StudySpec& spec, const StudyProblem& p,
     nlohmann::json run = {{"problem", p.id},          {"family", std::string(to_string(p.family))},
                           {"strategy", m.strategy},   {"controller", m.controller},
                           {"avoidance", m.avoidance}, {"scene_file", scene_file}};
+    if (!m.fault.empty()) run["fault"] = m.fault;
     nlohmann::json t = {{"problem", p.id}, {"method", m.id()}};
     nlohmann::json metrics;
     try {
@@ -248,6 +250,11 @@ nlohmann::json run_problem(const StudySpec& spec, const StudyProblem& p,
       o.strategy = m.strategy;
       o.controller = m.controller;
       o.avoidance = m.avoidance;
+      // The set's faults that this run has the part for (a sensing fault does nothing to the
+      // global strategy's joint tracker, velocity-limit to torque drives: docs/faults.md).
+      for (const episode::Fault& f : episode::parse_faults(m.faults, scene, "faults." + m.fault)) {
+        if (episode::fault_applies(f.kind, m.controller, m.strategy != "global")) o.faults.push_back(f.text);
+      }
       const episode::RunSettings settings = episode::resolve_settings(scene, o);
       // The generator's plan is the one this scene's plan: section gives (planning/problem_generator.hpp;
       // tests/apps/study_test.cpp replays runs with `nullspace run`, which plans): one plan per problem.
@@ -394,12 +401,14 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
   nlohmann::json timing_agg = nlohmann::json::array();
   for (const StudyMethod& m : methods) {
     const auto it = plan_times.find(m.id());
-    timing_agg.push_back(
-        {{"strategy", m.strategy},
-         {"controller", m.controller},
-         {"avoidance", m.avoidance},
-         {"plan_time_median_s",
-          it == plan_times.end() ? nlohmann::json() : nlohmann::json(episode::quantile(it->second, 0.5))}});
+    nlohmann::json a = {
+        {"strategy", m.strategy},
+        {"controller", m.controller},
+        {"avoidance", m.avoidance},
+        {"plan_time_median_s",
+         it == plan_times.end() ? nlohmann::json() : nlohmann::json(episode::quantile(it->second, 0.5))}};
+    if (!m.fault.empty()) a["fault"] = m.fault;
+    timing_agg.push_back(std::move(a));
   }
   nlohmann::json timing = {{"wall_time_s", wall_s},
                            {"jobs", jobs},
@@ -411,29 +420,30 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
 
   // study.csv: one row per run; the columns every run has, then the wall-clock ones.
   {
-    const std::vector<std::string> cols{"problem",
-                                        "family",
-                                        "strategy",
-                                        "controller",
-                                        "avoidance",
-                                        "scene_file",
-                                        "success",
-                                        "end_reason",
-                                        "collided",
-                                        "contact_steps",
-                                        "protective_stop",
-                                        "min_clearance_m",
-                                        "final_position_error_m",
-                                        "final_orientation_error_rad",
-                                        "duration_s",
-                                        "path_length_ee_m",
-                                        "tracking_error_rms_m",
-                                        "joint_limit_violations",
-                                        "max_joint_velocity_ratio",
-                                        "max_joint_acceleration_ratio",
-                                        "seed",
-                                        "planner",
-                                        "sensing"};
+    std::vector<std::string> cols{"problem",
+                                  "family",
+                                  "strategy",
+                                  "controller",
+                                  "avoidance",
+                                  "scene_file",
+                                  "success",
+                                  "end_reason",
+                                  "collided",
+                                  "contact_steps",
+                                  "protective_stop",
+                                  "min_clearance_m",
+                                  "final_position_error_m",
+                                  "final_orientation_error_rad",
+                                  "duration_s",
+                                  "path_length_ee_m",
+                                  "tracking_error_rms_m",
+                                  "joint_limit_violations",
+                                  "max_joint_velocity_ratio",
+                                  "max_joint_acceleration_ratio",
+                                  "seed",
+                                  "planner",
+                                  "sensing"};
+    if (!spec.faults.empty()) cols.insert(cols.begin() + 5, "fault");  // after avoidance
     std::string csv;
     for (std::size_t i = 0; i < cols.size(); ++i) csv += (i ? "," : "") + cols[i];
     csv += ",plan_time_s,wall_time_s\n";
@@ -461,8 +471,7 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
       for (const std::string& f : families) {
         double v = std::nan(""), lo = v, hi = v;
         for (const auto& a : aggregates) {
-          if (a["family"] == f && a["strategy"] == m.strategy && a["controller"] == m.controller &&
-              a["avoidance"] == m.avoidance) {
+          if (a["family"] == f && m.matches(a)) {
             v = a["success_rate"].get<double>();
             lo = a["ci_low"].get<double>();
             hi = a["ci_high"].get<double>();
@@ -484,8 +493,7 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
     for (const StudyMethod& m : methods) {
       std::vector<double> c;
       for (const auto& r : runs) {
-        if (r["strategy"] == m.strategy && r["controller"] == m.controller && r["avoidance"] == m.avoidance &&
-            r.contains("min_clearance_m") && r["min_clearance_m"].is_number())
+        if (m.matches(r) && r.contains("min_clearance_m") && r["min_clearance_m"].is_number())
           c.push_back(r["min_clearance_m"].get<double>());
       }
       std::sort(c.begin(), c.end());
@@ -534,13 +542,14 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
     auto mm = [&](const char* key) {
       return a[key].is_number() ? fmt::format("{:.1f} mm", 1000.0 * a[key].get<double>()) : std::string("–");
     };
-    md += fmt::format("| {} | {} | {} | {} | {} | {} | {}–{} | {} | {} | {} | {} | {} |\n",
-                      a["family"].get<std::string>(), a["strategy"].get<std::string>(),
-                      a["controller"].get<std::string>(), a["avoidance"].get<std::string>(),
-                      a["n"].get<int>(), percent(a["success_rate"].get<double>()),
-                      percent(a["ci_low"].get<double>()), percent(a["ci_high"].get<double>()),
-                      a["collisions"].get<int>(), a["protective_stops"].get<int>(),
-                      a["time_limits"].get<int>(), mm("min_clearance_p5_m"), mm("min_clearance_median_m"));
+    md += fmt::format(
+        "| {} | {} | {} | {} | {} | {} | {}–{} | {} | {} | {} | {} | {} |\n", a["family"].get<std::string>(),
+        a["strategy"].get<std::string>(), a["controller"].get<std::string>(),
+        a["avoidance"].get<std::string>() +
+            (a.contains("fault") ? " (faults: " + a["fault"].get<std::string>() + ")" : ""),
+        a["n"].get<int>(), percent(a["success_rate"].get<double>()), percent(a["ci_low"].get<double>()),
+        percent(a["ci_high"].get<double>()), a["collisions"].get<int>(), a["protective_stops"].get<int>(),
+        a["time_limits"].get<int>(), mm("min_clearance_p5_m"), mm("min_clearance_median_m"));
   }
   md += "\n## Clearance\n\n![clearance](clearance.svg)\n\n";
   md += "## Failures by cause\n\n";
@@ -549,8 +558,7 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
   for (const auto& r : runs) {
     if (r.value("success", false)) continue;
     const auto [cause, detail] = failure_cause(r);
-    const std::string m = fmt::format("{}-{}-{}", r["strategy"].get<std::string>(),
-                                      r["controller"].get<std::string>(), r["avoidance"].get<std::string>());
+    const std::string m = episode::method_id(r);
     // The scene file, and the replay of the run where --keep kept it.
     const std::string replay = fmt::format("runs/{}/{}/replay.html", r["problem"].get<std::string>(), m);
     std::error_code ec;
@@ -584,8 +592,7 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
   for (const auto& r : runs) {
     const nlohmann::json events = r.value("replan_events", nlohmann::json::array());
     if (events.empty()) continue;
-    const std::string m = fmt::format("{}-{}-{}", r["strategy"].get<std::string>(),
-                                      r["controller"].get<std::string>(), r["avoidance"].get<std::string>());
+    const std::string m = episode::method_id(r);
     replanned_runs[m] += 1;
     for (const auto& e : events) {
       triggers[m][e.value("trigger", std::string())] += 1;
@@ -613,7 +620,8 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
     md += "\n";
   }
   md += fmt::format(
-      "Replay any run: `nullspace run DIR/problems/ID.yaml --strategy S --controller C --avoidance M`.\n\n");
+      "Replay any run: `nullspace run DIR/problems/ID.yaml --strategy S --controller C --avoidance M`{}.\n\n",
+      spec.faults.empty() ? "" : ", with a `--fault` for each fault of its set that its run lists in `faults`");
   if (wall_s > 0.0 && runs_run > 0)
     md += fmt::format(
         "Wall time: {:.1f} s for {} runs with {} jobs ({:.1f} runs/s); timing.json has each run's.\n", wall_s,

@@ -4,6 +4,7 @@
 add_library(nullspace_episode
   episode.cpp
   extra_tasks.cpp
+  faults.cpp
   goal_states.cpp
   reference.cpp
   replanner.cpp

@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "nullspace/episode/extra_tasks.hpp"
+#include "nullspace/episode/faults.hpp"
 #include "nullspace/episode/goal_states.hpp"
 #include "nullspace/episode/reference.hpp"
 #include "nullspace/episode/replanner.hpp"
@@ -70,6 +71,9 @@ class LoopController {
   virtual int protective_stop_pair() const = 0;
   /// Clears a latched protective stop (replan: tracking a new plan from rest).
   virtual void reset() = 0;
+  /// Latches the protective stop from outside (a reflex of the loop, episode/faults.hpp): the
+  /// controller brings the arm to rest within its limits from the next update().
+  virtual void latch_stop() = 0;
   /// Obstacle i's pairs take these activation parameters from now on (replan: a perceived
   /// obstacle the new plan clears). Outside the tick.
   virtual void set_obstacle_activation(int /*obstacle*/, const reactive::ActivationParams& /*params*/) {}
@@ -89,12 +93,18 @@ class JointTracker final : public LoopController {
         cmd_(Eigen::VectorXd::Zero(model.dof())) {}
   CommandMode mode() const override { return CommandMode::Velocity; }
   bool senses() const override { return false; }
-  bool protective_stop_latched() const override { return false; }
+  bool protective_stop_latched() const override { return latched_; }
   int protective_stop_pair() const override { return -1; }
-  void reset() override {}
+  void reset() override { latched_ = false; }
+  void latch_stop() override { latched_ = true; }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
-    task_ = *in.qd_ref + kp_ * (*in.q_ref - in.state->q);
     limits_.set_bounds(in.state->q);
+    if (latched_) {  // to rest within the deceleration limits, as the other controllers' stop
+      limits_.decelerate(*in.state, cmd_);
+      limits_.accept(cmd_);
+      return cmd_;
+    }
+    task_ = *in.qd_ref + kp_ * (*in.q_ref - in.state->q);
     const reactive::JointVelocityLimits::Fit fit = limits_.fit(task_, zero_, cmd_);
     limits_.accept(cmd_);
     report.limited = fit.limited;
@@ -105,6 +115,7 @@ class JointTracker final : public LoopController {
   double kp_;
   reactive::JointVelocityLimits limits_;
   Eigen::VectorXd task_, zero_, cmd_;
+  bool latched_ = false;
 };
 
 /// Kinematic local and hybrid: reactive::KinematicController, the plan's joints (if any) as the
@@ -118,6 +129,7 @@ class KinematicLoop final : public LoopController {
   bool protective_stop_latched() const override { return controller_.protective_stop_latched(); }
   int protective_stop_pair() const override { return controller_.protective_stop_pair(); }
   void reset() override { controller_.reset(); }
+  void latch_stop() override { controller_.latch_protective_stop(); }
   void set_obstacle_activation(int i, const reactive::ActivationParams& p) override {
     controller_.set_obstacle_activation(i, p);
   }
@@ -152,6 +164,7 @@ class MultiTaskLoop final : public LoopController {
   bool protective_stop_latched() const override { return run_.controller().protective_stop_latched(); }
   int protective_stop_pair() const override { return run_.controller().protective_stop_pair(); }
   void reset() override { run_.reset(); }
+  void latch_stop() override { run_.latch_protective_stop(); }
   void set_obstacle_activation(int i, const reactive::ActivationParams& p) override {
     run_.set_obstacle_activation(i, p);
   }
@@ -172,30 +185,43 @@ class MultiTaskLoop final : public LoopController {
   MultiTaskRun& run_;
 };
 
+/// A stop latched by the loop's reflexes (latch_stop(), episode/faults.hpp) brakes and then holds
+/// in joint space: q̈ = K_p (q_hold − q) − K_d q̇ within ±a_max, τ = H q̈ + h + g of the model,
+/// within the efforts, q_hold following q while any joint is faster than kHoldSpeed (so braking is
+/// pure damping) and fixed after. A hold, not only a brake: the reflexes fire when the arm does
+/// not do what the model says (a payload, weak drives), where braking to zero velocity alone
+/// would let it sag under the gravity the model gets wrong. K_p = ω², K_d = 2ω with ω the
+/// protective stop's braking bandwidth (control.brake_bandwidth).
 class DynamicLoop final : public LoopController {
  public:
   DynamicLoop(const RobotModel& controller_model, const reactive::DynamicControllerOptions& o, bool sense,
-              double posture_stiffness)
+              double posture_stiffness, double hold_bandwidth, const Eigen::VectorXd& max_acceleration)
       : model_(controller_model),
         controller_(controller_model, o),
         data_(controller_model),
         sense_(sense),
         posture_stiffness_(posture_stiffness),
+        hold_kp_(hold_bandwidth * hold_bandwidth),
+        hold_kd_(2.0 * hold_bandwidth),
+        max_acceleration_(max_acceleration),
         cmd_(controller_model.dof()),
         a_(controller_model.dof()),
         x_(controller_model.dof()),
-        tau_posture_(controller_model.dof()) {}
+        tau_posture_(controller_model.dof()),
+        q_hold_(controller_model.dof()) {}
   CommandMode mode() const override { return CommandMode::Torque; }
   bool senses() const override { return sense_; }
   bool protective_stop_latched() const override { return controller_.protective_stop_latched(); }
   int protective_stop_pair() const override { return controller_.protective_stop_pair(); }
-  void reset() override { controller_.reset(); }
+  void reset() override { controller_.reset(), hold_ = false; }
+  void latch_stop() override { controller_.latch_protective_stop(), hold_ = true, have_hold_ = false; }
   void set_obstacle_activation(int i, const reactive::ActivationParams& p) override {
     controller_.set_obstacle_activation(i, p);
   }
   const reactive::ActivationParams* activation() const override { return &controller_.options().activation; }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     using reactive::DynamicStatus;
+    if (hold_) return hold(*in.state, report);
     const reactive::DynamicOutput& o = controller_.update(*in.state, in.pose, in.A_WD, in.pairs);
     cmd_ = o.tau;
     report.active_pairs = o.active_pairs;
@@ -220,12 +246,36 @@ class DynamicLoop final : public LoopController {
   }
 
  private:
+  const Eigen::VectorXd& hold(const RobotState& state, TickReport& report) {
+    const Eigen::VectorXd& q = state.q;
+    const Eigen::VectorXd& qd = state.qd;
+    if (!have_hold_ || qd.cwiseAbs().maxCoeff() >= kHoldSpeed) q_hold_ = q;
+    have_hold_ = true;
+    for (int i = 0; i < q.size(); ++i) {
+      a_[i] = std::clamp(hold_kp_ * (q_hold_[i] - q[i]) - hold_kd_ * qd[i], -max_acceleration_[i],
+                         max_acceleration_[i]);
+    }
+    const Eigen::MatrixXd& H = mass_matrix(model_, data_, q);
+    cmd_.noalias() = H * a_;
+    cmd_ += bias_torque(model_, data_, q, qd);
+    cmd_ += gravity_torque(model_, data_, q);
+    const Eigen::VectorXd& effort = model_.effort_limits();
+    for (int i = 0; i < q.size(); ++i) {
+      if (std::isfinite(effort[i])) cmd_[i] = std::clamp(cmd_[i], -effort[i], effort[i]);
+    }
+    report.expected_qdd = &a_;
+    return cmd_;
+  }
+
   const RobotModel& model_;
   reactive::DynamicController controller_;
   RobotData data_;
   bool sense_;
   double posture_stiffness_;
-  Eigen::VectorXd cmd_, a_, x_, tau_posture_;
+  double hold_kp_, hold_kd_;
+  Eigen::VectorXd max_acceleration_;
+  Eigen::VectorXd cmd_, a_, x_, tau_posture_, q_hold_;
+  bool hold_ = false, have_hold_ = false;
 };
 
 void check_choice(const std::string& flag, const std::string& value,
@@ -272,6 +322,8 @@ RunSettings resolve_settings(const Scene& scene, const RunOverrides& o) {
     throw InputError("--model-error: only the dynamic controller uses a model of the inertias");
   }
   if (s.strategy == "global") s.avoidance = "none";
+  s.faults.insert(s.faults.end(), o.faults.begin(), o.faults.end());
+  check_faults(parse_faults(s.faults, scene), s.controller, s.strategy != "global");
   if (s.arc_center && s.strategy != "local") {
     throw InputError(fmt::format("--strategy {}: {}: control.path is the local strategy's reference",
                                  s.strategy, scene.path));
@@ -410,7 +462,12 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   so.sensing = sensing_from_scene(scene);              // the scene's sensing: section (exact by default)
   so.self_collision = scene.collision.self_collision;  // the planner's self pairs, the same rule
   so.self_ignore = scene.collision.ignore;
-  Simulation sim(model, scene.world.obstacles, so);
+  // Faults in the loop (episode/faults.hpp): a payload changes the simulated arm, not the model
+  // the controllers and the record use.
+  const std::vector<Fault> faults = parse_faults(s.faults, scene);
+  RobotModel payload_model;
+  const bool payload = simulated_model(faults, scene, payload_model);
+  Simulation sim(payload ? payload_model : model, scene.world.obstacles, so);
   sim.reset(scene.robot.start, Eigen::VectorXd::Zero(n));
 
   // The controller.
@@ -426,7 +483,8 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     o.max_pairs = std::max(1, sim.max_pairs());  // every pair sensed, not only the closest 16
     if (hybrid) o.obstacle_activation = planned_obstacle_activation(o.activation);
     controller = std::make_unique<DynamicLoop>(wrong_model ? *wrong_model : model, o, s.strategy != "global",
-                                               plan_reference ? d.posture_stiffness : 0.0);
+                                               plan_reference ? d.posture_stiffness : 0.0, d.brake_bandwidth,
+                                               acceleration_limits(s, n));
   } else if (multi.active()) {
     reactive::MultiTaskControllerOptions mo =
         multi_task_controller_options(s, scene, multi, std::max(1, sim.max_pairs()));
@@ -534,11 +592,52 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     pending.p_op = X_op_tick.p;
     return true;
   };
+  // Faults between the world and the controller, and the reflexes that answer them
+  // (episode/faults.hpp): the controller reads `link` (the motor side once the encoders
+  // disagreed), gets the sensor's reading, and its command goes through the drives. Without
+  // faults each is the identity and the rate r stays 1.
+  FaultLayer fault_layer(faults, model, sim.max_pairs(), s.dt, s.seed);
+  FaultMonitor monitor(model, s.dt, max_acceleration);
+  StaleReadingPredictor predictor(model, s.dt, FaultMonitor::kSensorTimeout);
+  Eigen::VectorXd applied = Eigen::VectorXd::Zero(n);
+  bool drive_limited = false, fault_stop = false;
+  const double no_stamp = std::numeric_limits<double>::quiet_NaN();
+  long tick = 0;
   while (sim.time() < time_limit - 0.5 * s.dt) {
     const RobotState& state = sim.state();
     const double t_tick = state.t;
     const double t = t_ref;
     const bool holding = phase != ReplanPhase::Tracking;
+    const RobotState& link = fault_layer.read(state);
+    predictor.push(t_tick, link.q);
+    double stamp = no_stamp;
+    pairs.clear();
+    if (controller->senses()) {
+      sim.sense(pairs);                             // exact sensing includes the obstacles' velocities
+      stamp = fault_layer.sense(t_tick, pairs);     // the reading the controller gets, and when it was taken
+      predictor.predict(stamp, pairs);              // a reading not of now, carried to now
+      if (replanner) replanner->note_pairs(pairs);  // replan, exact sensing: what it has perceived
+      // Hybrid: the plan already keeps the known static obstacles at plan_clearance; the online
+      // avoidance takes them up only where the robot has come closer than that (it left the
+      // plan's shape, e.g. avoiding an unknown one). Unknown and moving obstacles always count.
+      // Every controller ramps the known static pairs' λ from 0 at plan_clearance
+      // (obstacle_activation), so a pair admitted here enters at λ = 0.
+      // Pairs left out here are also left out of the protective stop's check, as before.
+      // Replan: so are the perceived static obstacles the current plan was made around.
+      if (hybrid) {
+        std::erase_if(pairs, [&](const ProximityPair& pr) {
+          if (pr.obstacle < 0 || pr.obstacle >= num_obstacles) return false;
+          return planned_static[pr.obstacle] && pr.distance >= plan_clearance;
+        });
+      }
+    }
+    // The reflexes: the reference's rate r, and a protective stop when one is due.
+    const double r = monitor.update(t_tick, stamp, link, state, drive_limited);
+    if (monitor.stop() && !fault_stop) {
+      fault_stop = true;
+      controller->latch_stop();
+    }
+    const double rate = sigma * r;
     if (phase == ReplanPhase::Braking && state.qd.cwiseAbs().maxCoeff() >= kHoldSpeed) {
       // Braking: the reference follows the arm, at rest, while it is fast, so that the
       // controller brings it to rest within its acceleration limits from where it is instead of
@@ -555,12 +654,12 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     } else {
       ref->at(t, X_WD, V_WD);
     }
-    in.state = &state;
+    in.state = monitor.use_motor_side() ? &state : &link;
     in.t_ref = t;
-    in.rate = holding ? 0.0 : sigma;
+    in.rate = holding ? 0.0 : rate;
     in.pose.X_WD = Transform(X_WD.R * R_TO.transpose(), X_WD.p);
     if (path_frame) in.pose.R_WT = ref->task_frame(t);
-    in.pose.V_WD = sigma * V_WD;
+    in.pose.V_WD = rate * V_WD;
     if (torque_mode) {
       if (holding) {
         in.A_WD.setZero();
@@ -575,50 +674,37 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
         qdd_ref.setZero();
       } else {
         plan_reference->joints_at(t, q_ref, qd_ref);
-        qd_ref *= sigma;
+        qd_ref *= rate;
         if (torque_mode) plan_reference->joint_acceleration_at(t, qdd_ref);
       }
       in.q_ref = &q_ref;
       in.qd_ref = &qd_ref;
       in.qdd_ref = &qdd_ref;
     }
-    pairs.clear();
-    if (controller->senses()) {
-      sim.sense(pairs);                             // exact sensing includes the obstacles' velocities
-      if (replanner) replanner->note_pairs(pairs);  // replan, exact sensing: what it has perceived
-      // Hybrid: the plan already keeps the known static obstacles at plan_clearance; the online
-      // avoidance takes them up only where the robot has come closer than that (it left the
-      // plan's shape, e.g. avoiding an unknown one). Unknown and moving obstacles always count.
-      // Every controller ramps the known static pairs' λ from 0 at plan_clearance
-      // (obstacle_activation), so a pair admitted here enters at λ = 0.
-      // Pairs left out here are also left out of the protective stop's check, as before.
-      // Replan: so are the perceived static obstacles the current plan was made around.
-      if (hybrid) {
-        std::erase_if(pairs, [&](const ProximityPair& pr) {
-          if (pr.obstacle < 0 || pr.obstacle >= num_obstacles) return false;
-          return planned_static[pr.obstacle] && pr.distance >= plan_clearance;
-        });
-      }
-    }
     in.pairs = pairs;
     TickReport report;
     const auto tick_start = Clock::now();
-    const Eigen::VectorXd& cmd = controller->update(in, report);
+    // An overrun: the controller misses this period, the drives hold what they applied.
+    const bool missed = fault_layer.misses(tick, t_tick);
+    if (missed) report.time_scale = sigma;
+    const Eigen::VectorXd* cmd = missed ? nullptr : &controller->update(in, report);
     const double tick_us = std::chrono::duration<double, std::micro>(Clock::now() - tick_start).count();
+    drive_limited = fault_layer.actuate(t_tick, cmd, controller->mode(), applied);
+    // The ratios are of what the drives applied.
     double torque_ratio = 0.0;
     if (torque_mode) {
       for (int i = 0; i < n; ++i) {
         if (std::isfinite(effort[i]) && effort[i] > 0.0)
-          torque_ratio = std::max(torque_ratio, std::abs(cmd[i]) / effort[i]);
+          torque_ratio = std::max(torque_ratio, std::abs(applied[i]) / effort[i]);
       }
     }
     double acceleration_ratio = 0.0;
     for (int i = 0; i < n; ++i) {
       const double a = torque_mode ? (report.expected_qdd ? (*report.expected_qdd)[i] : 0.0)
-                                   : (cmd[i] - previous_command[i]) / s.dt;
+                                   : (applied[i] - previous_command[i]) / s.dt;
       acceleration_ratio = std::max(acceleration_ratio, std::abs(a) / max_acceleration[i]);
     }
-    if (!torque_mode) previous_command = cmd;
+    if (!torque_mode) previous_command = applied;
     if (!rec.stop && controller->protective_stop_latched()) {
       // The tick that latched it: the pair it named, as sensed (the pairs are this tick's).
       StopEvent e;
@@ -633,13 +719,15 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
         e.distance = pr.distance;
         e.point = pr.p_robot;
       }
+      if (fault_stop && !monitor.events().empty()) e.cause = monitor.events().back().what;
       rec.stop = e;
     }
-    sim.set_command(cmd);
+    sim.set_command(applied);
     sim.step();
+    ++tick;
     if (!holding) {  // the reference clock stands while the robot holds for a replan
       sigma = std::clamp(report.time_scale, 0.0, 1.0);
-      t_ref += sigma * s.dt;
+      t_ref += sigma * r * s.dt;
     }
 
     // Record the state reached.
@@ -678,7 +766,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
 
     const double speed = now.qd.cwiseAbs().maxCoeff();
     const bool at_rest = speed < 1e-3;
-    if (replanner) {
+    if (replanner && !fault_stop) {  // a reflex's stop is not a replan's cause
       const bool stopped = controller->protective_stop_latched();
       if (phase == ReplanPhase::Tracking) {
         // Stalled: the error (to the reference while it runs, to the goal after) above its
@@ -751,8 +839,9 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     if (controller->protective_stop_latched()) {
       rec.protective_stop = true;
       // At rest: the end, unless a replan is under way or may still come.
-      const bool may_replan = replanner && (phase != ReplanPhase::Tracking ||
-                                            static_cast<int>(rec.replans.size()) < s.max_replans);
+      const bool may_replan =
+          replanner && !fault_stop &&
+          (phase != ReplanPhase::Tracking || static_cast<int>(rec.replans.size()) < s.max_replans);
       if (at_rest && !may_replan) {
         rec.ended_by = "protective stop";
         break;
@@ -787,6 +876,11 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
 
   episode.metrics = run_metrics(rec, scene);
   add_extra_metrics(episode.metrics, scene, sim.state().q, R_WT_goal, multi_run.get());
+  if (!faults.empty()) {  // docs/faults.md: only in a run with faults, so that the others stay as they were
+    episode.metrics["faults"] = faults_json(faults);
+    episode.metrics["fault_events"] = monitor.events_json();
+    episode.metrics["min_reference_rate"] = monitor.min_rate();
+  }
   return episode;
 }
 

@@ -22,6 +22,7 @@ struct RunOverrides {
   std::optional<std::string> strategy, controller, avoidance, priority, planner;
   std::optional<std::uint32_t> seed;
   std::optional<double> time_limit, plan_time, model_error;
+  std::vector<std::string> faults;  // --fault, in order (added to the settings' own)
 };
 
 /// The effective settings of a run: the scene's, then the overrides, checked (an unknown

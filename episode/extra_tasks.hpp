@@ -101,6 +101,8 @@ class MultiTaskRun {
   const reactive::MultiTaskController& controller() const { return controller_; }
   /// Clears a latched protective stop.
   void reset() { controller_.reset(); }
+  /// Latches its protective stop (a reflex of the loop, episode/faults.hpp).
+  void latch_protective_stop() { controller_.latch_protective_stop(); }
   void set_obstacle_activation(int obstacle, const reactive::ActivationParams& params) {
     controller_.set_obstacle_activation(obstacle, params);
   }

@@ -56,6 +56,7 @@ nlohmann::json stop_json(const std::optional<StopEvent>& e, const Scene& scene) 
                       {"distance_m", e->distance},
                       {"point_m", point_json(e->point)}};
   if (e->other_body >= 0) j["other_link"] = name_or_null(link_name(scene, e->other_body));
+  if (!e->cause.empty()) j["cause"] = e->cause;  // a reflex's stop (docs/faults.md)
   return j;
 }
 
@@ -241,6 +242,8 @@ std::string end_cause(const nlohmann::json& m) {
   }
   if (reason == "protective stop" && d["protective_stop"].is_object()) {
     const nlohmann::json& e = d["protective_stop"];
+    if (e.contains("cause") && e["cause"].is_string())
+      return fmt::format("protective stop at {:.3f} s: {}", num(e, "time_s"), e["cause"].get<std::string>());
     const std::string other = e["obstacle"].is_string()  ? "obstacle " + quoted_or(e["obstacle"], "?")
                               : e.contains("other_link") ? "link " + quoted_or(e["other_link"], "?")
                                                          : std::string("an unattributed obstacle");

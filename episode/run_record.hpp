@@ -64,6 +64,9 @@ struct StopEvent {
   double distance = 0.0;  // sensed distance of the pair, m
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // the robot's critical point, world
   Eigen::Vector3d p_op = Eigen::Vector3d::Zero();   // the operational point then, world
+  /// Empty: a pair would have come closer than the safety distance. Else the reflex that latched
+  /// it (episode/faults.hpp): "sensor timeout", "encoder disagreement", "drive timeout".
+  std::string cause;
 };
 
 /// One replan of a `replan` run (metrics.json `replan_events`; episode/replanner.hpp).

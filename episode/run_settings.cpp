@@ -353,6 +353,7 @@ nlohmann::json to_json(const RunSettings& s) {
     j["replan_iterations"] = s.replan_iterations;
     j["max_replans"] = s.max_replans;
   }
+  if (!s.faults.empty()) j["faults"] = s.faults;  // likewise: a run without faults keeps its digest
   return j;
 }
 

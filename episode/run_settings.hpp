@@ -97,6 +97,9 @@ struct RunSettings {
   long replan_iterations = 2000;
   int max_replans = 5;
   DynamicSettings dynamic;
+  // Faults injected in the loop (`run --fault`, a study's `faults:`), as given:
+  // `KIND[:KEY=VALUE,...]` (episode/faults.hpp, docs/faults.md). Empty: none.
+  std::vector<std::string> faults;
 };
 
 /// The default joint acceleration limit, rad/s²: a generic bound of the order that 7-axis arms'

@@ -8,6 +8,7 @@
 #include <map>
 #include <set>
 
+#include "nullspace/episode/faults.hpp"
 #include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/robot_model.hpp"
@@ -95,8 +96,9 @@ void check_sensing_section(const YamlReader& r, const YAML::Node& node, const Ro
 
 StudySpec spec_from_yaml(const YAML::Node& root, const std::string& path) {
   const YamlReader r(path);
-  r.expect_map(root, "study spec",
-               {"name", "seed", "robot", "families", "strategies", "methods", "sensing", "time_limit"});
+  r.expect_map(
+      root, "study spec",
+      {"name", "seed", "robot", "families", "strategies", "methods", "sensing", "time_limit", "faults"});
   StudySpec s;
   s.file = path;
   const YAML::Node name = r.required(root, "name", "study spec");
@@ -178,6 +180,36 @@ StudySpec spec_from_yaml(const YAML::Node& root, const std::string& path) {
   }
   if (const YAML::Node t = YamlReader::optional(root, "time_limit"))
     s.time_limit = r.positive(t, "time_limit");
+  if (const YAML::Node faults = YamlReader::optional(root, "faults")) {
+    // name: [fault, ...]; each fault checked as `run --fault` checks it, against the robot (a
+    // missed-obstacle's obstacle is checked in each problem's run: an unknown one makes it invalid).
+    if (!faults.IsMap() || faults.size() == 0)
+      r.fail(faults, "faults", "expected a map of fault-set names to lists of faults (docs/faults.md)");
+    Scene robot_only;
+    robot_only.model = model;
+    for (const auto& entry : faults) {
+      const std::string set = r.string(entry.first, "faults");
+      if (set.empty() ||
+          set.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-") !=
+              std::string::npos)
+        r.fail(entry.first, "faults",
+               fmt::format("'{}': expected letters, digits, '_', '.' or '-' (it names runs)", set));
+      if (!entry.second.IsSequence())
+        r.fail(entry.second, "faults." + set, "expected a list of faults ([] for none)");
+      std::vector<std::string> texts;
+      for (const auto& item : entry.second) {
+        const std::string text = r.string(item, "faults." + set);
+        try {
+          parse_faults(std::vector<std::string>{text}, robot_only, "fault");
+        } catch (const InputError& e) {
+          const std::string what = e.what();
+          if (what.find(": no such obstacle") == std::string::npos) r.fail(item, "faults." + set, what);
+        }
+        texts.push_back(text);
+      }
+      s.faults.emplace_back(set, std::move(texts));
+    }
+  }
 
   nlohmann::json canonical = {
       {"name", s.name},
@@ -189,6 +221,7 @@ StudySpec spec_from_yaml(const YAML::Node& root, const std::string& path) {
       {"time_limit", s.time_limit ? nlohmann::json(*s.time_limit) : nlohmann::json()}};
   for (const auto& [f, n] : s.families) canonical["families"][std::string(to_string(f))] = n;
   for (const auto& [c, m] : s.methods) canonical["methods"][c] = m;
+  for (const auto& [set, texts] : s.faults) canonical["faults"].push_back({set, texts});  // absent without
   s.digest = settings_digest(canonical);
   return s;
 }
@@ -220,18 +253,30 @@ std::vector<StudyProblem> study_problems(const StudySpec& spec) {
 }
 
 std::string StudyMethod::id() const {
-  return fmt::format("{}-{}-{}", strategy, controller, avoidance);
+  return fmt::format("{}-{}-{}{}{}", strategy, controller, avoidance, fault.empty() ? "" : "+", fault);
+}
+
+bool StudyMethod::matches(const nlohmann::json& run) const {
+  return method_id(run) == id();
+}
+
+std::string method_id(const nlohmann::json& run) {
+  const std::string fault = run.value("fault", std::string());
+  return fmt::format("{}-{}-{}{}{}", run.at("strategy").get<std::string>(),
+                     run.at("controller").get<std::string>(), run.at("avoidance").get<std::string>(),
+                     fault.empty() ? "" : "+", fault);
 }
 
 std::vector<StudyMethod> study_methods(const StudySpec& spec) {
   std::vector<StudyMethod> out;
   for (const std::string& strategy : spec.strategies) {
     for (const auto& [controller, methods] : spec.methods) {
-      if (strategy == "global") {
-        out.push_back({strategy, controller, "none"});
-        continue;
+      std::vector<std::string> avoidances{"none"};
+      if (strategy != "global") avoidances = methods;
+      for (const std::string& m : avoidances) {
+        if (spec.faults.empty()) out.push_back({strategy, controller, m, {}, {}});
+        for (const auto& [name, texts] : spec.faults) out.push_back({strategy, controller, m, name, texts});
       }
-      for (const std::string& m : methods) out.push_back({strategy, controller, m});
     }
   }
   return out;
@@ -288,9 +333,7 @@ nlohmann::json study_aggregates(const nlohmann::json& runs, const StudySpec& spe
   const std::vector<StudyMethod> methods = study_methods(spec);
   std::map<std::pair<std::string, std::string>, Cell> cells;  // (family, method id)
   for (const nlohmann::json& run : runs) {
-    const std::string method =
-        fmt::format("{}-{}-{}", run.at("strategy").get<std::string>(),
-                    run.at("controller").get<std::string>(), run.at("avoidance").get<std::string>());
+    const std::string method = method_id(run);
     for (const std::string& family : {run.at("family").get<std::string>(), std::string("all")}) {
       Cell& c = cells[{family, method}];
       c.n += 1;
@@ -316,25 +359,28 @@ nlohmann::json study_aggregates(const nlohmann::json& runs, const StudySpec& spe
       if (it == cells.end()) continue;
       const Cell& c = it->second;
       const Interval ci = wilson_interval(c.successes, c.n);
-      out.push_back({{"family", family},
-                     {"strategy", m.strategy},
-                     {"controller", m.controller},
-                     {"avoidance", m.avoidance},
-                     {"n", c.n},
-                     {"successes", c.successes},
-                     {"success_rate", static_cast<double>(c.successes) / c.n},
-                     {"ci_low", ci.low},
-                     {"ci_high", ci.high},
-                     {"collisions", c.collisions},
-                     {"protective_stops", c.stops},
-                     {"time_limits", c.time_limits},
-                     {"no_plan", c.no_plan},
-                     {"min_clearance_p5_m",
-                      c.clearance.empty() ? nlohmann::json() : nlohmann::json(quantile(c.clearance, 0.05))},
-                     {"min_clearance_median_m",
-                      c.clearance.empty() ? nlohmann::json() : nlohmann::json(quantile(c.clearance, 0.5))},
-                     {"duration_median_s",
-                      c.duration.empty() ? nlohmann::json() : nlohmann::json(quantile(c.duration, 0.5))}});
+      nlohmann::json aggregate = {
+          {"family", family},
+          {"strategy", m.strategy},
+          {"controller", m.controller},
+          {"avoidance", m.avoidance},
+          {"n", c.n},
+          {"successes", c.successes},
+          {"success_rate", static_cast<double>(c.successes) / c.n},
+          {"ci_low", ci.low},
+          {"ci_high", ci.high},
+          {"collisions", c.collisions},
+          {"protective_stops", c.stops},
+          {"time_limits", c.time_limits},
+          {"no_plan", c.no_plan},
+          {"min_clearance_p5_m",
+           c.clearance.empty() ? nlohmann::json() : nlohmann::json(quantile(c.clearance, 0.05))},
+          {"min_clearance_median_m",
+           c.clearance.empty() ? nlohmann::json() : nlohmann::json(quantile(c.clearance, 0.5))},
+          {"duration_median_s",
+           c.duration.empty() ? nlohmann::json() : nlohmann::json(quantile(c.duration, 0.5))}};
+      if (!m.fault.empty()) aggregate["fault"] = m.fault;  // only in a study with faults:
+      out.push_back(std::move(aggregate));
     }
   }
   return out;

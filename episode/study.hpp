@@ -32,6 +32,9 @@ struct StudySpec {
   std::string sensing_yaml;
   std::string sensing = "exact";     // exact | octomap
   std::optional<double> time_limit;  // s of simulated time per run (default: the run's own)
+  /// `faults:` (docs/faults.md): named fault sets, each run under every one, in the order given;
+  /// empty without the key (the runs then carry no `fault`).
+  std::vector<std::pair<std::string, std::vector<std::string>>> faults;
   std::string digest;  // FNV-1a 64 of the canonical spec, hex: results of another spec are not reused
 };
 
@@ -58,11 +61,18 @@ struct StudyProblem {
 std::vector<StudyProblem> study_problems(const StudySpec& spec);
 
 /// One run configuration: `global` once per controller (no avoidance), `local` and `hybrid` with
-/// each of the controller's methods.
+/// each of the controller's methods; each under every fault set of the spec, if it has any.
 struct StudyMethod {
   std::string strategy, controller, avoidance;
-  std::string id() const;  // "hybrid-kinematic-exact", "global-dynamic-none"
+  std::string fault;                // the fault set's name (spec faults:), empty without
+  std::vector<std::string> faults;  // its faults, `run --fault` texts
+  /// "hybrid-kinematic-exact", "global-dynamic-none", "hybrid-kinematic-exact+dropout".
+  std::string id() const;
+  /// Whether a run or an aggregate of study.json (strategy, controller, avoidance, fault) is of it.
+  bool matches(const nlohmann::json& run) const;
 };
+/// The id of the method of a run or aggregate of study.json (StudyMethod::id).
+std::string method_id(const nlohmann::json& run);
 std::vector<StudyMethod> study_methods(const StudySpec& spec);
 
 /// The generator's spec for one family, scenes meant for `scene_dir` (robot.urdf relative to it).

@@ -203,6 +203,14 @@ RobotModel RobotModel::with_scaled_inertia(double factor) const {
   return copy;
 }
 
+RobotModel RobotModel::with_point_mass(int body, double mass, const Eigen::Vector3d& c) const {
+  RobotModel copy = *this;
+  copy.bodies_.at(static_cast<std::size_t>(body)).inertia +=
+      spatial::Inertia::from_com(mass, c, Eigen::Matrix3d::Zero());
+  copy.finalize();
+  return copy;
+}
+
 RobotModel RobotModel::with_root_pose(const Transform& X_WR) const {
   RobotModel copy = *this;
   copy.X_WR_ = X_WR;

@@ -177,6 +177,9 @@ class RobotModel {
   /// A copy with every body's mass and rotational inertia scaled by factor (for studying
   /// controllers under model error).
   RobotModel with_scaled_inertia(double factor) const;
+  /// A copy with a point mass added to body `body` at c (body frame): a payload the model
+  /// does not know of (docs/faults.md).
+  RobotModel with_point_mass(int body, double mass, const Eigen::Vector3d& c) const;
 
   /// Applies a rigid transform to where the root sits in the world (used by scenes).
   RobotModel with_root_pose(const Transform& X_WR) const;

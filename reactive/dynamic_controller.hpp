@@ -188,6 +188,9 @@ class DynamicController {
 
   /// Clears a latched protective stop.
   void reset() { latched_ = false, stop_pair_ = -1, yield_ = 0.0; }
+  /// Latches the protective stop from outside (a reflex of the loop: a sensor timeout, say):
+  /// the controller brakes to rest from its next update(); protective_stop_pair() is −1.
+  void latch_protective_stop() { latched_ = true, stop_pair_ = -1; }
   /// Obstacle `obstacle`'s pairs take `params` from now on (obstacle_activation; the others keep
   /// theirs). Outside the tick: it may allocate.
   void set_obstacle_activation(int obstacle, const ActivationParams& params);

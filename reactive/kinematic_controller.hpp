@@ -143,6 +143,9 @@ class KinematicCommand {
 
   /// Clears a latched protective stop.
   void reset() { latched_ = false, stop_pair_ = -1; }
+  /// Latches the protective stop from outside (a reflex of the loop: a sensor timeout, say);
+  /// stop_pair() is then −1.
+  void latch() { latched_ = true, stop_pair_ = -1; }
   bool latched() const { return latched_; }
   /// While latched: the pair that latched the stop (ObstaclePoint::source); −1 otherwise.
   int stop_pair() const { return stop_pair_; }
@@ -180,6 +183,8 @@ class KinematicController {
 
   /// Clears a latched protective stop.
   void reset() { command_.reset(), yield_ = 0.0; }
+  /// Latches the protective stop from outside (KinematicCommand::latch).
+  void latch_protective_stop() { command_.latch(); }
   /// Obstacle `obstacle`'s pairs take `params` from now on (obstacle_activation; the others keep
   /// theirs). Outside the tick: it may allocate.
   void set_obstacle_activation(int obstacle, const ActivationParams& params);

@@ -94,6 +94,8 @@ class MultiTaskController {
 
   /// Clears a latched protective stop.
   void reset() { command_.reset(); }
+  /// Latches the protective stop from outside (KinematicCommand::latch).
+  void latch_protective_stop() { command_.latch(); }
   /// Obstacle `obstacle`'s pairs take `params` from now on (obstacle_activation; the others keep
   /// theirs). Outside the tick: it may allocate.
   void set_obstacle_activation(int obstacle, const ActivationParams& params);

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
@@ -261,6 +262,63 @@ TEST(StudyReplan, EventsWithoutWallClockAndSameBytesWhateverTheJobs) {
   const std::string report = read_file(dir.file("one/report.md"));
   EXPECT_NE(report.find("## Replans"), std::string::npos);
   EXPECT_NE(report.find("| replan-kinematic-exact | "), std::string::npos);
+}
+
+// A spec with faults: every method runs under every fault set; each run names its set, the
+// aggregates are per set, a fault of drives a controller does not have is left out of its runs,
+// the report's table names the set, and the same spec gives the same bytes whatever --jobs.
+TEST(StudyFaults, EveryMethodUnderEveryFaultSetSameBytesWhateverTheJobs) {
+  TempDir dir;
+  const std::string spec =
+      dir.write("faults.yaml", "name: ft\nseed: 3\nrobot: {urdf: " + std::string(NULLSPACE_SOURCE_DIR) +
+                                   "/models/urdf/panda.urdf, tip: panda_link8}\n"
+                                   "families: {surprise: 2}\nstrategies: [global, hybrid]\n"
+                                   "methods: {kinematic: [exact], dynamic: [virtual-force]}\n"
+                                   "faults:\n  nominal: []\n  blind: [\"sensor-dropout:at=0.3,for=3\"]\n"
+                                   "  weak: [\"velocity-limit:factor=0.5\"]\n");
+  auto study = [&](const std::string& out, const std::string& flags) {
+    return run_nullspace("study '" + spec + "' -o '" + dir.file(out) + "' " + flags);
+  };
+  ASSERT_EQ(study("one", "--jobs 1").status, 0);
+  ASSERT_EQ(study("two", "--jobs 2").status, 0);
+  EXPECT_EQ(read_file(dir.file("one/study.json")), read_file(dir.file("two/study.json")));
+  const nlohmann::json result = nlohmann::json::parse(read_file(dir.file("one/study.json")));
+  // 2 problems × (global + hybrid) × 2 controllers × 3 sets.
+  ASSERT_EQ(result["runs"].size(), 24u);
+  std::map<std::string, int> per_set;
+  for (const nlohmann::json& run : result["runs"]) {
+    SCOPED_TRACE(run.dump());
+    const std::string set = run["fault"];
+    per_set[set] += 1;
+    const bool senses = run["strategy"] != "global";
+    if (set == "nominal") {
+      EXPECT_FALSE(run.contains("faults"));
+    }
+    if (set == "blind") {
+      // Hybrid goes blind and stops on the sensor's timeout; global senses nothing: no fault applies.
+      if (senses) {
+        EXPECT_EQ(run["end_reason"], "protective stop");
+        EXPECT_EQ(run["end_detail"]["protective_stop"]["cause"], "sensor timeout");
+      } else {
+        EXPECT_FALSE(run.contains("faults"));
+      }
+    }
+    if (set == "weak") {
+      if (run["controller"] == "kinematic") {
+        EXPECT_EQ(run["faults"], nlohmann::json::array({"velocity-limit:factor=0.5"}));
+      } else {
+        EXPECT_FALSE(run.contains("faults"));  // torque drives: velocity-limit does not apply
+      }
+    }
+  }
+  EXPECT_EQ(per_set, (std::map<std::string, int>{{"blind", 8}, {"nominal", 8}, {"weak", 8}}));
+  int aggregates_with_set = 0;
+  for (const nlohmann::json& a : result["aggregates"]) aggregates_with_set += a.contains("fault");
+  EXPECT_EQ(aggregates_with_set, static_cast<int>(result["aggregates"].size()));
+  EXPECT_EQ(result["aggregates"].size(), 2u * 4u * 3u);  // (surprise, all) × methods × sets
+  const std::string report = read_file(dir.file("one/report.md"));
+  EXPECT_NE(report.find("exact (faults: blind)"), std::string::npos);
+  EXPECT_NE(read_file(dir.file("one/study.csv")).find(",fault,"), std::string::npos);
 }
 
 // compare's report names each replan in the run's "why it ended" cell; run's summary too.

@@ -13,3 +13,8 @@ nullspace_add_test(episode_study_test
 nullspace_add_test(episode_replan_test
   SOURCES replan_test.cpp
   LIBS nullspace::episode nullspace::world nullspace::planning)
+
+# Faults in the loop: the --fault texts, the layer's identity, each reflex on the shipped scenes.
+nullspace_add_test(episode_faults_test
+  SOURCES faults_test.cpp
+  LIBS nullspace::episode)

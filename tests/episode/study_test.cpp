@@ -104,6 +104,37 @@ TEST(StudySpec, ReadsTheFileWithItsDefaults) {
   EXPECT_NE(load_study_spec(write_spec("spec2.yaml", minimal("seed: 2\n"))).digest, s.digest);
 }
 
+TEST(StudySpec, FaultSetsAreReadCheckedAndMultiplyTheMethods) {
+  const StudySpec none = load_study_spec(write_spec("spec.yaml", minimal()));
+  const StudySpec s = load_study_spec(
+      write_spec("faults.yaml", minimal("methods: {kinematic: [exact]}\nfaults:\n  nominal: []\n"
+                                        "  drop: [\"sensor-dropout:at=1,for=0.2\", \"latency:ticks=2\"]\n"
+                                        "  miss: [\"missed-obstacle:obstacle=surprise\"]\n")));
+  ASSERT_EQ(s.faults.size(), 3u);
+  EXPECT_EQ(s.faults[1].first, "drop");
+  EXPECT_EQ(s.faults[1].second, (std::vector<std::string>{"sensor-dropout:at=1,for=0.2", "latency:ticks=2"}));
+  EXPECT_NE(s.digest,
+            load_study_spec(write_spec("s2.yaml", minimal("methods: {kinematic: [exact]}\n"))).digest);
+  const std::vector<StudyMethod> methods = study_methods(s);
+  ASSERT_EQ(methods.size(), 3u * 3u);  // global, local, hybrid × three sets
+  EXPECT_EQ(methods[1].id(), "global-kinematic-none+drop");
+  EXPECT_TRUE(methods[1].matches(
+      {{"strategy", "global"}, {"controller", "kinematic"}, {"avoidance", "none"}, {"fault", "drop"}}));
+  EXPECT_FALSE(
+      methods[1].matches({{"strategy", "global"}, {"controller", "kinematic"}, {"avoidance", "none"}}));
+  EXPECT_EQ(study_methods(none)[0].id(), "global-kinematic-none");  // without faults: as before
+  // Bad sets and bad faults: one positioned line each.
+  for (const char* bad : {"faults: []\n", "faults: {}\n", "faults: {a: x}\n", "faults: {\"a b\": []}\n",
+                          "faults: {a: [\"nope\"]}\n", "faults: {a: [sensor-dropout:at=1,for=0.2]}\n",
+                          "faults: {a: [\"frozen-encoder:joint=elbow\"]}\n"}) {
+    SCOPED_TRACE(bad);
+    const std::string e = error_of(minimal(bad));
+    EXPECT_NE(e.find("bad_spec.yaml:"), std::string::npos) << e;
+    EXPECT_NE(e.find("faults"), std::string::npos) << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  }
+}
+
 TEST(StudySpec, TheUrdfIsRelativeToTheSpecFile) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::path(temp().path()) / "a" / "b";

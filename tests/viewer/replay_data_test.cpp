@@ -135,7 +135,7 @@ TEST(ReplayDocument, EventsNameTheContactTheStopAndTheReplans) {
   episode::RunRecord rec = r.e.record;
   rec.first_contact = episode::ContactEvent{0.5, 3, 1, -1, 0.002, Eigen::Vector3d(0.1, 0.2, 0.3)};
   rec.stop =
-      episode::StopEvent{0.25, 4, 1, -1, 0.004, Eigen::Vector3d(0.3, 0.2, 0.1), Eigen::Vector3d::Zero()};
+      episode::StopEvent{0.25, 4, 1, -1, 0.004, Eigen::Vector3d(0.3, 0.2, 0.1), Eigen::Vector3d::Zero(), {}};
   episode::ReplanEvent replan;
   replan.t = 0.4;
   replan.trigger = "plan blocked";

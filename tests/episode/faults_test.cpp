@@ -1,0 +1,322 @@
+// Faults in the loop (episode/faults.hpp, docs/faults.md): the --fault texts and their refusals,
+// the fault layer's identity when nothing is injected, and each reflex on the shipped scenes —
+// a short sensor dropout slows the arm down and it still arrives, a long one stops it before any
+// contact, a frozen encoder is caught by the motor-side reading, weaker velocity drives slow the
+// reference down, a missed obstacle's collision is reported (never silent). Every run: no
+// non-finite number, and the joint limits kept where the outcome is a stop or a success.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "nullspace/episode/episode.hpp"
+#include "nullspace/episode/faults.hpp"
+#include "nullspace/models/error.hpp"
+#include "nullspace/planning/problem_generator.hpp"
+#include "nullspace/world/scene.hpp"
+#include "test_util.hpp"
+
+namespace nullspace::episode {
+namespace {
+
+Scene scene(const char* name) {
+  return load_scene(test::source_path(std::string("world/scenes/") + name));
+}
+
+Episode run(const Scene& sc, std::vector<std::string> faults, RunOverrides o = {}) {
+  o.faults = std::move(faults);
+  return run_episode(sc, resolve_settings(sc, o));
+}
+
+// Every number of the record finite; no joint beyond its position or velocity limit (1e-6).
+void expect_finite_and_within_limits(const Scene& sc, const Episode& e) {
+  const RobotModel& m = sc.model;
+  for (const RunSample& s : e.record.samples) {
+    ASSERT_TRUE(s.q.allFinite() && s.qd.allFinite()) << "t = " << s.t;
+    for (int i = 0; i < m.dof(); ++i) {
+      ASSERT_GE(s.q[i], m.lower_limits()[i] - 1e-6) << "t = " << s.t << ", joint " << i;
+      ASSERT_LE(s.q[i], m.upper_limits()[i] + 1e-6) << "t = " << s.t << ", joint " << i;
+      ASSERT_LE(std::abs(s.qd[i]), m.velocity_limits()[i] + 1e-6) << "t = " << s.t << ", joint " << i;
+    }
+  }
+  EXPECT_TRUE(e.metrics["limits_exceeded"].empty()) << e.metrics["limits_exceeded"].dump();
+}
+
+bool has_event(const Episode& e, const std::string& what) {
+  for (const auto& x : e.metrics["fault_events"])
+    if (x["event"] == what) return true;
+  return false;
+}
+
+TEST(Faults, TextsParseAndBadOnesAreRefusedInOneLine) {
+  const Scene sc = scene("surprise.yaml");
+  const std::vector<std::string> good = {"sensor-dropout:at=1,for=0.3",
+                                         "sensor-delay:delay=0.03",
+                                         "sensor-noise:sigma=0.002",
+                                         "missed-obstacle:obstacle=surprise_box,at=0.5,for=1",
+                                         "joint-noise:sigma=1e-4,velocity_sigma=1e-3",
+                                         "frozen-encoder:joint=panda_joint4,at=0.5",
+                                         "velocity-limit:factor=0.5",
+                                         "effort-limit:factor=0.5",
+                                         "latency:ticks=5",
+                                         "overrun:every=10,ticks=3",
+                                         "payload:mass=1.5"};
+  const std::vector<Fault> f = parse_faults(good, sc);
+  ASSERT_EQ(f.size(), good.size());
+  EXPECT_DOUBLE_EQ(f[0].at, 1.0);
+  EXPECT_DOUBLE_EQ(f[0].until, 1.3);
+  EXPECT_EQ(f[3].index, 1);  // surprise_box
+  EXPECT_EQ(f[5].index, 3);  // panda_joint4
+  EXPECT_EQ(f[9].every, 10);
+  EXPECT_EQ(f[9].ticks, 3);
+  EXPECT_EQ(faults_json(f)[2], "sensor-noise:sigma=0.002");
+
+  for (const char* bad :
+       {"sensor-blackout", "sensor-dropout", "sensor-dropout:for=0", "sensor-dropout:for=x",
+        "sensor-dropout:for=1,for=2", "sensor-noise:sigma=-1", "sensor-noise:gain=1",
+        "missed-obstacle:obstacle=nothing", "frozen-encoder:joint=elbow", "latency:ticks=0",
+        "latency:ticks=2.5", "overrun:every=3,ticks=3", "payload:mass=0", "velocity-limit:factor=1.5",
+        "sensor-delay:delay=2", "joint-noise", "payload:mass", "payload:=1"}) {
+    SCOPED_TRACE(bad);
+    try {
+      parse_faults(std::vector<std::string>{bad}, sc);
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.find('\n'), std::string::npos);
+      EXPECT_NE(what.find("--fault"), std::string::npos) << what;
+      EXPECT_NE(what.find("expected"), std::string::npos) << what;
+    }
+  }
+  // Faults of drives or sensing the run does not have.
+  RunOverrides o;
+  o.faults = {"velocity-limit:factor=0.5"};
+  o.controller = "dynamic";
+  EXPECT_THROW(resolve_settings(sc, o), InputError);
+  o.faults = {"effort-limit:factor=0.5"};
+  o.controller = "kinematic";
+  EXPECT_THROW(resolve_settings(sc, o), InputError);
+  o.faults = {"sensor-dropout:for=1"};
+  o.strategy = "global";
+  EXPECT_THROW(resolve_settings(sc, o), InputError);
+}
+
+// A fault that begins after the run has ended changes nothing of the record: the layer between
+// the world and the controller is the identity, and the monitor's rate stays 1.
+TEST(Faults, AFaultAfterTheEndChangesNothing) {
+  const Scene sc = scene("surprise.yaml");
+  for (const char* controller : {"kinematic", "dynamic"}) {
+    SCOPED_TRACE(controller);
+    RunOverrides o;
+    o.controller = controller;
+    const Episode nominal = run(sc, {}, o);
+    const Episode late = run(
+        sc, {"sensor-dropout:at=900,for=1", "latency:ticks=3,at=900", "joint-noise:sigma=0.01,at=900"}, o);
+    ASSERT_EQ(nominal.record.samples.size(), late.record.samples.size());
+    for (std::size_t k = 0; k < nominal.record.samples.size(); ++k) {
+      ASSERT_EQ(nominal.record.samples[k].q, late.record.samples[k].q) << k;
+      ASSERT_EQ(nominal.record.samples[k].qd, late.record.samples[k].qd) << k;
+    }
+    EXPECT_EQ(late.metrics["min_reference_rate"], 1.0);
+    EXPECT_TRUE(late.metrics["fault_events"].empty());
+    EXPECT_FALSE(nominal.metrics.contains("faults"));
+    EXPECT_EQ(nominal.metrics["success"], late.metrics["success"]);
+  }
+}
+
+TEST(Faults, AShortSensorDropoutSlowsTheArmAndItStillArrives) {
+  for (const char* name : {"surprise.yaml", "crossing.yaml"}) {
+    SCOPED_TRACE(name);
+    const Scene sc = scene(name);
+    const Episode e = run(sc, {"sensor-dropout:at=0.8,for=0.15"});
+    EXPECT_TRUE(e.success()) << e.metrics.dump(1);
+    EXPECT_EQ(e.metrics["contact_steps"], 0);
+    EXPECT_TRUE(has_event(e, "sensor stale"));
+    EXPECT_TRUE(has_event(e, "sensor fresh"));
+    EXPECT_FALSE(has_event(e, "sensor timeout"));
+    const double r = e.metrics["min_reference_rate"];
+    EXPECT_LT(r, 0.9);  // it slowed down ...
+    EXPECT_GT(r, 0.0);  // ... without stopping
+    expect_finite_and_within_limits(sc, e);
+  }
+}
+
+TEST(Faults, ALongSensorDropoutStopsTheArmBeforeAnyContact) {
+  const Scene sc = scene("crossing.yaml");
+  for (const char* controller : {"kinematic", "dynamic"}) {
+    SCOPED_TRACE(controller);
+    RunOverrides o;
+    o.controller = controller;
+    const Episode e = run(sc, {"sensor-dropout:at=0.5,for=5"}, o);
+    EXPECT_EQ(e.metrics["end_reason"], "protective stop") << e.metrics.dump(1);
+    const nlohmann::json& stop = e.metrics["end_detail"]["protective_stop"];
+    EXPECT_EQ(stop["cause"], "sensor timeout");
+    // Latched when the reading was kSensorTimeout old (the last fresh one at 0.5 s).
+    EXPECT_NEAR(stop["time_s"].get<double>(), 0.5 + FaultMonitor::kSensorTimeout, 2e-3);
+    EXPECT_EQ(e.metrics["contact_steps"], 0);
+    // At rest at the end.
+    EXPECT_LT(e.record.samples.back().qd.cwiseAbs().maxCoeff(), 1e-3);
+    expect_finite_and_within_limits(sc, e);
+  }
+}
+
+TEST(Faults, AFrozenEncoderIsCaughtByTheMotorSideReading) {
+  const Scene sc = scene("surprise.yaml");
+  for (const char* controller : {"kinematic", "dynamic"}) {
+    SCOPED_TRACE(controller);
+    RunOverrides o;
+    o.controller = controller;
+    const Episode e = run(sc, {"frozen-encoder:joint=panda_joint1,at=0.5"}, o);
+    EXPECT_EQ(e.metrics["end_reason"], "protective stop") << e.metrics.dump(1);
+    EXPECT_EQ(e.metrics["end_detail"]["protective_stop"]["cause"], "encoder disagreement");
+    EXPECT_EQ(e.metrics["contact_steps"], 0);
+    // The true joint 1 never got farther than the tolerance (plus one braking) from the frozen value.
+    const double frozen = [&] {
+      for (const RunSample& s : e.record.samples)
+        if (s.t >= 0.5 - 1e-9) return s.q[0];
+      return 0.0;
+    }();
+    double farthest = 0.0;
+    for (const RunSample& s : e.record.samples)
+      if (s.t >= 0.5) farthest = std::max(farthest, std::abs(s.q[0] - frozen));
+    EXPECT_GT(farthest, FaultMonitor::kEncoderTolerance - 2e-3);  // it did move: the fault was real
+    EXPECT_LT(farthest, 3.0 * FaultMonitor::kEncoderTolerance);
+    expect_finite_and_within_limits(sc, e);
+  }
+}
+
+TEST(Faults, WeakerVelocityDrivesSlowTheReferenceDown) {
+  const Scene sc = scene("surprise.yaml");
+  const Episode e = run(sc, {"velocity-limit:factor=0.3"});
+  EXPECT_TRUE(e.success()) << e.metrics.dump(1);
+  EXPECT_EQ(e.metrics["contact_steps"], 0);
+  EXPECT_TRUE(has_event(e, "drive limiting"));
+  EXPECT_LT(e.metrics["min_reference_rate"].get<double>(), 0.5);
+  // What the arm did never exceeded the weaker drives.
+  for (const RunSample& s : e.record.samples)
+    for (int i = 0; i < sc.model.dof(); ++i)
+      ASSERT_LE(std::abs(s.qd[i]), 0.3 * sc.model.velocity_limits()[i] + 1e-3) << s.t;
+  expect_finite_and_within_limits(sc, e);
+}
+
+TEST(Faults, NoiseLatencyAndOverrunsOnAStaticUnknownObstacle) {
+  const Scene sc = scene("surprise.yaml");
+  for (const char* f : {"sensor-noise:sigma=0.002", "joint-noise:sigma=1e-4,velocity_sigma=1e-3",
+                        "latency:ticks=5", "overrun:every=10,ticks=3", "sensor-delay:delay=0.03"}) {
+    SCOPED_TRACE(f);
+    const Episode e = run(sc, {f});
+    EXPECT_TRUE(e.success()) << e.metrics.dump(1);
+    EXPECT_EQ(e.metrics["contact_steps"], 0);
+    expect_finite_and_within_limits(sc, e);
+  }
+  // Noise is seeded: the same run twice gives the same record.
+  const Episode a = run(sc, {"sensor-noise:sigma=0.002"}), b = run(sc, {"sensor-noise:sigma=0.002"});
+  ASSERT_EQ(a.record.samples.size(), b.record.samples.size());
+  EXPECT_EQ(a.record.samples.back().q, b.record.samples.back().q);
+}
+
+// A sensor that misses the obstacle for the whole run cannot be answered by the reflexes: the
+// collision that follows is reported as one (never a silent collision, never a success).
+TEST(Faults, AMissedObstaclesCollisionIsReported) {
+  const Scene sc = scene("surprise.yaml");
+  const Episode e = run(sc, {"missed-obstacle:obstacle=surprise_box"});
+  EXPECT_FALSE(e.success());
+  EXPECT_EQ(e.metrics["end_reason"], "collision");
+  EXPECT_GT(e.metrics["contact_steps"].get<int>(), 0);
+}
+
+// A generated problem whose plan parks panda_joint5 at its upper limit (2.8973 rad): with the
+// commands applied 5 periods late, or the joints read with noise, the arm would pass the limit the
+// controller brakes for and hit the simulated hard stop (an acceleration far beyond a_max). The
+// controllers stop kPositionLimitMargin short of it, which absorbs both.
+TEST(Faults, AJointParkedAtItsLimitStaysWithinItUnderLatencyAndNoise) {
+  ProblemSpec spec;
+  spec.urdf = test::source_path("models/urdf/panda.urdf");
+  spec.scene_dir = testing::TempDir();
+  spec.name = "panda-faults";
+  spec.family = ProblemFamily::Surprise;
+  const GeneratedProblem g = generate_problem(spec, (std::uint64_t{1} << 32) + (std::uint64_t{1} << 16));
+  const double upper = g.scene.model.upper_limits()[4];
+  for (const char* f : {"latency:ticks=5", "joint-noise:sigma=1e-4,velocity_sigma=1e-3"}) {
+    SCOPED_TRACE(f);
+    RunOverrides o;
+    o.strategy = "hybrid";
+    o.faults = {f};
+    const Episode e = run_episode(g.scene, resolve_settings(g.scene, o), &g.plan, g.plan_time_s);
+    double highest = -1e9;
+    for (const RunSample& s : e.record.samples) highest = std::max(highest, s.q[4]);
+    EXPECT_GT(highest, upper - 0.01);  // the plan does take it to the limit
+    EXPECT_LE(highest, upper);
+    EXPECT_TRUE(e.metrics["limits_exceeded"].empty()) << e.metrics["limits_exceeded"].dump();
+  }
+}
+
+// Property runs under faults, over generated problems (surprise, crossing), hybrid with the
+// kinematic (exact) and the dynamic (virtual-force) controller, one fault set per run drawn in
+// turn from every kind. Asserted on every run: every state finite; a success re-checked (goal
+// within tolerance at the end, no contact, no limit exceeded); a contact never a success (never
+// silent); a reflex's stop ends at rest.
+TEST(Faults, PropertiesHoldOverGeneratedProblemsUnderEveryFault) {
+  const std::vector<std::vector<std::string>> sets = {{"sensor-dropout:at=0.5,for=0.15"},
+                                                      {"sensor-dropout:at=0.5,for=2"},
+                                                      {"sensor-delay:delay=0.05"},
+                                                      {"sensor-noise:sigma=0.002"},
+                                                      {"joint-noise:sigma=1e-4,velocity_sigma=1e-3"},
+                                                      {"frozen-encoder:joint=panda_joint2,at=0.5"},
+                                                      {"velocity-limit:factor=0.5"},
+                                                      {"latency:ticks=5"},
+                                                      {"overrun:every=10,ticks=3"},
+                                                      {"payload:mass=1"},
+                                                      {"effort-limit:factor=0.5"}};
+  int k = 0, runs = 0;
+  for (const ProblemFamily family : {ProblemFamily::Surprise, ProblemFamily::Crossing}) {
+    ProblemSpec spec;
+    spec.urdf = test::source_path("models/urdf/panda.urdf");
+    spec.scene_dir = testing::TempDir();
+    spec.family = family;
+    for (const GeneratedProblem& g : generate_problems(spec, 11, test::kSanitized ? 2 : 5)) {
+      for (const char* controller : {"kinematic", "dynamic"}) {
+        std::vector<std::string> faults;
+        for (std::size_t tries = 0; tries < sets.size(); ++tries) {  // the next set this controller takes
+          faults = sets[static_cast<std::size_t>(k++) % sets.size()];
+          const bool velocity = faults[0].rfind("velocity-limit", 0) == 0,
+                     effort = faults[0].rfind("effort-limit", 0) == 0;
+          if (!(velocity && std::string(controller) == "dynamic") &&
+              !(effort && std::string(controller) == "kinematic"))
+            break;
+        }
+        SCOPED_TRACE(g.scene.name + " " + controller + " " + faults[0]);
+        RunOverrides o;
+        o.strategy = "hybrid";
+        o.controller = controller;
+        o.faults = faults;
+        const Episode e = run_episode(g.scene, resolve_settings(g.scene, o), &g.plan, g.plan_time_s);
+        ++runs;
+        for (const RunSample& s : e.record.samples) {
+          ASSERT_TRUE(s.q.allFinite() && s.qd.allFinite() && std::isfinite(s.min_clearance)) << s.t;
+        }
+        const nlohmann::json& m = e.metrics;
+        const bool contact = m["contact_steps"].get<int>() > 0;
+        if (contact) {
+          EXPECT_FALSE(e.success());
+          EXPECT_EQ(m["end_reason"], "collision");
+        }
+        if (e.success()) {
+          EXPECT_LE(e.record.final_position_error, g.scene.goal.position_tolerance);
+          EXPECT_FALSE(contact);
+          EXPECT_TRUE(m["limits_exceeded"].empty());
+        }
+        if (m["end_detail"]["protective_stop"].is_object() &&
+            m["end_detail"]["protective_stop"].contains("cause") &&
+            m["end_detail"]["ended_by"] == "protective stop") {
+          EXPECT_LT(e.record.samples.back().qd.cwiseAbs().maxCoeff(), 1e-3);
+        }
+      }
+    }
+  }
+  EXPECT_EQ(runs, 2 * 2 * (test::kSanitized ? 2 : 5));
+}
+
+}  // namespace
+}  // namespace nullspace::episode

@@ -160,8 +160,6 @@ std::vector<Fault> parse_faults(std::span<const std::string> texts, const Scene&
             "actuated joint");
         break;
       case FaultKind::VelocityLimit:
-        f.value = number("factor", 0.0, 1.0, true);
-        break;
       case FaultKind::EffortLimit:
         f.value = number("factor", 0.0, 1.0, true);
         break;

@@ -225,19 +225,24 @@ TEST_F(StudyCommand, BadInputIsOneErrorLineAndExitTwo) {
 // The replan strategy in a study: on the blocked families it replans, its events are in
 // study.json without their wall-clock planning time (that is in timing.json), and the bytes are
 // the same whatever --jobs.
+// Writes a Panda spec (`rest` after its robot: line) in `dir`, runs it into one/ with --jobs 1 and
+// two/ with --jobs 2, and checks both exit 0 with the same study.json.
+void study_twice(const TempDir& dir, const std::string& rest) {
+  const std::string spec =
+      dir.write("spec.yaml", "name: s\nseed: 2\nrobot: {urdf: " + std::string(NULLSPACE_SOURCE_DIR) +
+                                 "/models/urdf/panda.urdf, tip: panda_link8}\n" + rest);
+  for (const char* jobs : {"1", "2"}) {
+    const std::string out = dir.file(std::string(jobs) == "1" ? "one" : "two");
+    ASSERT_EQ(run_nullspace("study '" + spec + "' -o '" + out + "' --jobs " + jobs).status, 0);
+  }
+  EXPECT_EQ(read_file(dir.file("one/study.json")), read_file(dir.file("two/study.json")));
+}
+
 TEST(StudyReplan, EventsWithoutWallClockAndSameBytesWhateverTheJobs) {
   TempDir dir;
-  const std::string spec =
-      dir.write("replan.yaml", "name: rp\nseed: 2\nrobot: {urdf: " + std::string(NULLSPACE_SOURCE_DIR) +
-                                   "/models/urdf/panda.urdf, tip: panda_link8}\n"
-                                   "families: {blocked: 2, moving-blocker: 1}\nstrategies: [hybrid, replan]\n"
-                                   "methods: {kinematic: [exact]}\n");
-  auto study = [&](const std::string& out, const std::string& flags) {
-    return run_nullspace("study '" + spec + "' -o '" + dir.file(out) + "' " + flags);
-  };
-  ASSERT_EQ(study("one", "--jobs 1").status, 0);
-  ASSERT_EQ(study("two", "--jobs 2").status, 0);
-  EXPECT_EQ(read_file(dir.file("one/study.json")), read_file(dir.file("two/study.json")));
+  study_twice(dir,
+              "families: {blocked: 2, moving-blocker: 1}\nstrategies: [hybrid, replan]\nmethods: {kinematic: "
+              "[exact]}\n");
   const nlohmann::json result = nlohmann::json::parse(read_file(dir.file("one/study.json")));
   const nlohmann::json timing = nlohmann::json::parse(read_file(dir.file("one/timing.json")));
   int replans = 0;
@@ -269,19 +274,11 @@ TEST(StudyReplan, EventsWithoutWallClockAndSameBytesWhateverTheJobs) {
 // the report's table names the set, and the same spec gives the same bytes whatever --jobs.
 TEST(StudyFaults, EveryMethodUnderEveryFaultSetSameBytesWhateverTheJobs) {
   TempDir dir;
-  const std::string spec =
-      dir.write("faults.yaml", "name: ft\nseed: 3\nrobot: {urdf: " + std::string(NULLSPACE_SOURCE_DIR) +
-                                   "/models/urdf/panda.urdf, tip: panda_link8}\n"
-                                   "families: {surprise: 2}\nstrategies: [global, hybrid]\n"
-                                   "methods: {kinematic: [exact], dynamic: [virtual-force]}\n"
-                                   "faults:\n  nominal: []\n  blind: [\"sensor-dropout:at=0.3,for=3\"]\n"
-                                   "  weak: [\"velocity-limit:factor=0.5\"]\n");
-  auto study = [&](const std::string& out, const std::string& flags) {
-    return run_nullspace("study '" + spec + "' -o '" + dir.file(out) + "' " + flags);
-  };
-  ASSERT_EQ(study("one", "--jobs 1").status, 0);
-  ASSERT_EQ(study("two", "--jobs 2").status, 0);
-  EXPECT_EQ(read_file(dir.file("one/study.json")), read_file(dir.file("two/study.json")));
+  study_twice(dir,
+              "families: {surprise: 2}\nstrategies: [global, hybrid]\n"
+              "methods: {kinematic: [exact], dynamic: [virtual-force]}\n"
+              "faults:\n  nominal: []\n  blind: [\"sensor-dropout:at=0.3,for=3\"]\n  weak: "
+              "[\"velocity-limit:factor=0.5\"]\n");
   const nlohmann::json result = nlohmann::json::parse(read_file(dir.file("one/study.json")));
   // 2 problems × (global + hybrid) × 2 controllers × 3 sets.
   ASSERT_EQ(result["runs"].size(), 24u);

@@ -142,35 +142,38 @@ TEST(Faults, AShortSensorDropoutSlowsTheArmAndItStillArrives) {
   }
 }
 
-TEST(Faults, ALongSensorDropoutStopsTheArmBeforeAnyContact) {
-  const Scene sc = scene("crossing.yaml");
+// Runs `fault` with each controller and checks the run ends in a reflex's protective stop with
+// that cause, at rest, without contact, every state finite and within the limits; gives the runs.
+std::vector<Episode> expect_reflex_stop(const Scene& sc, const std::string& fault, const std::string& cause) {
+  std::vector<Episode> out;
   for (const char* controller : {"kinematic", "dynamic"}) {
     SCOPED_TRACE(controller);
     RunOverrides o;
     o.controller = controller;
-    const Episode e = run(sc, {"sensor-dropout:at=0.5,for=5"}, o);
+    out.push_back(run(sc, {fault}, o));
+    const Episode& e = out.back();
     EXPECT_EQ(e.metrics["end_reason"], "protective stop") << e.metrics.dump(1);
+    EXPECT_EQ(e.metrics["end_detail"]["protective_stop"]["cause"], cause);
+    EXPECT_EQ(e.metrics["contact_steps"], 0);
+    EXPECT_LT(e.record.samples.back().qd.cwiseAbs().maxCoeff(), 1e-3);  // at rest at the end
+    expect_finite_and_within_limits(sc, e);
+  }
+  return out;
+}
+
+TEST(Faults, ALongSensorDropoutStopsTheArmBeforeAnyContact) {
+  const Scene sc = scene("crossing.yaml");
+  for (const Episode& e : expect_reflex_stop(sc, "sensor-dropout:at=0.5,for=5", "sensor timeout")) {
     const nlohmann::json& stop = e.metrics["end_detail"]["protective_stop"];
-    EXPECT_EQ(stop["cause"], "sensor timeout");
     // Latched when the reading was kSensorTimeout old (the last fresh one at 0.5 s).
     EXPECT_NEAR(stop["time_s"].get<double>(), 0.5 + FaultMonitor::kSensorTimeout, 2e-3);
-    EXPECT_EQ(e.metrics["contact_steps"], 0);
-    // At rest at the end.
-    EXPECT_LT(e.record.samples.back().qd.cwiseAbs().maxCoeff(), 1e-3);
-    expect_finite_and_within_limits(sc, e);
   }
 }
 
 TEST(Faults, AFrozenEncoderIsCaughtByTheMotorSideReading) {
   const Scene sc = scene("surprise.yaml");
-  for (const char* controller : {"kinematic", "dynamic"}) {
-    SCOPED_TRACE(controller);
-    RunOverrides o;
-    o.controller = controller;
-    const Episode e = run(sc, {"frozen-encoder:joint=panda_joint1,at=0.5"}, o);
-    EXPECT_EQ(e.metrics["end_reason"], "protective stop") << e.metrics.dump(1);
-    EXPECT_EQ(e.metrics["end_detail"]["protective_stop"]["cause"], "encoder disagreement");
-    EXPECT_EQ(e.metrics["contact_steps"], 0);
+  for (const Episode& e :
+       expect_reflex_stop(sc, "frozen-encoder:joint=panda_joint1,at=0.5", "encoder disagreement")) {
     // The true joint 1 never got farther than the tolerance (plus one braking) from the frozen value.
     const double frozen = [&] {
       for (const RunSample& s : e.record.samples)
@@ -182,7 +185,6 @@ TEST(Faults, AFrozenEncoderIsCaughtByTheMotorSideReading) {
       if (s.t >= 0.5) farthest = std::max(farthest, std::abs(s.q[0] - frozen));
     EXPECT_GT(farthest, FaultMonitor::kEncoderTolerance - 2e-3);  // it did move: the fault was real
     EXPECT_LT(farthest, 3.0 * FaultMonitor::kEncoderTolerance);
-    expect_finite_and_within_limits(sc, e);
   }
 }
 

@@ -79,6 +79,11 @@ class LoopController {
   virtual void set_obstacle_activation(int /*obstacle*/, const reactive::ActivationParams& /*params*/) {}
   /// The activation parameters the controller's pairs take by default.
   virtual const reactive::ActivationParams* activation() const { return nullptr; }
+  /// What the drives applied of the last command (their report), after update().
+  virtual void applied(const Eigen::VectorXd& /*command*/) {}
+  /// The joint readings the controller gets are another sensor's from now on (the motor side,
+  /// after the encoders disagreed): what was estimated from the old ones is dropped.
+  virtual void readings_replaced() {}
 };
 
 /// Kinematic global: q̇ = q̇_ref + K_q (q_ref − q), scaled into the velocity and position bounds
@@ -192,10 +197,20 @@ class MultiTaskLoop final : public LoopController {
 /// not do what the model says (a payload, weak drives), where braking to zero velocity alone
 /// would let it sag under the gravity the model gets wrong. K_p = ω², K_d = 2ω with ω the
 /// protective stop's braking bandwidth (control.brake_bandwidth).
+///
+/// With an observer bandwidth ω_o > 0 a disturbance observer estimates the torque the model misses
+/// (a payload, wrong inertias, friction), from the torque the drives applied over the last period
+/// and the acceleration the joints made in it: r = τ_applied − H(q) (q̇_k+1 − q̇_k)/dt − b(q, q̇)
+/// with the model's H and b at that period's state, filtered to first order,
+/// δ̂ ← δ̂ + α (r − δ̂), α = ω_o dt / (1 + ω_o dt); the controller adds δ̂ to its bias
+/// (DynamicController::set_bias_correction), so its torques, its expected q̈ and the limits it
+/// keeps on it are those of the arm as observed (after Ohnishi's disturbance observer). A residual
+/// beyond a joint's effort limit is not taken (a reading's glitch).
 class DynamicLoop final : public LoopController {
  public:
   DynamicLoop(const RobotModel& controller_model, const reactive::DynamicControllerOptions& o, bool sense,
-              double posture_stiffness, double hold_bandwidth, const Eigen::VectorXd& max_acceleration)
+              double posture_stiffness, double hold_bandwidth, const Eigen::VectorXd& max_acceleration,
+              double observer_bandwidth)
       : model_(controller_model),
         controller_(controller_model, o),
         data_(controller_model),
@@ -208,7 +223,14 @@ class DynamicLoop final : public LoopController {
         a_(controller_model.dof()),
         x_(controller_model.dof()),
         tau_posture_(controller_model.dof()),
-        q_hold_(controller_model.dof()) {}
+        q_hold_(controller_model.dof()),
+        observer_alpha_(observer_bandwidth * o.dt / (1.0 + observer_bandwidth * o.dt)),
+        dt_(o.dt),
+        delta_(Eigen::VectorXd::Zero(controller_model.dof())),
+        residual_(controller_model.dof()),
+        q_prev_(controller_model.dof()),
+        qd_prev_(controller_model.dof()),
+        tau_prev_(controller_model.dof()) {}
   CommandMode mode() const override { return CommandMode::Torque; }
   bool senses() const override { return sense_; }
   bool protective_stop_latched() const override { return controller_.protective_stop_latched(); }
@@ -219,8 +241,16 @@ class DynamicLoop final : public LoopController {
     controller_.set_obstacle_activation(i, p);
   }
   const reactive::ActivationParams* activation() const override { return &controller_.options().activation; }
+  void readings_replaced() override { delta_.setZero(), have_prev_ = false, updated_ = false; }
+  void applied(const Eigen::VectorXd& command) override {
+    // A period whose update() the controller missed (an overrun) has no state of its own to
+    // pair the torque with: the next residual is skipped.
+    if (observer_alpha_ > 0.0) tau_prev_ = command, have_prev_ = updated_;
+    updated_ = false;
+  }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     using reactive::DynamicStatus;
+    if (observer_alpha_ > 0.0) observe(*in.state);
     if (hold_) return hold(*in.state, report);
     const reactive::DynamicOutput& o = controller_.update(*in.state, in.pose, in.A_WD, in.pairs);
     cmd_ = o.tau;
@@ -246,6 +276,31 @@ class DynamicLoop final : public LoopController {
   }
 
  private:
+  // The disturbance observer's step (class comment): from the last period's state and applied
+  // torque to this state's velocity.
+  void observe(const RobotState& state) {
+    if (have_prev_ && state.q.allFinite() && state.qd.allFinite()) {
+      const Eigen::MatrixXd& H = mass_matrix(model_, data_, q_prev_);
+      residual_.noalias() = H * (state.qd - qd_prev_);
+      residual_ /= -dt_;
+      residual_ += tau_prev_;
+      residual_ -= bias_torque(model_, data_, q_prev_, qd_prev_);
+      residual_ -= gravity_torque(model_, data_, q_prev_);
+      for (int i = 0; i < residual_.size(); ++i) residual_[i] -= model_.joints()[i].damping * qd_prev_[i];
+      // A residual no drive could exert (beyond a joint's effort) is a reading's glitch, not the
+      // arm's: it is not taken (a frozen encoder's first period reads a velocity step).
+      const Eigen::VectorXd& effort = model_.effort_limits();
+      bool plausible = residual_.allFinite();
+      for (int i = 0; i < residual_.size() && plausible; ++i) plausible = std::abs(residual_[i]) <= effort[i];
+      if (plausible) delta_ += observer_alpha_ * (residual_ - delta_);
+      controller_.set_bias_correction(delta_);
+    }
+    q_prev_ = state.q;
+    qd_prev_ = state.qd;
+    have_prev_ = false;  // until the drives report this period's torque
+    updated_ = true;
+  }
+
   const Eigen::VectorXd& hold(const RobotState& state, TickReport& report) {
     const Eigen::VectorXd& q = state.q;
     const Eigen::VectorXd& qd = state.qd;
@@ -259,6 +314,7 @@ class DynamicLoop final : public LoopController {
     cmd_.noalias() = H * a_;
     cmd_ += bias_torque(model_, data_, q, qd);
     cmd_ += gravity_torque(model_, data_, q);
+    if (observer_alpha_ > 0.0) cmd_ += delta_;
     const Eigen::VectorXd& effort = model_.effort_limits();
     for (int i = 0; i < q.size(); ++i) {
       if (std::isfinite(effort[i])) cmd_[i] = std::clamp(cmd_[i], -effort[i], effort[i]);
@@ -276,6 +332,9 @@ class DynamicLoop final : public LoopController {
   Eigen::VectorXd max_acceleration_;
   Eigen::VectorXd cmd_, a_, x_, tau_posture_, q_hold_;
   bool hold_ = false, have_hold_ = false;
+  double observer_alpha_, dt_;
+  Eigen::VectorXd delta_, residual_, q_prev_, qd_prev_, tau_prev_;
+  bool have_prev_ = false, updated_ = false;
 };
 
 void check_choice(const std::string& flag, const std::string& value,
@@ -484,7 +543,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     if (hybrid) o.obstacle_activation = planned_obstacle_activation(o.activation);
     controller = std::make_unique<DynamicLoop>(wrong_model ? *wrong_model : model, o, s.strategy != "global",
                                                plan_reference ? d.posture_stiffness : 0.0, d.brake_bandwidth,
-                                               acceleration_limits(s, n));
+                                               acceleration_limits(s, n), d.observer_bandwidth);
   } else if (multi.active()) {
     reactive::MultiTaskControllerOptions mo =
         multi_task_controller_options(s, scene, multi, std::max(1, sim.max_pairs()));
@@ -636,6 +695,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     if (monitor.stop() && !fault_stop) {
       fault_stop = true;
       controller->latch_stop();
+      if (monitor.use_motor_side()) controller->readings_replaced();
     }
     const double rate = sigma * r;
     if (phase == ReplanPhase::Braking && state.qd.cwiseAbs().maxCoeff() >= kHoldSpeed) {
@@ -690,6 +750,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     const Eigen::VectorXd* cmd = missed ? nullptr : &controller->update(in, report);
     const double tick_us = std::chrono::duration<double, std::micro>(Clock::now() - tick_start).count();
     drive_limited = fault_layer.actuate(t_tick, cmd, controller->mode(), applied);
+    controller->applied(applied);
     // The ratios are of what the drives applied.
     double torque_ratio = 0.0;
     if (torque_mode) {

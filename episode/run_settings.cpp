@@ -31,7 +31,7 @@ void read_dynamic(const YamlReader& r, const YAML::Node& c, const std::string& c
                {"kp_position", "kv_position", "kp_orientation", "kv_orientation", "ki_position",
                 "ki_orientation", "null_damping", "null_stiffness", "posture_stiffness", "virtual_force",
                 "max_force", "impedance_stiffness", "impedance_damping", "impedance_max_acceleration",
-                "torque_scale", "brake_bandwidth", "model_error"});
+                "torque_scale", "brake_bandwidth", "model_error", "observer_bandwidth"});
   auto positive = [&](const char* key, double& out) {
     if (const YAML::Node n = YamlReader::optional(c, key)) out = r.positive(n, ctx + "." + key);
   };
@@ -55,6 +55,7 @@ void read_dynamic(const YamlReader& r, const YAML::Node& c, const std::string& c
   positive("torque_scale", d.torque_scale);
   positive("brake_bandwidth", d.brake_bandwidth);
   positive("model_error", d.model_error);
+  non_negative("observer_bandwidth", d.observer_bandwidth);
   if (d.torque_scale > 1.0) r.fail(c, ctx, "torque_scale must be at most 1");
   if (d.max_force < d.virtual_force) {
     r.fail(c, ctx,
@@ -354,6 +355,7 @@ nlohmann::json to_json(const RunSettings& s) {
     j["max_replans"] = s.max_replans;
   }
   if (!s.faults.empty()) j["faults"] = s.faults;  // likewise: a run without faults keeps its digest
+  if (s.dynamic.observer_bandwidth > 0.0) j["dynamic"]["observer_bandwidth"] = s.dynamic.observer_bandwidth;
   return j;
 }
 

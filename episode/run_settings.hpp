@@ -39,6 +39,10 @@ struct DynamicSettings {
   double torque_scale = 1.0;                 // fraction of the URDF effort limits used (≤ 1)
   double brake_bandwidth = 20.0;             // ω of the protective stop's braking, rad/s
   double model_error = 1.0;                  // the controller's model: masses and inertias × this factor
+  // ω_o of the disturbance observer (episode/episode.cpp, DynamicLoop), rad/s: the torque the
+  // model misses, estimated from the applied torques and the measured accelerations through a
+  // first-order filter of this bandwidth, is added to the model's bias; 0: off.
+  double observer_bandwidth = 50.0;
 };
 
 struct RunSettings {

@@ -359,6 +359,7 @@ void DynamicController::brake(const RobotState& state, bool q_valid, bool qd_val
     for (int i = 0; i < n; ++i) base_[i] += model_.joints()[i].damping * qd_last_[i];
   }
   out_.tau_bias = base_;
+  if (correct_bias_) base_ += bias_correction_;
   if (!have_hold_) {
     q_hold_ = q_last_;
     have_hold_ = true;
@@ -420,7 +421,8 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   if (options_.compensate_damping) {
     for (int i = 0; i < n; ++i) base_[i] += model_.joints()[i].damping * qd[i];
   }
-  out_.tau_bias = base_;
+  out_.tau_bias = base_;  // the model's (without the correction)
+  if (correct_bias_) base_ += bias_correction_;
   llt_.compute(H_);
   if (llt_.info() != Eigen::Success || !inv_.set_weight(H_)) {
     brake(state, true, true);

@@ -191,6 +191,13 @@ class DynamicController {
   /// Latches the protective stop from outside (a reflex of the loop: a sensor timeout, say):
   /// the controller brakes to rest from its next update(); protective_stop_pair() is −1.
   void latch_protective_stop() { latched_ = true, stop_pair_ = -1; }
+  /// A torque δ added to the model's bias b = h + g (+ d q̇) from the next update() on: the
+  /// estimate of what the model misses (a disturbance observer's, episode/episode.cpp), so that
+  /// the torques, the expected q̈ and every limit kept on it are those of the arm as observed.
+  /// Size dof. Never allocates.
+  void set_bias_correction(const Eigen::Ref<const Eigen::VectorXd>& delta) {
+    bias_correction_ = delta, correct_bias_ = true;
+  }
   /// Obstacle `obstacle`'s pairs take `params` from now on (obstacle_activation; the others keep
   /// theirs). Outside the tick: it may allocate.
   void set_obstacle_activation(int obstacle, const ActivationParams& params);
@@ -238,7 +245,9 @@ class DynamicController {
   mutable Eigen::VectorXd qdd_part_;
   Eigen::VectorXd tau_max_, qdd_, qdd_n_, x_, zero_, base_, q_hold_, q_last_, qd_last_;
   Eigen::VectorXd rhs_, kp_, kv_, ki_, integral_, phi_, delta_;
-  mutable Eigen::VectorXd w_, z_;  // scratch of project_null_torque
+  mutable Eigen::VectorXd w_, z_;    // scratch of project_null_torque
+  Eigen::VectorXd bias_correction_;  // set_bias_correction
+  bool correct_bias_ = false;
   bool have_hold_ = false, have_last_ = false, solved_ = false, have_phi_ = false;
   bool latched_ = false;
   int stop_pair_ = -1;

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -216,6 +218,31 @@ TEST(Faults, NoiseLatencyAndOverrunsOnAStaticUnknownObstacle) {
   const Episode a = run(sc, {"sensor-noise:sigma=0.002"}), b = run(sc, {"sensor-noise:sigma=0.002"});
   ASSERT_EQ(a.record.samples.size(), b.record.samples.size());
   EXPECT_EQ(a.record.samples.back().q, b.record.samples.back().q);
+}
+
+// An unknown 1 kg payload at the Panda's flange, dynamic level: the disturbance observer
+// (control.dynamic.observer_bandwidth, default 50 rad/s) estimates what the model misses and the
+// arm reaches the goal within every limit; without it the wrist joints run past their velocity
+// limit and the limit reflex stops the arm.
+TEST(Faults, TheDisturbanceObserverCarriesAnUnknownPayload) {
+  const std::string path = test::source_path("world/scenes/surprise.yaml");
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  RunOverrides o;
+  o.controller = "dynamic";
+  const Scene with = load_scene_from_string(text.str(), path);
+  const Episode e = run(with, {"payload:mass=1"}, o);
+  EXPECT_TRUE(e.success()) << e.metrics.dump(1);
+  expect_finite_and_within_limits(with, e);
+  const Scene without =
+      load_scene_from_string(text.str() + "control: {dynamic: {observer_bandwidth: 0}}\n", path);
+  const Episode f = run(without, {"payload:mass=1"}, o);
+  EXPECT_FALSE(f.success());
+  EXPECT_EQ(f.metrics["end_detail"]["protective_stop"]["cause"], "joint limit reflex");
+  // Without a payload the observer changes next to nothing: the nominal run succeeds either way.
+  EXPECT_TRUE(run(with, {}, o).success());
+  EXPECT_TRUE(run(without, {}, o).success());
 }
 
 // A sensor that misses the obstacle for the whole run cannot be answered by the reflexes: the

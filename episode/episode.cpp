@@ -191,12 +191,15 @@ class MultiTaskLoop final : public LoopController {
 };
 
 /// A stop latched by the loop's reflexes (latch_stop(), episode/faults.hpp) brakes and then holds
-/// in joint space: q̈ = K_p (q_hold − q) − K_d q̇ within ±a_max, τ = H q̈ + h + g of the model,
-/// within the efforts, q_hold following q while any joint is faster than kHoldSpeed (so braking is
+/// in joint space: q̈ = K_p (q_hold − q) − K_d q̇ within ±a_max, τ = H q̈ + h + g of the model
+/// (+ the observer's δ̂, below) within the controller's torque limits (effort × torque_scale),
+/// q_hold following q while any joint is faster than kHoldSpeed (so braking is
 /// pure damping) and fixed after. A hold, not only a brake: the reflexes fire when the arm does
 /// not do what the model says (a payload, weak drives), where braking to zero velocity alone
 /// would let it sag under the gravity the model gets wrong. K_p = ω², K_d = 2ω with ω the
-/// protective stop's braking bandwidth (control.brake_bandwidth).
+/// protective stop's braking bandwidth (control.dynamic.brake_bandwidth). Unlike the controller's
+/// own stop (DynamicController::brake, which pulls back to where it latched), the hold follows
+/// the arm while it is fast: braking is pure damping, then it holds where the arm came to rest.
 ///
 /// With an observer bandwidth ω_o > 0 a disturbance observer estimates the torque the model misses
 /// (a payload, wrong inertias, friction), from the torque the drives applied over the last period
@@ -228,6 +231,7 @@ class DynamicLoop final : public LoopController {
         dt_(o.dt),
         delta_(Eigen::VectorXd::Zero(controller_model.dof())),
         residual_(controller_model.dof()),
+        dqd_(controller_model.dof()),
         q_prev_(controller_model.dof()),
         qd_prev_(controller_model.dof()),
         tau_prev_(controller_model.dof()) {}
@@ -241,7 +245,10 @@ class DynamicLoop final : public LoopController {
     controller_.set_obstacle_activation(i, p);
   }
   const reactive::ActivationParams* activation() const override { return &controller_.options().activation; }
-  void readings_replaced() override { delta_.setZero(), have_prev_ = false, updated_ = false; }
+  void readings_replaced() override {
+    delta_.setZero(), have_prev_ = false, updated_ = false;
+    have_hold_ = false;  // the hold is taken again where the new reading puts the arm
+  }
   void applied(const Eigen::VectorXd& command) override {
     // A period whose update() the controller missed (an overrun) has no state of its own to
     // pair the torque with: the next residual is skipped.
@@ -281,7 +288,8 @@ class DynamicLoop final : public LoopController {
   void observe(const RobotState& state) {
     if (have_prev_ && state.q.allFinite() && state.qd.allFinite()) {
       const Eigen::MatrixXd& H = mass_matrix(model_, data_, q_prev_);
-      residual_.noalias() = H * (state.qd - qd_prev_);
+      dqd_ = state.qd - qd_prev_;
+      residual_.noalias() = H * dqd_;
       residual_ /= -dt_;
       residual_ += tau_prev_;
       residual_ -= bias_torque(model_, data_, q_prev_, qd_prev_);
@@ -315,7 +323,7 @@ class DynamicLoop final : public LoopController {
     cmd_ += bias_torque(model_, data_, q, qd);
     cmd_ += gravity_torque(model_, data_, q);
     if (observer_alpha_ > 0.0) cmd_ += delta_;
-    const Eigen::VectorXd& effort = model_.effort_limits();
+    const Eigen::VectorXd& effort = controller_.torque_limits();  // URDF effort × torque_scale
     for (int i = 0; i < q.size(); ++i) {
       if (std::isfinite(effort[i])) cmd_[i] = std::clamp(cmd_[i], -effort[i], effort[i]);
     }
@@ -333,7 +341,7 @@ class DynamicLoop final : public LoopController {
   Eigen::VectorXd cmd_, a_, x_, tau_posture_, q_hold_;
   bool hold_ = false, have_hold_ = false;
   double observer_alpha_, dt_;
-  Eigen::VectorXd delta_, residual_, q_prev_, qd_prev_, tau_prev_;
+  Eigen::VectorXd delta_, residual_, dqd_, q_prev_, qd_prev_, tau_prev_;
   bool have_prev_ = false, updated_ = false;
 };
 
@@ -656,10 +664,10 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   // disagreed), gets the sensor's reading, and its command goes through the drives. Without
   // faults each is the identity and the rate r stays 1.
   FaultLayer fault_layer(faults, model, sim.max_pairs(), s.dt, s.seed);
-  FaultMonitor monitor(model, s.dt, max_acceleration);
+  FaultMonitor monitor(model, s.dt, max_acceleration, s.velocity_scale);
   StaleReadingPredictor predictor(model, s.dt, FaultMonitor::kSensorTimeout);
   Eigen::VectorXd applied = Eigen::VectorXd::Zero(n);
-  bool drive_limited = false, fault_stop = false;
+  bool drive_limited = false, fault_stop = false, motor_side = false;
   const double no_stamp = std::numeric_limits<double>::quiet_NaN();
   long tick = 0;
   while (sim.time() < time_limit - 0.5 * s.dt) {
@@ -668,7 +676,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     const double t = t_ref;
     const bool holding = phase != ReplanPhase::Tracking;
     const RobotState& link = fault_layer.read(state);
-    predictor.push(t_tick, link.q);
+    predictor.push(t_tick, monitor.use_motor_side() ? state.q : link.q);
     double stamp = no_stamp;
     pairs.clear();
     if (controller->senses()) {
@@ -693,9 +701,18 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     // The reflexes: the reference's rate r, and a protective stop when one is due.
     const double r = monitor.update(t_tick, stamp, link, state, drive_limited);
     if (monitor.stop() && !fault_stop) {
+      // A reflex's stop is the run's stop whatever stop came before it (a replan clears those).
       fault_stop = true;
       controller->latch_stop();
-      if (monitor.use_motor_side()) controller->readings_replaced();
+      StopEvent e;
+      e.t = t_tick;
+      e.p_op = p_op_tick;
+      e.cause = monitor.stop_cause();
+      rec.stop = e;
+    }
+    if (monitor.use_motor_side() && !motor_side) {  // from now on the controller reads the motor side
+      motor_side = true;
+      controller->readings_replaced();
     }
     const double rate = sigma * r;
     if (phase == ReplanPhase::Braking && state.qd.cwiseAbs().maxCoeff() >= kHoldSpeed) {
@@ -780,7 +797,6 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
         e.distance = pr.distance;
         e.point = pr.p_robot;
       }
-      if (fault_stop && !monitor.events().empty()) e.cause = monitor.events().back().what;
       rec.stop = e;
     }
     sim.set_command(applied);

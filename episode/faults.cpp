@@ -171,6 +171,8 @@ std::vector<Fault> parse_faults(std::span<const std::string> texts, const Scene&
         f.ticks = values.count("ticks") ? integer("ticks", 1, f.every - 1) : 1;
         break;
       case FaultKind::Payload:
+        if (values.count("at") || values.count("for"))
+          fail("a payload is carried from the start (expected mass=KG alone, no at or for)");
         f.value = number("mass", 0.0, 1000.0, true);
         break;
     }
@@ -187,21 +189,17 @@ bool fault_applies(FaultKind kind, const std::string& controller, bool senses) {
 
 void check_faults(const std::vector<Fault>& faults, const std::string& controller, bool senses) {
   for (const Fault& f : faults) {
-    if (f.kind == FaultKind::VelocityLimit && controller != "kinematic")
-      throw InputError(
-          fmt::format("--fault '{}': velocity-limit is a fault of velocity drives (expected "
-                      "--controller kinematic; the dynamic controller's drives take effort-limit)",
-                      f.text));
-    if (f.kind == FaultKind::EffortLimit && controller != "dynamic")
-      throw InputError(
-          fmt::format("--fault '{}': effort-limit is a fault of torque drives (expected "
-                      "--controller dynamic; velocity drives take velocity-limit)",
-                      f.text));
-    if (is_sensing(f.kind) && !senses)
-      throw InputError(
-          fmt::format("--fault '{}': this run's controller senses nothing (the global "
-                      "strategy's joint tracker; expected a sensing fault with local, hybrid or replan)",
-                      f.text));
+    if (fault_applies(f.kind, controller, senses)) continue;
+    const char* why =
+        f.kind == FaultKind::VelocityLimit
+            ? "velocity-limit is a fault of velocity drives (expected --controller kinematic; the "
+              "dynamic controller's drives take effort-limit)"
+        : f.kind == FaultKind::EffortLimit
+            ? "effort-limit is a fault of torque drives (expected --controller dynamic; velocity "
+              "drives take velocity-limit)"
+            : "this run's controller senses nothing (the global strategy's joint tracker; expected a "
+              "sensing fault with local, hybrid or replan)";
+    throw InputError(fmt::format("--fault '{}': {}", f.text, why));
   }
 }
 
@@ -245,7 +243,8 @@ FaultLayer::FaultLayer(std::vector<Fault> faults, const RobotModel& model, int m
   read_.qd = Eigen::VectorXd::Zero(n);
   frozen_q_ = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
   commands_.assign(static_cast<std::size_t>(latency) + 1, Eigen::VectorXd::Zero(n));
-  last_applied_ = Eigen::VectorXd::Zero(n);
+  last_command_ = Eigen::VectorXd::Zero(n);
+  frozen_active_.assign(static_cast<std::size_t>(n), 0);
   limit_ = Eigen::VectorXd::Zero(n);
 }
 
@@ -302,16 +301,22 @@ const RobotState& FaultLayer::read(const RobotState& truth) {
         if (f.value > 0.0) read_.q[i] += f.value * normal();
         if (f.value2 > 0.0) read_.qd[i] += f.value2 * normal();
       }
-    } else if (f.kind == FaultKind::FrozenEncoder) {
-      const int j = f.index;
-      if (!f.active(truth.t)) {
-        frozen_q_[j] = std::numeric_limits<double>::quiet_NaN();
-        continue;
-      }
-      if (std::isnan(frozen_q_[j])) frozen_q_[j] = truth.q[j];
-      read_.q[j] = frozen_q_[j];
-      read_.qd[j] = 0.0;
     }
+  }
+  // A joint is frozen while any of its frozen-encoder faults is active; it holds the value it
+  // had when that began and reads again once none is.
+  std::fill(frozen_active_.begin(), frozen_active_.end(), 0);
+  for (const Fault& f : faults_) {
+    if (f.kind == FaultKind::FrozenEncoder && f.active(truth.t)) frozen_active_[f.index] = 1;
+  }
+  for (int j = 0; j < read_.q.size(); ++j) {
+    if (!frozen_active_[j]) {
+      frozen_q_[j] = std::numeric_limits<double>::quiet_NaN();
+      continue;
+    }
+    if (std::isnan(frozen_q_[j])) frozen_q_[j] = truth.q[j];
+    read_.q[j] = frozen_q_[j];
+    read_.qd[j] = 0.0;
   }
   return read_;
 }
@@ -327,12 +332,11 @@ bool FaultLayer::misses(long k, double t) const {
 
 bool FaultLayer::actuate(double t, const Eigen::VectorXd* command, CommandMode mode,
                          Eigen::VectorXd& applied) {
-  if (!command) {  // the controller missed its period: the drives hold what they applied
-    applied = last_applied_;
-    return false;
-  }
+  // The drives' period: the command that arrived (the last one again when the controller missed
+  // its period, an overrun), delayed by the latency, clipped by weaker limits.
   const std::size_t size = commands_.size();
-  commands_[static_cast<std::size_t>(commands_n_) % size] = *command;
+  if (command) last_command_ = *command;
+  commands_[static_cast<std::size_t>(commands_n_) % size] = last_command_;
   ++commands_n_;
   long k = 0;
   for (const Fault& f : faults_) {
@@ -354,7 +358,6 @@ bool FaultLayer::actuate(double t, const Eigen::VectorXd* command, CommandMode m
       applied[i] = a;
     }
   }
-  last_applied_ = applied;
   return limited;
 }
 
@@ -396,13 +399,23 @@ void StaleReadingPredictor::predict(double stamp, std::span<ProximityPair> pairs
 
 // ---------------------------------------------------------------------------------------------
 
-FaultMonitor::FaultMonitor(const RobotModel& model, double dt, const Eigen::VectorXd& max_acceleration)
-    : model_(model), dt_(dt), max_acceleration_(max_acceleration) {
-  events_.reserve(64);
+FaultMonitor::FaultMonitor(const RobotModel& model, double dt, const Eigen::VectorXd& max_acceleration,
+                           double velocity_scale)
+    : model_(model),
+      dt_(dt),
+      max_acceleration_(max_acceleration),
+      velocity_reflex_(std::max(kVelocityReflex, velocity_scale + 0.05)) {
+  events_.reserve(kMaxEvents);  // the record's bound: no reallocation in the loop
+}
+
+void FaultMonitor::latch(double t, const char* what, std::string detail) {
+  if (!stop_) stop_cause_ = what;
+  stop_ = true;
+  note(t, what, std::move(detail));
 }
 
 void FaultMonitor::note(double t, const char* what, std::string detail) {
-  if (events_.size() >= 1000) return;  // a bound on the record: transitions past it are not kept
+  if (events_.size() >= kMaxEvents) return;  // a bound on the record: transitions past it are not kept
   events_.push_back(Event{t, what, std::move(detail)});
 }
 
@@ -419,20 +432,16 @@ double FaultMonitor::update(double t, double stamp, const RobotState& link, cons
       note(t, "sensor fresh");
       stale_ = false;
     }
-    if (age >= kSensorTimeout - 1e-9 && !stop_) {
-      stop_ = true;
-      note(t, "sensor timeout", fmt::format("no reading for {:.3f} s", age));
-    }
+    if (age >= kSensorTimeout - 1e-9 && !stop_)
+      latch(t, "sensor timeout", fmt::format("no reading for {:.3f} s", age));
   }
   if (!use_motor_) {
     for (int i = 0; i < link.q.size(); ++i) {
       const double e = std::abs(link.q[i] - motor.q[i]);
       if (e > kEncoderTolerance) {
         use_motor_ = true;
-        if (!stop_)
-          note(t, "encoder disagreement",
-               fmt::format("joint '{}': link and motor sides {:.4f} apart", model_.joints()[i].name, e));
-        stop_ = true;
+        latch(t, "encoder disagreement",
+              fmt::format("joint '{}': link and motor sides {:.4f} apart", model_.joints()[i].name, e));
         break;
       }
     }
@@ -441,16 +450,15 @@ double FaultMonitor::update(double t, double stamp, const RobotState& link, cons
   for (int i = 0; i < motor.q.size() && !stop_; ++i) {
     const double v = motor.qd[i], vmax = model_.velocity_limits()[i];
     const double q_stop = motor.q[i] + v * std::abs(v) / (2.0 * max_acceleration_[i]);
-    const bool too_fast = std::isfinite(vmax) && std::abs(v) > kVelocityReflex * vmax;
+    const bool too_fast = std::isfinite(vmax) && std::abs(v) > velocity_reflex_ * vmax;
     const bool too_far = q_stop > model_.upper_limits()[i] || q_stop < model_.lower_limits()[i];
     if (too_fast || too_far) {
-      stop_ = true;
-      note(t, "joint limit reflex",
-           too_fast ? fmt::format("joint '{}' at {:.2f} of its velocity limit", model_.joints()[i].name,
-                                  std::abs(v) / vmax)
-                    : fmt::format("joint '{}' would stop at {:.4f}, beyond its limits [{:.4f}, {:.4f}]",
-                                  model_.joints()[i].name, q_stop, model_.lower_limits()[i],
-                                  model_.upper_limits()[i]));
+      latch(t, "joint limit reflex",
+            too_fast ? fmt::format("joint '{}' at {:.2f} of its velocity limit", model_.joints()[i].name,
+                                   std::abs(v) / vmax)
+                     : fmt::format("joint '{}' would stop at {:.4f}, beyond its limits [{:.4f}, {:.4f}]",
+                                   model_.joints()[i].name, q_stop, model_.lower_limits()[i],
+                                   model_.upper_limits()[i]));
     }
   }
   if (drive_limited) {
@@ -458,11 +466,9 @@ double FaultMonitor::update(double t, double stamp, const RobotState& link, cons
     limiting_ = true;
     drive_cap_ = std::max(0.0, drive_cap_ - kDriveSlowdown * dt_);
     limited_at_rest_ = rate_ <= 0.0 ? limited_at_rest_ + dt_ : 0.0;
-    if (limited_at_rest_ >= kDriveTimeout - 1e-9 && !stop_) {
-      stop_ = true;
-      note(t, "drive timeout",
-           fmt::format("limited for {:.3f} s with the reference at rest", limited_at_rest_));
-    }
+    if (limited_at_rest_ >= kDriveTimeout - 1e-9 && !stop_)
+      latch(t, "drive timeout",
+            fmt::format("limited for {:.3f} s with the reference at rest", limited_at_rest_));
   } else {
     if (limiting_) note(t, "drive clear");
     limiting_ = false;

@@ -98,9 +98,10 @@ class FaultLayer {
   double sense(double t, std::vector<ProximityPair>& pairs);
   /// The link-side joint readings (what the controller reads) of the true state.
   const RobotState& read(const RobotState& truth);
-  /// The drives: the controller's command → what they apply, in `applied`. Returns whether a
-  /// drive limited it (the drives' report). `command` null: the controller missed its period
-  /// (overrun), the drives hold what they applied last.
+  /// The drives' period: the controller's command → what they apply, in `applied`. Returns
+  /// whether a drive limited it (the drives' report). `command` null: the controller missed its
+  /// period (overrun) and the drives take its last command again. A latency of K delays by K
+  /// periods, missed ones included.
   bool actuate(double t, const Eigen::VectorXd* command, CommandMode mode, Eigen::VectorXd& applied);
   /// Whether the controller misses the period of tick k (from 0) at time t (overrun).
   bool misses(long k, double t) const;
@@ -119,10 +120,11 @@ class FaultLayer {
   std::vector<ProximityPair> held_;  // the last reading delivered
   double held_t_ = 0.0;
   RobotState read_;
-  Eigen::VectorXd frozen_q_;  // per joint: the value a frozen encoder holds (NaN: not frozen yet)
-  std::vector<Eigen::VectorXd> commands_;  // latency: the last ticks' commands
+  Eigen::VectorXd frozen_q_;               // per joint: the value a frozen encoder holds (NaN: not frozen)
+  std::vector<char> frozen_active_;        // per joint, this tick
+  std::vector<Eigen::VectorXd> commands_;  // latency: the last periods' commands
   long commands_n_ = 0;
-  Eigen::VectorXd last_applied_, limit_;
+  Eigen::VectorXd last_command_, limit_;
 };
 
 /// A sensor reading of time `stamp` carried to now, to first order: each pair's robot point
@@ -159,7 +161,8 @@ class FaultMonitor {
   static constexpr double kRateSlew = 4.0;           // 1/s: r from 1 to 0 in 0.25 s at most
   static constexpr double kDriveSlowdown = 2.0;      // 1/s: the drives' rate cap falls while limited
   static constexpr double kDriveRecovery = 0.25;     // 1/s: and recovers while not
-  static constexpr double kVelocityReflex = 0.95;    // of the URDF velocity limit
+  static constexpr double kVelocityReflex = 0.95;    // of the URDF velocity limit (or velocity_scale + 0.05)
+  static constexpr std::size_t kMaxEvents = 1000;    // transitions kept in the record
 
   struct Event {
     double t = 0.0;
@@ -168,8 +171,11 @@ class FaultMonitor {
     std::string detail;
   };
 
-  /// `max_acceleration`: a_max per joint (the run's, RunRecord::max_acceleration).
-  FaultMonitor(const RobotModel& model, double dt, const Eigen::VectorXd& max_acceleration);
+  /// `max_acceleration`: a_max per joint (the run's, RunRecord::max_acceleration);
+  /// `velocity_scale`: the fraction of the URDF velocity limits the controllers may use (the
+  /// velocity reflex fires above max(kVelocityReflex, velocity_scale + 0.05) of them).
+  FaultMonitor(const RobotModel& model, double dt, const Eigen::VectorXd& max_acceleration,
+               double velocity_scale);
 
   /// One tick at t: the sensor reading's stamp (NaN: the controller senses nothing), the link-
   /// and motor-side readings, whether the drives limited the last command. Returns the
@@ -177,6 +183,8 @@ class FaultMonitor {
   double update(double t, double stamp, const RobotState& link, const RobotState& motor, bool drive_limited);
 
   bool stop() const { return stop_; }
+  /// The reflex that latched the stop ("sensor timeout", ...), empty before.
+  const std::string& stop_cause() const { return stop_cause_; }
   /// The reading the controller is to use: the motor side once the encoders disagreed.
   bool use_motor_side() const { return use_motor_; }
   double min_rate() const { return min_rate_; }
@@ -185,10 +193,13 @@ class FaultMonitor {
 
  private:
   void note(double t, const char* what, std::string detail = {});
+  void latch(double t, const char* what, std::string detail);
 
   const RobotModel& model_;
   double dt_;
   Eigen::VectorXd max_acceleration_;
+  double velocity_reflex_;
+  std::string stop_cause_;
   double rate_ = 1.0, drive_cap_ = 1.0, min_rate_ = 1.0;
   double limited_at_rest_ = 0.0;
   bool stale_ = false, limiting_ = false, stop_ = false, use_motor_ = false;

@@ -355,7 +355,8 @@ nlohmann::json to_json(const RunSettings& s) {
     j["max_replans"] = s.max_replans;
   }
   if (!s.faults.empty()) j["faults"] = s.faults;  // likewise: a run without faults keeps its digest
-  if (s.dynamic.observer_bandwidth > 0.0) j["dynamic"]["observer_bandwidth"] = s.dynamic.observer_bandwidth;
+  if (s.controller == "dynamic" && s.dynamic.observer_bandwidth > 0.0)  // a kinematic run keeps its digest
+    j["dynamic"]["observer_bandwidth"] = s.dynamic.observer_bandwidth;
   return j;
 }
 

@@ -187,8 +187,11 @@ StudySpec spec_from_yaml(const YAML::Node& root, const std::string& path) {
       r.fail(faults, "faults", "expected a map of fault-set names to lists of faults (docs/faults.md)");
     Scene robot_only;
     robot_only.model = model;
+    std::set<std::string> seen;
     for (const auto& entry : faults) {
       const std::string set = r.string(entry.first, "faults");
+      if (!seen.insert(set).second)
+        r.fail(entry.first, "faults", fmt::format("'{}' given twice (expected each set once)", set));
       if (set.empty() ||
           set.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-") !=
               std::string::npos)
@@ -252,8 +255,15 @@ std::vector<StudyProblem> study_problems(const StudySpec& spec) {
   return out;
 }
 
-std::string StudyMethod::id() const {
+namespace {
+std::string method_id(const std::string& strategy, const std::string& controller,
+                      const std::string& avoidance, const std::string& fault) {
   return fmt::format("{}-{}-{}{}{}", strategy, controller, avoidance, fault.empty() ? "" : "+", fault);
+}
+}  // namespace
+
+std::string StudyMethod::id() const {
+  return method_id(strategy, controller, avoidance, fault);
 }
 
 bool StudyMethod::matches(const nlohmann::json& run) const {
@@ -261,10 +271,8 @@ bool StudyMethod::matches(const nlohmann::json& run) const {
 }
 
 std::string method_id(const nlohmann::json& run) {
-  const std::string fault = run.value("fault", std::string());
-  return fmt::format("{}-{}-{}{}{}", run.at("strategy").get<std::string>(),
-                     run.at("controller").get<std::string>(), run.at("avoidance").get<std::string>(),
-                     fault.empty() ? "" : "+", fault);
+  return method_id(run.at("strategy").get<std::string>(), run.at("controller").get<std::string>(),
+                   run.at("avoidance").get<std::string>(), run.value("fault", std::string()));
 }
 
 std::vector<StudyMethod> study_methods(const StudySpec& spec) {

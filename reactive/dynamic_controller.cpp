@@ -88,6 +88,7 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
   x_ = zero;
   z_ = zero;
   zero_ = zero;
+  bias_correction_ = zero;
   w_ = zero;
   base_ = zero;
   q_hold_ = zero;
@@ -165,8 +166,7 @@ bool DynamicController::keep_joint_limits(const RobotState& state) {
     double alo = (-vmax_[i] - v) / horizon, ahi = (vmax_[i] - v) / horizon;
     const double qlo = model_.lower_limits()[i], qhi = model_.upper_limits()[i];
     const double brake = std::min(options_.max_deceleration, amax_[i]);
-    const double m =
-        std::isfinite(qlo) && std::isfinite(qhi) ? position_limit_margin(qlo, qhi) : kPositionLimitMargin;
+    const double m = position_limit_margin(qlo, qhi);
     if (std::isfinite(qlo)) alo = std::max(alo, (-braking_speed(state.q[i] - (qlo + m), brake, dt) - v) / dt);
     if (std::isfinite(qhi)) ahi = std::min(ahi, (braking_speed((qhi - m) - state.q[i], brake, dt) - v) / dt);
     if (alo > ahi) alo = ahi = 0.5 * (alo + ahi);  // too fast for one of the bounds: between them

@@ -70,8 +70,7 @@ void JointVelocityLimits::set_bounds(const Eigen::VectorXd& q) {
     const double qlo = model_.lower_limits()[i];
     const double qhi = model_.upper_limits()[i];
     const double a = std::min(max_deceleration_, amax_[i]);
-    const double m =
-        std::isfinite(qlo) && std::isfinite(qhi) ? position_limit_margin(qlo, qhi) : kPositionLimitMargin;
+    const double m = position_limit_margin(qlo, qhi);
     if (std::isfinite(qlo)) lo = std::max(lo, -braking_speed(std::max(0.0, q[i] - (qlo + m)), a, dt_));
     if (std::isfinite(qhi)) hi = std::min(hi, braking_speed(std::max(0.0, (qhi - m) - q[i]), a, dt_));
     lo_[i] = lo;

@@ -23,6 +23,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <span>
 
 #include "nullspace/models/robot_model.hpp"
@@ -42,6 +43,7 @@ double braking_speed(double distance, double deceleration, double dt);
 /// on the simulated arm's hard stop (docs/faults.md). At most a tenth of the joint's range.
 inline constexpr double kPositionLimitMargin = 1e-3;
 inline double position_limit_margin(double lower, double upper) {
+  if (!std::isfinite(lower) || !std::isfinite(upper)) return kPositionLimitMargin;
   return std::min(kPositionLimitMargin, 0.1 * (upper - lower));
 }
 

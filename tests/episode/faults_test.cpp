@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -79,7 +80,7 @@ TEST(Faults, TextsParseAndBadOnesAreRefusedInOneLine) {
         "sensor-dropout:for=1,for=2", "sensor-noise:sigma=-1", "sensor-noise:gain=1",
         "missed-obstacle:obstacle=nothing", "frozen-encoder:joint=elbow", "latency:ticks=0",
         "latency:ticks=2.5", "overrun:every=3,ticks=3", "payload:mass=0", "velocity-limit:factor=1.5",
-        "sensor-delay:delay=2", "joint-noise", "payload:mass", "payload:=1"}) {
+        "sensor-delay:delay=2", "joint-noise", "payload:mass", "payload:=1", "payload:mass=1,at=2"}) {
     SCOPED_TRACE(bad);
     try {
       parse_faults(std::vector<std::string>{bad}, sc);
@@ -102,6 +103,68 @@ TEST(Faults, TextsParseAndBadOnesAreRefusedInOneLine) {
   o.faults = {"sensor-dropout:for=1"};
   o.strategy = "global";
   EXPECT_THROW(resolve_settings(sc, o), InputError);
+}
+
+// The layer and the monitor on their own: a joint frozen by two faults holds; a latency counts
+// periods, missed ones included; the stop's cause is the reflex that latched it, whatever came
+// after; the velocity reflex sits above the controllers' own velocity_scale.
+TEST(Faults, TheLayerAndTheMonitorOnTheirOwn) {
+  const Scene sc = scene("surprise.yaml");
+  const RobotModel& m = sc.model;
+  const int n = m.dof();
+  {
+    FaultLayer layer(parse_faults(std::vector<std::string>{"frozen-encoder:joint=panda_joint2,at=0.1,for=0.1",
+                                                           "frozen-encoder:joint=panda_joint2,at=0.15"},
+                                  sc),
+                     m, 4, 1e-3, 1);
+    RobotState truth;
+    truth.q = Eigen::VectorXd::Zero(n);
+    truth.qd = Eigen::VectorXd::Constant(n, 0.5);
+    for (int k = 0; k <= 400; ++k) {
+      truth.t = 1e-3 * k;
+      truth.q[1] = 0.5 * truth.t;
+      const RobotState& r = layer.read(truth);
+      if (truth.t >= 0.1 - 1e-12) {
+        ASSERT_DOUBLE_EQ(r.q[1], 0.05) << truth.t;  // held from 0.1 s on, through both faults
+        ASSERT_EQ(r.qd[1], 0.0);
+      } else {
+        ASSERT_EQ(r.q[1], truth.q[1]);
+      }
+      ASSERT_EQ(r.q[0], truth.q[0]);
+    }
+  }
+  {
+    FaultLayer layer(parse_faults(std::vector<std::string>{"latency:ticks=2", "overrun:every=4,ticks=1"}, sc),
+                     m, 4, 1e-3, 1);
+    Eigen::VectorXd applied(n);
+    std::vector<double> sent, got;
+    for (long k = 0; k < 12; ++k) {
+      const Eigen::VectorXd c = Eigen::VectorXd::Constant(n, static_cast<double>(k));
+      const bool missed = layer.misses(k, 1e-3 * static_cast<double>(k));
+      EXPECT_EQ(missed, k % 4 == 3) << k;
+      layer.actuate(1e-3 * static_cast<double>(k), missed ? nullptr : &c, CommandMode::Velocity, applied);
+      sent.push_back(missed ? sent.back() : static_cast<double>(k));
+      got.push_back(applied[0]);
+    }
+    for (std::size_t k = 2; k < got.size(); ++k) EXPECT_EQ(got[k], sent[k - 2]) << k;  // two periods late
+  }
+  {
+    FaultMonitor monitor(m, 1e-3, Eigen::VectorXd::Constant(n, 25.0), 0.8);
+    RobotState s;
+    s.q = 0.5 * (m.lower_limits() + m.upper_limits());  // mid-range: far from the position limits
+    s.qd = Eigen::VectorXd::Zero(n);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    monitor.update(0.0, nan, s, s, true);
+    s.qd[0] = 0.96 * m.velocity_limits()[0];
+    monitor.update(1e-3, nan, s, s, false);  // "drive clear" after the reflex, in the same tick
+    monitor.update(2e-3, nan, s, s, true);
+    EXPECT_TRUE(monitor.stop());
+    EXPECT_EQ(monitor.stop_cause(), "joint limit reflex");
+    EXPECT_NE(monitor.events().back().what, "joint limit reflex");
+    FaultMonitor full_speed(m, 1e-3, Eigen::VectorXd::Constant(n, 25.0), 1.0);
+    full_speed.update(0.0, nan, s, s, false);  // 0.96 of the limit: a controller allowed all of it
+    EXPECT_FALSE(full_speed.stop());
+  }
 }
 
 // A fault that begins after the run has ended changes nothing of the record: the layer between

@@ -126,7 +126,7 @@ TEST(StudySpec, FaultSetsAreReadCheckedAndMultiplyTheMethods) {
   // Bad sets and bad faults: one positioned line each.
   for (const char* bad : {"faults: []\n", "faults: {}\n", "faults: {a: x}\n", "faults: {\"a b\": []}\n",
                           "faults: {a: [\"nope\"]}\n", "faults: {a: [sensor-dropout:at=1,for=0.2]}\n",
-                          "faults: {a: [\"frozen-encoder:joint=elbow\"]}\n"}) {
+                          "faults: {a: [\"frozen-encoder:joint=elbow\"]}\n", "faults: {a: [], a: []}\n"}) {
     SCOPED_TRACE(bad);
     const std::string e = error_of(minimal(bad));
     EXPECT_NE(e.find("bad_spec.yaml:"), std::string::npos) << e;

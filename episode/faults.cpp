@@ -59,6 +59,12 @@ std::uint64_t next(std::uint64_t& s) {
   return z ^ (z >> 31);
 }
 
+// The slot of a ring of `size` entries, `n` of them written so far, that holds the entry `back`
+// places before the newest (back = −1: the slot the next one is written to). 0 ≤ back < min(n, size).
+std::size_t ring_slot(long n, long back, std::size_t size) {
+  return static_cast<std::size_t>(n - 1 - back) % size;
+}
+
 }  // namespace
 
 std::vector<Fault> parse_faults(std::span<const std::string> texts, const Scene& scene,
@@ -260,13 +266,13 @@ double FaultLayer::sense(double t, std::vector<ProximityPair>& pairs) {
   if (!ring_.empty()) {
     // Every reading enters the ring; while a delay is active, the one of `delay` ago comes out.
     const std::size_t size = ring_.size();
-    ring_[static_cast<std::size_t>(ring_n_) % size] = pairs;
-    ring_t_[static_cast<std::size_t>(ring_n_) % size] = t;
+    ring_[ring_slot(ring_n_, -1, size)] = pairs;
+    ring_t_[ring_slot(ring_n_, -1, size)] = t;
     ++ring_n_;
     for (const Fault& f : faults_) {
       if (f.kind != FaultKind::SensorDelay || !f.active(t)) continue;
       const long k = std::min<long>(std::lround(f.value / dt_), ring_n_ - 1);
-      const std::size_t i = static_cast<std::size_t>(ring_n_ - 1 - k) % size;
+      const std::size_t i = ring_slot(ring_n_, k, size);
       pairs = ring_[i];
       stamp = ring_t_[i];
       break;
@@ -336,14 +342,14 @@ bool FaultLayer::actuate(double t, const Eigen::VectorXd* command, CommandMode m
   // its period, an overrun), delayed by the latency, clipped by weaker limits.
   const std::size_t size = commands_.size();
   if (command) last_command_ = *command;
-  commands_[static_cast<std::size_t>(commands_n_) % size] = last_command_;
+  commands_[ring_slot(commands_n_, -1, size)] = last_command_;
   ++commands_n_;
   long k = 0;
   for (const Fault& f : faults_) {
     if (f.kind == FaultKind::Latency && f.active(t)) k = std::max<long>(k, f.ticks);
   }
   k = std::min<long>(k, commands_n_ - 1);
-  applied = commands_[static_cast<std::size_t>(commands_n_ - 1 - k) % size];
+  applied = commands_[ring_slot(commands_n_, k, size)];
   bool limited = false;
   for (const Fault& f : faults_) {
     if (!f.active(t)) continue;
@@ -371,7 +377,7 @@ StaleReadingPredictor::StaleReadingPredictor(const RobotModel& model, double dt,
 }
 
 void StaleReadingPredictor::push(double t, const Eigen::VectorXd& q) {
-  const std::size_t i = static_cast<std::size_t>(n_) % q_.size();
+  const std::size_t i = ring_slot(n_, -1, q_.size());
   q_[i] = q;
   t_[i] = t;
   ++n_;
@@ -380,11 +386,11 @@ void StaleReadingPredictor::push(double t, const Eigen::VectorXd& q) {
 void StaleReadingPredictor::predict(double stamp, std::span<ProximityPair> pairs) {
   if (n_ == 0 || pairs.empty()) return;
   const std::size_t size = q_.size();
-  const std::size_t last = static_cast<std::size_t>(n_ - 1) % size;
+  const std::size_t last = ring_slot(n_, 0, size);
   const double age = t_[last] - stamp;
   if (!(age > 0.5 * dt_)) return;
   const long back = std::min<long>(std::lround(age / dt_), std::min<long>(n_, static_cast<long>(size)) - 1);
-  const std::size_t then = static_cast<std::size_t>(n_ - 1 - back) % size;
+  const std::size_t then = ring_slot(n_, back, size);
   forward_kinematics(model_, then_, q_[then]);
   forward_kinematics(model_, now_, q_[last]);
   for (ProximityPair& p : pairs) {

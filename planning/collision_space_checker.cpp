@@ -16,4 +16,17 @@ ClosestPair CollisionSpaceChecker::closest_pair(const Eigen::Ref<const Eigen::Ve
   return p;
 }
 
+BatchVerdict CollisionSpaceChecker::classify(const double* Q, int n, double lo, double hi,
+                                             BatchVerdict* each) {
+  if (!has_batch()) return BatchVerdict::Unavailable;
+  auto verdict = [](int v) {
+    return v == 0 ? BatchVerdict::Clear : (v == 1 ? BatchVerdict::Near : BatchVerdict::Below);
+  };
+  if (!each) return verdict(static_cast<int>(batch_->classify(Q, n, lo, hi)));
+  if (each_.size() < static_cast<std::size_t>(n)) each_.resize(static_cast<std::size_t>(n));
+  const BatchVerdict v = verdict(static_cast<int>(batch_->classify(Q, n, lo, hi, each_.data())));
+  for (int i = 0; i < n; ++i) each[i] = verdict(each_[static_cast<std::size_t>(i)]);
+  return v;
+}
+
 }  // namespace nullspace

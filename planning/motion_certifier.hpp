@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "nullspace/planning/motion_bound.hpp"
@@ -27,6 +28,10 @@ struct CertificateStats {
   /// on the clearance of every configuration of the certified motions (m).
   double min_checked = std::numeric_limits<double>::infinity();
   double lower_bound = std::numeric_limits<double>::infinity();
+  /// Configurations the batch path classified, and motions it decided on its own.
+  std::int64_t batch_states = 0;
+  std::int64_t batch_motions = 0;
+  std::int64_t batch_undecided = 0;  // motions it left to the exact path (a configuration near)
 };
 
 class MotionCertifier {
@@ -48,6 +53,29 @@ class MotionCertifier {
   /// whose coordinates were unwrapped).
   bool straight_unwrapped(const Eigen::Ref<const Eigen::VectorXd>& a,
                           const Eigen::Ref<const Eigen::VectorXd>& b, double c_a, double c_b);
+
+  /// What the batch path concluded about a motion.
+  enum class Decision { Valid, Invalid, Unknown };
+  /// The batch path of straight(), for checkers that have one (StateChecker::classify): the
+  /// certificate of straight() with clearance thresholds instead of clearances, evaluated many
+  /// configurations at a time. Configurations a + u (b − a) are classified against a
+  /// threshold h = max(τ + Δ/2, 2τ, invalid_below): at the first level evenly, Δ = d(a, b)/n ≤
+  /// batch_spacing() apart, in an order that spreads each group of four over the motion. An
+  /// interval whose ends are known to have clearances c_i, c_j with (c_i − τ) + (c_j − τ) ≥
+  /// its length is covered (every configuration on it keeps a clearance ≥ τ); the others are
+  /// halved, Δ and h with them, and their ends classified again, level after level, all of a
+  /// level's configurations in one batch. τ is straight()'s, half (the tau fraction of)
+  /// min(margin, c_a, c_b): an end of the motion that stays uncovered once Δ ≤ 2τ gets its
+  /// exact clearance, and a smaller τ then if it is below the margin. Valid
+  /// when every interval is covered; Invalid as soon as a configuration has a clearance <
+  /// invalid_below, or < 2τ once Δ ≤ 2τ (which straight() refuses too); Unknown without a
+  /// batch path (or past 65536 positions): straight() must decide.
+  Decision straight_batch(const Eigen::Ref<const Eigen::VectorXd>& a,
+                          const Eigen::Ref<const Eigen::VectorXd>& b, double invalid_below);
+  /// The first level's largest spacing (m, in d-units).
+  static constexpr double kBatchSpacing = 0.06;
+  void set_batch_spacing(double spacing) { batch_spacing_ = spacing; }
+  double batch_spacing() const { return batch_spacing_; }
 
   /// Certifies from a toward b only; c_b ≤ 0 says b is not valid. Returns true if the whole
   /// motion is certified; otherwise false, with last_fraction ∈ [0, 1) the position of the last
@@ -74,6 +102,17 @@ class MotionCertifier {
   const CertificateStats& stats() const { return stats_; }
   void reset_stats() { stats_ = CertificateStats{}; }
 
+  /// Clearances of n configurations at once (StateChecker::clearances), with the counters;
+  /// false if one is below stop.
+  bool clearances(const double* Q, int n, const double* caps, double stop, double* out) {
+    stats_.checks += n;
+    const bool ok = checker_.clearances(Q, n, caps, stop, out);
+    if (ok) {
+      for (int i = 0; i < n; ++i) stats_.min_checked = std::min(stats_.min_checked, out[i]);
+    }
+    return ok;
+  }
+
   /// Clearance query that updates the counters.
   double clearance(const Eigen::Ref<const Eigen::VectorXd>& q,
                    double cap = std::numeric_limits<double>::infinity()) {
@@ -90,11 +129,32 @@ class MotionCertifier {
   double step_fraction_ = 1.0;
   double tau_fraction_ = 0.5;
   bool cap_queries_ = true;
+  double batch_spacing_ = kBatchSpacing;
   Eigen::VectorXd q_;
+  // The batch path's work: its configurations one after another and their verdicts, the
+  // positions on the motion with the clearance known of each, the intervals between them.
+  struct Node {
+    double u;      // position on the motion, [0, 1]
+    double known;  // lower bound on its clearance (−1: not classified)
+    int queued;    // level at which it was last queued
+    bool exact;    // known is its exact clearance (an end of the motion)
+  };
+  std::vector<double> batch_q_;
+  std::vector<BatchVerdict> batch_each_;
+  std::vector<Node> nodes_;
+  std::vector<int> order_;
+  std::vector<std::pair<int, int>> intervals_, next_;
   struct Gap {
     double u0, c0, u1, c1;
   };
   std::vector<Gap> gaps_;
+  // A wave of curve(): the gaps it measures (and where), their configurations, caps, clearances.
+  struct WaveItem {
+    std::size_t gap;
+    double u;
+  };
+  std::vector<WaveItem> wave_;
+  std::vector<double> wave_q_, wave_caps_, wave_c_;
   CertificateStats stats_;
 };
 
@@ -110,26 +170,43 @@ bool MotionCertifier::curve(Eval&& eval, double length, double c_start, double c
   // Gaps between checked positions, breadth first (a collision in the middle is found early).
   // A position u checked with clearance c covers [u − (c − τ), u + (c − τ)]; clearance is
   // 1-Lipschitz in u, so between checked u₁ < u₂ it is at least (c₁ + c₂ − (u₂ − u₁)) / 2.
+  // Every gap queued so far is one wave: the midpoints of its uncovered gaps are measured
+  // together (StateChecker::clearances), in the order one at a time would take them.
+  const int dof = bound_.dof();
   gaps_.clear();
   gaps_.push_back({0.0, c_start, length, c_end});
   double lb = std::numeric_limits<double>::infinity();
-  for (std::size_t head = 0; head < gaps_.size(); ++head) {
-    const Gap g = gaps_[head];
-    const double reach = step_fraction_ * ((g.c0 - tau) + (g.c1 - tau));
-    if (g.u1 - g.u0 <= reach) {
-      lb = std::min(lb, 0.5 * (g.c0 + g.c1 - (g.u1 - g.u0)));
-      continue;
+  for (std::size_t head = 0; head < gaps_.size();) {
+    const std::size_t end = gaps_.size();
+    wave_.clear();
+    wave_q_.clear();
+    wave_caps_.clear();
+    for (; head < end; ++head) {
+      const Gap& g = gaps_[head];
+      const double reach = step_fraction_ * ((g.c0 - tau) + (g.c1 - tau));
+      if (g.u1 - g.u0 <= reach) {
+        lb = std::min(lb, 0.5 * (g.c0 + g.c1 - (g.u1 - g.u0)));
+        continue;
+      }
+      const double lo = g.u0 + step_fraction_ * (g.c0 - tau), hi = g.u1 - step_fraction_ * (g.c1 - tau);
+      const double u = 0.5 * (lo + hi);
+      eval(u, q_);
+      wave_q_.insert(wave_q_.end(), q_.data(), q_.data() + dof);
+      // Enough clearance to cover the whole gap ends it; beyond that nothing is needed.
+      wave_caps_.push_back(cap_queries_ ? std::max(2.0 * tau, 0.5 * (hi - lo) / step_fraction_ + tau)
+                                        : std::numeric_limits<double>::infinity());
+      wave_.push_back({head, u});
     }
-    const double lo = g.u0 + step_fraction_ * (g.c0 - tau), hi = g.u1 - step_fraction_ * (g.c1 - tau);
-    const double u = 0.5 * (lo + hi);
-    eval(u, q_);
-    // Enough clearance to cover the whole gap ends it; beyond that nothing is needed.
-    const double cap = cap_queries_ ? std::max(2.0 * tau, 0.5 * (hi - lo) / step_fraction_ + tau)
-                                    : std::numeric_limits<double>::infinity();
-    const double c = clearance(q_, cap);
-    if (c < 2.0 * tau) return false;
-    gaps_.push_back({g.u0, g.c0, u, c});
-    gaps_.push_back({u, c, g.u1, g.c1});
+    if (wave_.empty()) break;
+    const int m = static_cast<int>(wave_.size());
+    wave_c_.resize(static_cast<std::size_t>(m));
+    if (!clearances(wave_q_.data(), m, wave_caps_.data(), 2.0 * tau, wave_c_.data())) return false;
+    for (int w = 0; w < m; ++w) {
+      const Gap g = gaps_[wave_[w].gap];
+      const double u = wave_[w].u, c = wave_c_[w];
+      gaps_.push_back({g.u0, g.c0, u, c});
+      gaps_.push_back({u, c, g.u1, g.c1});
+    }
   }
   stats_.lower_bound = std::min(stats_.lower_bound, lb);
   return true;

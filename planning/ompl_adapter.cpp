@@ -126,15 +126,17 @@ std::uint64_t ClearanceCache::hash(const double* q) const {
 
 bool ClearanceCache::find(const double* q, double& clearance) const {
   const auto it = map_.find(hash(q));
-  if (it == map_.end() || std::memcmp(it->second.q.data(), q, sizeof(double) * dof_) != 0) return false;
+  if (it == map_.end() || std::memcmp(values_.data() + it->second.at, q, sizeof(double) * dof_) != 0)
+    return false;
   clearance = it->second.clearance;
   return true;
 }
 
 void ClearanceCache::insert(const double* q, double clearance) {
-  if (map_.size() > (1u << 18)) map_.clear();
+  if (map_.size() > (1u << 18)) clear();
   Entry& e = map_[hash(q)];
-  e.q.assign(q, q + dof_);
+  e.at = values_.size();
+  values_.insert(values_.end(), q, q + dof_);
   e.clearance = clearance;
 }
 
@@ -146,14 +148,38 @@ double CheckContext::clearance(const double* q) {
   return c;
 }
 
+bool CheckContext::motion(const double* a, const double* b) {
+  const int n = certifier.bound().dof();
+  const Eigen::Map<const Eigen::VectorXd> qa(a, n), qb(b, n);
+  switch (certifier.straight_batch(qa, qb, valid_threshold)) {
+    case MotionCertifier::Decision::Valid:
+      return true;
+    case MotionCertifier::Decision::Invalid:
+      return false;
+    case MotionCertifier::Decision::Unknown:
+      break;
+  }
+  const double ca = clearance(a);
+  const double cb = clearance(b);
+  return ca >= valid_threshold && cb >= valid_threshold && certifier.straight(qa, qb, ca, cb);
+}
+
 ValidityChecker::ValidityChecker(const ob::SpaceInformationPtr& si, CheckContext& context)
     : ob::StateValidityChecker(si), context_(context), dof_(static_cast<int>(si->getStateDimension())) {
   specs_.clearanceComputationType = ob::StateValidityCheckerSpecs::EXACT;
 }
 
 bool ValidityChecker::isValid(const ob::State* state) const {
-  return context_.clearance(state->as<ob::RealVectorStateSpace::StateType>()->values) >=
-         context_.valid_threshold;
+  const double* q = state->as<ob::RealVectorStateSpace::StateType>()->values;
+  switch (context_.certifier.checker().classify(q, 1, context_.valid_threshold, context_.valid_threshold)) {
+    case BatchVerdict::Clear:
+      return true;
+    case BatchVerdict::Below:
+      return false;
+    default:
+      break;
+  }
+  return context_.clearance(q) >= context_.valid_threshold;
 }
 
 double ValidityChecker::clearance(const ob::State* state) const {
@@ -167,15 +193,8 @@ CertifiedMotionValidator::CertifiedMotionValidator(const ob::SpaceInformationPtr
       last_q_(dof_) {}
 
 bool CertifiedMotionValidator::checkMotion(const ob::State* s1, const ob::State* s2) const {
-  const double* a = s1->as<ob::RealVectorStateSpace::StateType>()->values;
-  const double* b = s2->as<ob::RealVectorStateSpace::StateType>()->values;
-  const double ca = context_.clearance(a);
-  const double cb = context_.clearance(b);
-  bool ok = ca >= context_.valid_threshold && cb >= context_.valid_threshold;
-  if (ok) {
-    ok = context_.certifier.straight(Eigen::Map<const Eigen::VectorXd>(a, dof_),
-                                     Eigen::Map<const Eigen::VectorXd>(b, dof_), ca, cb);
-  }
+  const bool ok = context_.motion(s1->as<ob::RealVectorStateSpace::StateType>()->values,
+                                  s2->as<ob::RealVectorStateSpace::StateType>()->values);
   if (ok) {
     ++valid_;
   } else {

@@ -59,16 +59,20 @@ class ClearanceCache {
   explicit ClearanceCache(int dof) : dof_(dof) {}
   bool find(const double* q, double& clearance) const;
   void insert(const double* q, double clearance);
-  void clear() { map_.clear(); }
+  void clear() {
+    map_.clear();
+    values_.clear();
+  }
 
  private:
   std::uint64_t hash(const double* q) const;
   struct Entry {
-    std::vector<double> q;
+    std::size_t at;  // the configuration's first value in values_
     double clearance;
   };
   int dof_;
   std::unordered_map<std::uint64_t, Entry> map_;
+  std::vector<double> values_;  // the configurations of the entries, one after another
 };
 
 /// What the validity checker and the motion validator share.
@@ -80,6 +84,9 @@ struct CheckContext {
   ClearanceCache cache;
   /// Exact clearance of q, through the cache.
   double clearance(const double* q);
+  /// True if the straight motion a → b is certified: the batch path first
+  /// (MotionCertifier::straight_batch), the exact one where it cannot decide.
+  bool motion(const double* a, const double* b);
 };
 
 class ValidityChecker : public ob::StateValidityChecker {

@@ -110,13 +110,21 @@ bool certify_timed(MotionCertifier& certifier, const MotionBound& bound, const J
                    double threshold) {
   const auto& points = trajectory.points;
   if (points.empty()) return false;
-  double c_a = certifier.clearance(points.front().q);
-  if (c_a < threshold) return false;
+  // Every point's exact clearance first, all in one batch.
+  const int n = bound.dof();
+  std::vector<double> all(points.size() * static_cast<std::size_t>(n));
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    Eigen::Map<Eigen::VectorXd>(all.data() + i * static_cast<std::size_t>(n), n) = points[i].q;
+  }
+  std::vector<double> caps(points.size(), std::numeric_limits<double>::infinity()), c(points.size());
+  if (!certifier.clearances(all.data(), static_cast<int>(points.size()), caps.data(), threshold, c.data())) {
+    return false;
+  }
+  double c_a = c.front();
   for (std::size_t i = 1; i < points.size(); ++i) {
     const JointTrajectory::Point& a = points[i - 1];
     const JointTrajectory::Point& b = points[i];
-    const double c_b = certifier.clearance(b.q);
-    if (c_b < threshold) return false;
+    const double c_b = c[i];
     const double h = b.t - a.t;
     double rate = 0.0;
     for (int j = 0; j < static_cast<int>(a.q.size()); ++j) {
@@ -212,6 +220,9 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   auto drain_stats = [&] {
     const CertificateStats s = certifier.stats();
     checks_total += s.checks;
+    result.batch_states += s.batch_states;
+    result.batch_motions += s.batch_motions;
+    result.batch_undecided += s.batch_undecided;
     certifier.reset_stats();
     return s;
   };
@@ -297,6 +308,7 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   result.plan_cpu_s = thread_cpu_seconds() - cpu_plan;
   drain_stats();
   result.plan_checks = checks_total;
+  result.plan_batch_states = result.batch_states;
   if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
     result.status = PlanStatus::NotFound;
     if (status == ob::PlannerStatus::APPROXIMATE_SOLUTION || pdef->hasApproximateSolution()) {
@@ -323,10 +335,8 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   // Shortcuts (our own random draws, so that they repeat for a seed) and B-spline smoothing.
   const auto t_simplify = Clock::now();
   const double cpu_simplify = thread_cpu_seconds();
-  auto exact = [&](const Eigen::VectorXd& q) { return context.clearance(q.data()); };
   auto certified = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-    const double ca = exact(a), cb = exact(b);
-    return ca >= threshold && cb >= threshold && certifier.straight(a, b, ca, cb);
+    return context.motion(a.data(), b.data());
   };
   std::vector<Eigen::VectorXd> path = result.raw_path;
   {
@@ -439,11 +449,23 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
     ok = true;
     Eigen::VectorXd qa(n), qb(n);
     const auto& pieces = blended.pieces();
+    // The exact clearances of the pieces' ends, all in one batch.
+    std::vector<double> ends(2 * pieces.size() * static_cast<std::size_t>(n));
+    for (std::size_t k = 0; k < pieces.size(); ++k) {
+      blended.position(static_cast<int>(k), pieces[k].s0, qa);
+      blended.position(static_cast<int>(k), pieces[k].s0 + pieces[k].length, qb);
+      Eigen::Map<Eigen::VectorXd>(ends.data() + 2 * k * n, n) = qa;
+      Eigen::Map<Eigen::VectorXd>(ends.data() + (2 * k + 1) * n, n) = qb;
+    }
+    std::vector<double> end_caps(2 * pieces.size(), std::numeric_limits<double>::infinity());
+    std::vector<double> end_c(2 * pieces.size());
+    certifier.clearances(ends.data(), static_cast<int>(end_c.size()), end_caps.data(),
+                         -std::numeric_limits<double>::infinity(), end_c.data());
     for (int k = 0; k < static_cast<int>(pieces.size()); ++k) {
       const auto& piece = pieces[k];
       blended.position(k, piece.s0, qa);
       blended.position(k, piece.s0 + piece.length, qb);
-      const double ca = certifier.clearance(qa), cb = certifier.clearance(qb);
+      const double ca = end_c[2 * k], cb = end_c[2 * k + 1];
       bool piece_ok = ca >= threshold && cb >= threshold;
       if (piece_ok && !piece.arc) {
         piece_ok = certifier.straight_unwrapped(qa, qb, ca, cb);

@@ -85,6 +85,9 @@ struct PlanResult {
   double min_clearance = 0.0, min_checked_clearance = 0.0;
   std::int64_t clearance_checks = 0;                  // clearance queries, all stages
   std::int64_t plan_checks = 0, simplify_checks = 0;  // of which in the solve, in simplification
+  /// Configurations classified by the batch path (StateChecker::classify), all stages, and of
+  /// which in the solve; motions it decided without the exact path.
+  std::int64_t batch_states = 0, plan_batch_states = 0, batch_motions = 0, batch_undecided = 0;
 };
 
 class Planner {

@@ -9,6 +9,14 @@
 
 namespace nullspace {
 
+/// What a batch query found (StateChecker::classify).
+enum class BatchVerdict {
+  Clear,       // every clearance ≥ hi
+  Near,        // some in [lo, hi), none below lo
+  Below,       // some below lo
+  Unavailable  // the checker has no batch path: ask clearance() one configuration at a time
+};
+
 /// The pair that decides a configuration's clearance, named for messages.
 struct ClosestPair {
   std::string link;      // robot link (URDF name)
@@ -39,6 +47,32 @@ class StateChecker {
 
   /// The pair with the smallest distance at q, with names (slow path, for messages).
   virtual ClosestPair closest_pair(const Eigen::Ref<const Eigen::VectorXd>& q) = 0;
+
+  /// clearance(q_i, caps[i]) of the n configurations of Q (one after another, dof values
+  /// each) into out; it may stop once one is below `stop`, and then returns false (the outputs
+  /// from there on are incomplete). Checkers with a batch path evaluate many at a time; this
+  /// default asks clearance() one configuration after another.
+  virtual bool clearances(const double* Q, int n, const double* caps, double stop, double* out) {
+    const int k = dof();
+    for (int i = 0; i < n; ++i) {
+      out[i] =
+          clearance(Eigen::Map<const Eigen::VectorXd>(Q + static_cast<std::ptrdiff_t>(i) * k, k), caps[i]);
+      if (out[i] < stop) return false;
+    }
+    return true;
+  }
+
+  /// The batch path, for checkers that evaluate many configurations at once (SIMD lanes):
+  /// Q holds n configurations one after another (dof values each); the verdict says whether
+  /// every clearance (as clearance() defines it) is ≥ hi, some lies in [lo, hi), or some is
+  /// below lo, for 0 ≤ lo ≤ hi. Evaluation may stop once a configuration below lo is found,
+  /// so callers order Q to find collisions early. With `each` (n entries), each
+  /// configuration's own verdict too (Clear, Near or Below), up to where evaluation stopped.
+  /// The default has no batch path.
+  virtual BatchVerdict classify(const double* Q, int n, double lo, double hi, BatchVerdict* each = nullptr) {
+    (void)Q, (void)n, (void)lo, (void)hi, (void)each;
+    return BatchVerdict::Unavailable;
+  }
 };
 
 }  // namespace nullspace

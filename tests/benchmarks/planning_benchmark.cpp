@@ -41,7 +41,7 @@ struct Problem {
 
 struct Settings {
   std::vector<std::string> planners{"rrtconnect"};
-  std::vector<std::string> backends{"ours", "fcl"};
+  std::vector<std::string> backends{"ours", "scalar", "fcl"};
   int per_family = 100;
   double time = 10.0;
   double optimizing_time = 1.0;
@@ -51,7 +51,8 @@ struct Settings {
 struct Sample {
   bool valid = false, solved = false, refused = false;
   double plan = 0, plan_cpu = 0, simplify = 0, param = 0, total = 0, total_cpu = 0;
-  double checks = 0, plan_checks = 0;
+  double checks = 0, plan_checks = 0, simplify_checks = 0, batch = 0, plan_batch = 0, undecided = 0,
+         decided = 0;
 };
 
 struct Row {
@@ -120,6 +121,7 @@ void run(benchmark::State& state, const std::string& backend, const std::string&
   for (auto _ : state) {
     for (const auto& p : g_problems) {
       CollisionSpaceChecker ours(*p->collision);
+      ours.set_batch(backend != "scalar");
       std::unique_ptr<test::FclChecker> fcl;
       if (backend == "fcl") {
         fcl = std::make_unique<test::FclChecker>(p->scene.model, p->scene.world.obstacles,
@@ -143,6 +145,11 @@ void run(benchmark::State& state, const std::string& backend, const std::string&
       s.total_cpu = r.total_cpu_s;
       s.checks = static_cast<double>(r.clearance_checks);
       s.plan_checks = static_cast<double>(r.plan_checks);
+      s.simplify_checks = static_cast<double>(r.simplify_checks);
+      s.batch = static_cast<double>(r.batch_states);
+      s.plan_batch = static_cast<double>(r.plan_batch_states);
+      s.undecided = static_cast<double>(r.batch_undecided);
+      s.decided = static_cast<double>(r.batch_motions);
       if (s.valid && !s.solved) {
         std::fprintf(stderr, "%s/%s: %s: %s\n", backend.c_str(), planner_name.c_str(), p->scene.name.c_str(),
                      r.message.c_str());
@@ -168,13 +175,15 @@ void run(benchmark::State& state, const std::string& backend, const std::string&
 }
 
 void print_table() {
-  std::printf("\n%-8s %-16s %-9s %7s %7s | %-23s | %-15s | %9s %9s | %-15s | %-15s | %8s\n", "backend",
-              "planner", "family", "solved", "refused", "solve ms med/p95", "solve cpu ms", "simp ms",
-              "time ms", "total ms med/p95", "total cpu ms", "checks");
+  std::printf("\n%-8s %-16s %-9s %7s %7s | %-23s | %-17s | %9s %9s | %-19s | %-19s | %-23s | %s\n", "backend",
+              "planner", "family", "solved", "refused", "solve us med/p95", "solve cpu us", "simp us",
+              "time us", "total us med/p95", "total cpu us", "checks: solve/simp/time",
+              "batch: solve/all, motions decided/not");
   std::map<std::string, double> ours_plan, ours_total;
   for (const Row& row : g_rows) {
     for (const std::string family : {"all", "table_pick", "box", "bookshelf_small", "shipped"}) {
-      std::vector<double> plan, plan_cpu, simp, param, total, total_cpu, checks;
+      std::vector<double> plan, plan_cpu, simp, param, total, total_cpu, checks, plan_checks, simp_checks,
+          batch, plan_batch, undecided, decided;
       int solved = 0, valid = 0, refused = 0;
       for (std::size_t i = 0; i < row.samples.size(); ++i) {
         if (family != "all" && g_problems[i]->family != family) continue;
@@ -184,30 +193,38 @@ void print_table() {
         refused += s.refused;
         if (!s.solved) continue;
         ++solved;
-        plan.push_back(1e3 * s.plan);
-        plan_cpu.push_back(1e3 * s.plan_cpu);
-        simp.push_back(1e3 * s.simplify);
-        param.push_back(1e3 * s.param);
-        total.push_back(1e3 * s.total);
-        total_cpu.push_back(1e3 * s.total_cpu);
-        checks.push_back(s.checks);
+        plan.push_back(1e6 * s.plan);
+        plan_cpu.push_back(1e6 * s.plan_cpu);
+        simp.push_back(1e6 * s.simplify);
+        param.push_back(1e6 * s.param);
+        total.push_back(1e6 * s.total);
+        total_cpu.push_back(1e6 * s.total_cpu);
+        checks.push_back(s.checks - s.plan_checks - s.simplify_checks);
+        plan_checks.push_back(s.plan_checks);
+        simp_checks.push_back(s.simplify_checks);
+        batch.push_back(s.batch);
+        plan_batch.push_back(s.plan_batch);
+        undecided.push_back(s.undecided);
+        decided.push_back(s.decided);
       }
       if (valid + refused == 0) continue;
       std::printf(
-          "%-8s %-16s %-9.9s %3d/%-3d %7d | %9.2f / %-11.2f | %6.2f / %-6.2f | %9.2f %9.2f | %6.2f / %-6.2f "
-          "| %6.2f / %-6.2f | %8.0f\n",
+          "%-8s %-16s %-9.9s %3d/%-3d %7d | %9.0f / %-11.0f | %7.0f / %-7.0f | %9.0f %9.0f | %8.0f / %-8.0f "
+          "| %8.0f / %-8.0f | %6.0f / %6.0f / %6.0f | %6.0f / %6.0f, %5.0f / %-5.0f\n",
           row.backend.c_str(), row.planner.c_str(), family.c_str(), solved, valid, refused,
           quantile(plan, 0.5), quantile(plan, 0.95), quantile(plan_cpu, 0.5), quantile(plan_cpu, 0.95),
           quantile(simp, 0.5), quantile(param, 0.5), quantile(total, 0.5), quantile(total, 0.95),
-          quantile(total_cpu, 0.5), quantile(total_cpu, 0.95), quantile(checks, 0.5));
+          quantile(total_cpu, 0.5), quantile(total_cpu, 0.95), quantile(plan_checks, 0.5),
+          quantile(simp_checks, 0.5), quantile(checks, 0.5), quantile(plan_batch, 0.5), quantile(batch, 0.5),
+          quantile(decided, 0.5), quantile(undecided, 0.5));
       if (family == "all" && row.backend == "ours") {
         ours_plan[row.planner] = quantile(plan_cpu, 0.5);
         ours_total[row.planner] = quantile(total_cpu, 0.5);
       }
-      if (family == "all" && row.backend == "fcl" && ours_plan.count(row.planner) &&
+      if (family == "all" && row.backend != "ours" && ours_plan.count(row.planner) &&
           ours_plan[row.planner] > 0) {
-        std::printf("%-8s %-16s FCL / ours (median CPU): solve %.1fx, total %.1fx\n", "", row.planner.c_str(),
-                    quantile(plan_cpu, 0.5) / ours_plan[row.planner],
+        std::printf("%-8s %-16s %s / ours (median CPU): solve %.1fx, total %.1fx\n", "", row.planner.c_str(),
+                    row.backend.c_str(), quantile(plan_cpu, 0.5) / ours_plan[row.planner],
                     quantile(total_cpu, 0.5) / ours_total[row.planner]);
       }
     }

@@ -27,6 +27,7 @@
 #include "nullspace/world/collision_checker.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
+#include "nullspace/world/sphere_batch.hpp"
 #include "test_util.hpp"
 
 namespace nullspace {
@@ -98,6 +99,10 @@ struct Problem {
   std::unique_ptr<CollisionChecker> mesh;
   std::unique_ptr<FclWorld> fcl_mesh;
   std::vector<Eigen::VectorXd> states;
+  // The batch path of `exact` (the spherized Panda among primitives), and the states as it
+  // takes them: the pool's states one after another, then as many uniform random ones.
+  std::unique_ptr<SphereBatchChecker> batch;
+  std::vector<double> flat, uniform;
 };
 
 const RobotModel& mesh_panda() {
@@ -133,6 +138,8 @@ Setup& setup() {
       mesh_opt.joint_limits = false;
       p.mesh = std::make_unique<CollisionChecker>(mesh_panda(), *p.exact_space, mesh_opt);
       p.fcl_mesh = std::make_unique<FclWorld>(mesh_panda(), geometry, poses);
+      p.batch = SphereBatchChecker::make(*p.exact);
+      if (!p.batch) throw std::runtime_error("no batch path for " + files[i]);
       const RobotModel& m = p.scene->model;
       for (const Eigen::VectorXd& base : {p.scene->robot.start, p.scene->goal.joints}) {
         p.states.push_back(base);
@@ -143,6 +150,13 @@ Setup& setup() {
                               m.lower_limits()[j], m.upper_limits()[j]);
           }
           p.states.push_back(q);
+        }
+      }
+      for (const Eigen::VectorXd& q : p.states) {
+        p.flat.insert(p.flat.end(), q.data(), q.data() + q.size());
+        for (int j = 0; j < m.dof(); ++j) {
+          p.uniform.push_back(
+              std::uniform_real_distribution<double>(m.lower_limits()[j], m.upper_limits()[j])(rng));
         }
       }
       // Octomap mode on every 10th problem (building 300 distance fields takes minutes).
@@ -229,6 +243,53 @@ void run_pool(benchmark::State& state, const std::vector<std::pair<int, int>>& p
   state.counters["free_fraction"] = static_cast<double>(free_count) / static_cast<double>(state.iterations());
 }
 
+// The batch path: each iteration classifies every state of one problem's pool (10 states, in
+// groups of four; the last group is padded), threshold 0 (valid or not); items are states.
+template <bool kUniform>
+void batch_pool(benchmark::State& state) {
+  std::size_t at = 0;
+  long states = 0;
+  for (auto _ : state) {
+    Problem& p = setup().problems[at];
+    const std::vector<double>& q = kUniform ? p.uniform : p.flat;
+    const int n = static_cast<int>(q.size()) / p.scene->model.dof();
+    for (int k = 0; k < n; k += 4) {
+      benchmark::DoNotOptimize(
+          p.batch->classify(q.data() + k * p.scene->model.dof(), std::min(4, n - k), 0.0, 0.0));
+    }
+    states += n;
+    if (++at == setup().problems.size()) at = 0;
+  }
+  state.SetItemsProcessed(states);
+  state.counters["ns_per_state"] = benchmark::Counter(
+      static_cast<double>(states) * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+// The scalar path on the same uniform states, for the ratio.
+void BM_ExactModeUniform(benchmark::State& state) {
+  std::size_t at = 0;
+  long states = 0;
+  for (auto _ : state) {
+    Problem& p = setup().problems[at];
+    const int dof = p.scene->model.dof();
+    const int n = static_cast<int>(p.uniform.size()) / dof;
+    for (int k = 0; k < n; ++k) {
+      benchmark::DoNotOptimize(
+          p.exact->clearance(Eigen::Map<const Eigen::VectorXd>(p.uniform.data() + k * dof, dof), 0.0) >= 0.0);
+    }
+    states += n;
+    if (++at == setup().problems.size()) at = 0;
+  }
+  state.SetItemsProcessed(states);
+  state.counters["ns_per_state"] = benchmark::Counter(
+      static_cast<double>(states) * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+void BM_BatchValidity(benchmark::State& state) {
+  batch_pool<false>(state);
+}
+void BM_BatchValidityUniform(benchmark::State& state) {
+  batch_pool<true>(state);
+}
+
 void BM_ExactMode(benchmark::State& state) {
   run_pool(state, setup().all, [](Problem& p, const Eigen::VectorXd& q) { return p.exact->is_valid(q); });
 }
@@ -262,6 +323,9 @@ void BM_ExactModeMeshPandaClearance(benchmark::State& state) {
            [](Problem& p, const Eigen::VectorXd& q) { return p.mesh->clearance(q) >= 0.0; });
 }
 BENCHMARK(BM_ExactMode);
+BENCHMARK(BM_BatchValidity);
+BENCHMARK(BM_ExactModeUniform);
+BENCHMARK(BM_BatchValidityUniform);
 BENCHMARK(BM_FclPrimitives);
 BENCHMARK(BM_ExactModeMeshPanda);
 BENCHMARK(BM_FclMeshPanda);

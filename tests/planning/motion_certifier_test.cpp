@@ -7,6 +7,8 @@
 
 #include <random>
 
+#include "nullspace/planning/collision_space_checker.hpp"
+#include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
 #include "sphere_checker.hpp"
 #include "test_util.hpp"
@@ -30,17 +32,13 @@ double dense_min(test::SphereChecker& checker, const MotionBound& bound, const E
   return best;
 }
 
-TEST(MotionCertifier, NeverAcceptsAMotionThroughAnObstacle) {
-  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
-  test::SphereChecker checker(scene.model, scene.world.obstacles, 0.0, &scene.robot.start);
-  const MotionBound bound(scene.model);
-  MotionCertifier certifier(checker, bound, 0.002);
-  std::mt19937 rng(17);
-  int accepted = 0, rejected = 0, colliding = 0;
-  // Valid states near the start and the goal (inside the shelf), joined by short and long motions
-  // (about 250 of them; 70 under the sanitizers: 52 accepted and 18 colliding with seed 17).
+// Valid states near the start and the goal of a MotionBenchMaker shelf problem (inside the
+// shelf, where motions pass close to the boards), clearance > 1 mm on `checker`.
+std::vector<Eigen::VectorXd> shelf_states(const Scene& scene, StateChecker& checker, std::size_t count,
+                                          unsigned seed) {
+  std::mt19937 rng(seed);
   std::vector<Eigen::VectorXd> states;
-  while (states.size() < (test::kSanitized ? 20u : 60u)) {
+  while (states.size() < count) {
     const Eigen::VectorXd& centre = states.size() % 2 ? scene.goal.joints : scene.robot.start;
     const Eigen::VectorXd q = centre + test::random_vector(scene.model.dof(), rng, 0.6);
     bool inside = true;
@@ -49,6 +47,18 @@ TEST(MotionCertifier, NeverAcceptsAMotionThroughAnObstacle) {
     }
     if (inside && checker.clearance(q) > 1e-3) states.push_back(q);
   }
+  return states;
+}
+
+TEST(MotionCertifier, NeverAcceptsAMotionThroughAnObstacle) {
+  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
+  test::SphereChecker checker(scene.model, scene.world.obstacles, 0.0, &scene.robot.start);
+  const MotionBound bound(scene.model);
+  MotionCertifier certifier(checker, bound, 0.002);
+  int accepted = 0, rejected = 0, colliding = 0;
+  // Valid states near the start and the goal (inside the shelf), joined by short and long motions
+  // (about 250 of them; 70 under the sanitizers: 52 accepted and 18 colliding with seed 17).
+  const std::vector<Eigen::VectorXd> states = shelf_states(scene, checker, test::kSanitized ? 20 : 60, 17);
   for (std::size_t i = 0; i < states.size(); ++i) {
     for (std::size_t j = i + 1; j < states.size(); j += (test::kSanitized ? 3 : 7)) {
       const Eigen::VectorXd &a = states[i], &b = states[j];
@@ -78,6 +88,86 @@ TEST(MotionCertifier, NeverAcceptsAMotionThroughAnObstacle) {
   EXPECT_GT(accepted, 10);
   EXPECT_GT(colliding, 10);
   EXPECT_GE(rejected, colliding);
+}
+
+// The batch path (thresholds on four configurations at a time) against a dense sampling by an
+// independent checker: a motion it accepts keeps the clearance its certificate promises; one it
+// refuses comes closer than 2τ somewhere (the rule of the exact path, whose verdicts it matches
+// on nearly every motion); it decides every motion itself.
+TEST(MotionCertifier, BatchPathNeverAcceptsAMotionThroughAnObstacle) {
+  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
+  const CollisionSpace space = CollisionSpace::build(scene);
+  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
+  CollisionSpaceChecker checker(collision);
+  ASSERT_TRUE(checker.has_batch());
+  test::SphereChecker reference(scene.model, scene.world.obstacles, 0.0, &scene.robot.start);
+  const MotionBound bound(scene.model);
+  constexpr double kMargin = 0.002;
+  MotionCertifier certifier(checker, bound, kMargin);
+  const std::vector<Eigen::VectorXd> states = shelf_states(scene, checker, test::kSanitized ? 16 : 40, 17);
+  int accepted = 0, refused = 0, colliding = 0, agree = 0, motions = 0;
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    for (std::size_t j = i + 1; j < states.size(); j += (test::kSanitized ? 3 : 7)) {
+      const Eigen::VectorXd &a = states[i], &b = states[j];
+      const double ca = checker.clearance(a), cb = checker.clearance(b);
+      const MotionCertifier::Decision d = certifier.straight_batch(a, b, 0.0);
+      ASSERT_NE(d, MotionCertifier::Decision::Unknown) << i << " → " << j;
+      const double truth = dense_min(reference, bound, a, b);
+      const double tau = 0.5 * std::min({kMargin, ca, cb});
+      if (truth < 0.0) ++colliding;
+      if (d == MotionCertifier::Decision::Valid) {
+        ++accepted;
+        EXPECT_GE(truth, tau - 1e-9) << "accepted " << i << " → " << j << " closer than τ";
+      } else {
+        ++refused;
+        EXPECT_LT(truth, 2.0 * tau + 1e-9) << "refused " << i << " → " << j << " that keeps 2τ";
+      }
+      ++motions;
+      agree += (d == MotionCertifier::Decision::Valid) == certifier.straight(a, b, ca, cb);
+    }
+  }
+  EXPECT_GT(accepted, 10);
+  EXPECT_GT(colliding, 10);
+  EXPECT_GE(refused, colliding);
+  EXPECT_GE(agree, motions * 95 / 100) << "batch and exact verdicts differ on more than 5 % of the motions";
+}
+
+// curve() measures a wave of gaps at a time: the same certificate, the same checks and the same
+// lower bound as one configuration at a time (the batch path switched off).
+TEST(MotionCertifier, BatchedCurveEqualsOneConfigurationAtATime) {
+  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
+  const CollisionSpace space = CollisionSpace::build(scene);
+  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
+  CollisionSpaceChecker batch(collision), scalar(collision);
+  scalar.set_batch(false);
+  ASSERT_TRUE(batch.has_batch());
+  const MotionBound bound(scene.model);
+  MotionCertifier with_batch(batch, bound, 0.002), without(scalar, bound, 0.002);
+  for (MotionCertifier* c : {&with_batch, &without}) {
+    c->set_capped_queries(false);
+    c->set_step_fraction(0.5);
+    c->set_tau_fraction(0.25);
+  }
+  const std::vector<Eigen::VectorXd> states = shelf_states(scene, scalar, test::kSanitized ? 12 : 30, 5);
+  int accepted = 0, refused = 0;
+  for (std::size_t i = 0; i + 1 < states.size(); ++i) {
+    const Eigen::VectorXd &a = states[i], &b = states[i + 1];
+    const double ca = scalar.clearance(a), cb = scalar.clearance(b);
+    with_batch.reset_stats();
+    without.reset_stats();
+    const bool x = with_batch.straight_unwrapped(a, b, ca, cb), y = without.straight_unwrapped(a, b, ca, cb);
+    ASSERT_EQ(x, y) << i;
+    if (x) {
+      ++accepted;
+      EXPECT_EQ(with_batch.stats().checks, without.stats().checks) << i;
+      EXPECT_NEAR(with_batch.stats().lower_bound, without.stats().lower_bound, 1e-12) << i;
+      EXPECT_NEAR(with_batch.stats().min_checked, without.stats().min_checked, 1e-12) << i;
+    } else {
+      ++refused;
+    }
+  }
+  EXPECT_GT(accepted, 3);
+  EXPECT_GT(refused, 3);
 }
 
 TEST(MotionCertifier, EndpointsWithoutClearanceAreRefused) {

@@ -14,6 +14,10 @@ nullspace_add_test(world_collision_test
   SOURCES voxel_map_test.cpp distance_field_test.cpp collision_checker_test.cpp
   LIBS nullspace::world nullspace_allocation_counter)
 
+nullspace_add_test(world_sphere_batch_test
+  SOURCES sphere_batch_test.cpp
+  LIBS nullspace::world nullspace_allocation_counter)
+
 nullspace_add_test(world_mbm_test
   SOURCES mbm_test.cpp
   LIBS nullspace::world)

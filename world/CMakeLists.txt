@@ -21,14 +21,9 @@ add_library(nullspace_world
   yaml_reader.cpp
 )
 nullspace_module(world PATTERN scenes EXCLUDE)
-# The batch kernel's square roots become one instruction each without errno; its vectors of four
-# doubles never cross a call (-Wpsabi warns of an ABI that is never used); its target_clones
-# resolver runs before ThreadSanitizer's runtime is up (see models/CMakeLists.txt).
-if(NULLSPACE_TSAN)
-  set_source_files_properties(sphere_batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-Wno-psabi;-fno-sanitize=thread")
-else()
-  set_source_files_properties(sphere_batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-Wno-psabi")
-endif()
+# The batch kernels' square roots become one instruction each without errno; their vectors of
+# four doubles never cross a call (-Wpsabi warns of an ABI that is never used).
+set_source_files_properties(sphere_batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-Wno-psabi")
 target_link_libraries(nullspace_world
   PUBLIC nullspace::models nullspace_options yaml-cpp octomap octomath
   PRIVATE $<BUILD_INTERFACE:nullspace_warnings> PkgConfig::BULLET dynamicedt3d fmt::fmt)

@@ -5,8 +5,8 @@
 // primitives of a collision space (boxes, spheres, cylinders, capsules).
 //
 // Four configurations go through forward kinematics together (each transform entry a vector of
-// four doubles: AVX2 on x86-64 CPUs that have it, chosen at load time, two SSE2 halves
-// otherwise), then every sphere is tested against every primitive and every checked self pair
+// four doubles: AVX2 on x86-64 CPUs that have it, chosen when the checker is made, two SSE2
+// halves otherwise), then every sphere is tested against every primitive and every checked self pair
 // with squared distances (no square root except a cylinder's radial distance), a body's
 // bounding sphere first: a body whose bound is clear of an obstacle on all four lanes skips
 // its spheres. The answer is a verdict on thresholds, not a distance: whether every
@@ -81,6 +81,13 @@ class SphereBatchChecker {
     int body = 0, first = 0, count = 0;  // spheres_[first, first + count)
     double c[3] = {};                    // bounding sphere of them, body frame
     double r = 0.0;
+    int reach_first = 0;  // its primitives in reach_, nearest first
+  };
+  /// A primitive and a lower bound on its distance to a body's bounding sphere over every
+  /// configuration (the body's chain cannot reach farther from the fixed joint it hangs from).
+  struct Reach {
+    int primitive = 0;
+    double lower = 0.0;
   };
   struct Primitive {
     int type = 0;         // 0 sphere, 1 box, 2 cylinder, 3 capsule
@@ -103,12 +110,14 @@ class SphereBatchChecker {
 
   int dof_ = 0;
   int bodies_ = 0;
-  double root_[12] = {};             // root pose: R row-major, then p
-  std::vector<BodyStep> steps_;      // one per body after the root
-  std::vector<Sphere> spheres_;      // grouped by body
-  std::vector<BodySpheres> groups_;  // bodies with spheres
+  [[maybe_unused]] bool avx2_ = false;  // the AVX2 kernels (GCC on x86-64, a CPU with AVX2)
+  double root_[12] = {};                // root pose: R row-major, then p
+  std::vector<BodyStep> steps_;         // one per body after the root
+  std::vector<Sphere> spheres_;         // grouped by body
+  std::vector<BodySpheres> groups_;     // bodies with spheres
   std::vector<Primitive> primitives_;
   std::vector<SelfPair> self_pairs_;
+  std::vector<Reach> reach_;  // per group, every primitive, by increasing lower bound
   // Work arrays: joint angles of a group lane by lane, their sines and cosines, and the
   // kernel's transforms and sphere centres (vectors of four doubles, stored as doubles).
   std::vector<double> x_, s_, c_;

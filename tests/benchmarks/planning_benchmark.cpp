@@ -230,9 +230,10 @@ void print_table() {
     }
   }
   std::printf(
-      "\nVAMP (resources/README.md, Ryzen 9 7950X, SIMD RRT-Connect, all 7 Panda families): planning median "
-      "35 us, "
-      "planning + simplification median 99 us, p95 442 us.\n");
+      "\nVAMP (its resources/README.md, Ryzen 9 7950X, SIMD RRT-Connect, all 7 Panda families): planning "
+      "median 35 us, planning + simplification median 99 us, p95 442 us. VAMP on the 2-core development "
+      "machine (AVX2, 700 problems, docs/benchmarks.md): planning median 50.6 us, p95 475 us, with "
+      "simplification 187 us.\n");
 }
 
 }  // namespace

@@ -104,7 +104,7 @@ TEST(MotionCertifier, BatchPathNeverAcceptsAMotionThroughAnObstacle) {
   const MotionBound bound(scene.model);
   constexpr double kMargin = 0.002;
   MotionCertifier certifier(checker, bound, kMargin);
-  const std::vector<Eigen::VectorXd> states = shelf_states(scene, checker, test::kSanitized ? 16 : 40, 17);
+  const std::vector<Eigen::VectorXd> states = shelf_states(scene, checker, test::kSanitized ? 20 : 40, 17);
   int accepted = 0, refused = 0, colliding = 0, agree = 0, motions = 0;
   for (std::size_t i = 0; i < states.size(); ++i) {
     for (std::size_t j = i + 1; j < states.size(); j += (test::kSanitized ? 3 : 7)) {

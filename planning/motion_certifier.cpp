@@ -32,8 +32,8 @@ MotionCertifier::Decision MotionCertifier::straight_batch(const Eigen::Ref<const
       !(batch_spacing_ > 0.0)) {
     return Decision::Unknown;
   }
+  if (!(length / batch_spacing_ <= 1 << 14)) return Decision::Unknown;
   const int n0 = std::max(1, static_cast<int>(std::ceil(length / batch_spacing_)));
-  if (n0 > 1 << 14) return Decision::Unknown;
   const double lo = std::max(0.0, invalid_below);
   double spacing = length / n0;
   nodes_.clear();
@@ -69,6 +69,7 @@ MotionCertifier::Decision MotionCertifier::straight_batch(const Eigen::Ref<const
     const int count = static_cast<int>(order_.size());
     if (nodes_.size() > (1u << 16)) {
       ++stats_.batch_undecided;
+      --stats_.motions;  // straight() counts it
       return Decision::Unknown;
     }
     batch_q_.resize(static_cast<std::size_t>(count) * static_cast<std::size_t>(dof));
@@ -113,29 +114,27 @@ MotionCertifier::Decision MotionCertifier::straight_batch(const Eigen::Ref<const
       // it (a grasp) gets its exact clearance, which sets τ as in straight():
       // τ = fraction · min(margin, c_a, c_b); any other end below 2τ is a configuration
       // curve() refuses too.
-      bool smaller = false;
+      bool measured = false;
       for (const auto& [i, j] : next_) {
         for (const int e : {i, j}) {
           Node& node = nodes_[e];
           if ((node.u != 0.0 && node.u != 1.0) || node.exact) continue;
           node.exact = true;
+          measured = true;
           node.known = clearance(node.u == 0.0 ? a : b);
           if (node.known < lo || !(tau_fraction_ * node.known > 0.0)) {
             ++stats_.batch_motions;
             return Decision::Invalid;
           }
-          if (tau_fraction_ * node.known < tau) {
-            tau = tau_fraction_ * node.known;
-            smaller = true;
-          }
+          tau = std::min(tau, tau_fraction_ * node.known);
         }
       }
-      if (!smaller) {
+      if (!measured) {
         ++stats_.batch_motions;
         return Decision::Invalid;
       }
       intervals_.swap(next_);
-      continue;  // the same intervals, against the smaller τ's thresholds
+      continue;  // the same intervals, with the ends' exact clearances and τ
     }
     // Halve what is left.
     intervals_.clear();

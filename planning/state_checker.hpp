@@ -67,7 +67,8 @@ class StateChecker {
   /// every clearance (as clearance() defines it) is ≥ hi, some lies in [lo, hi), or some is
   /// below lo, for 0 ≤ lo ≤ hi. Evaluation may stop once a configuration below lo is found,
   /// so callers order Q to find collisions early. With `each` (n entries), each
-  /// configuration's own verdict too (Clear, Near or Below), up to where evaluation stopped.
+  /// configuration's own verdict too (Clear, Near or Below); where evaluation stopped early,
+  /// the entries it did not finish say Below.
   /// The default has no batch path.
   virtual BatchVerdict classify(const double* Q, int n, double lo, double hi, BatchVerdict* each = nullptr) {
     (void)Q, (void)n, (void)lo, (void)hi, (void)each;

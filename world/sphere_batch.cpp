@@ -25,6 +25,7 @@ struct SphereBatchChecker::Kernel {
   const SphereBatchChecker::Primitive* primitives;
   int num_primitives;
   const SphereBatchChecker::Reach* reach;  // per group, num_primitives entries
+  bool use_reach;                          // every lane's slides within the travel reach assumes
   const SphereBatchChecker::SelfPair* self_pairs;
   int num_self_pairs;
   const double *x, *s, *c;  // joint j, lane l at [4 j + l]
@@ -200,6 +201,13 @@ std::unique_ptr<SphereBatchChecker> SphereBatchChecker::make(const CollisionChec
     b->primitives_.push_back(p);
   }
 
+  // The slides the reach bounds below assume; a configuration beyond them skips that culling.
+  b->travel_.assign(static_cast<std::size_t>(b->dof_), std::numeric_limits<double>::infinity());
+  for (int j = 0; j < b->dof_; ++j) {
+    const Joint& joint = model.joints()[j];
+    if (joint.type == JointType::Prismatic)
+      b->travel_[j] = std::max(std::abs(joint.lower), std::abs(joint.upper));
+  }
   // Where each body can be: its bounding ball's centre stays within `reach` of a fixed point
   // (the origin of the first joint below the root on its chain, which the joints below it
   // only turn about or slide from), so primitives farther than that never need a test.
@@ -268,6 +276,7 @@ SphereBatchChecker::Kernel SphereBatchChecker::kernel() {
                 primitives_.data(),
                 static_cast<int>(primitives_.size()),
                 reach_.data(),
+                true,
                 self_pairs_.data(),
                 static_cast<int>(self_pairs_.size()),
                 x_.data(),
@@ -279,21 +288,26 @@ SphereBatchChecker::Kernel SphereBatchChecker::kernel() {
                 ready};
 }
 
-void SphereBatchChecker::load_lanes(const double* Q, int n, int first) {
+bool SphereBatchChecker::load_lanes(const double* Q, int n, int first) {
   // Lane l takes configuration first + l; past the end, the last one again.
+  bool within = true;
   for (int l = 0; l < kLanes; ++l) {
     const double* q = Q + static_cast<std::ptrdiff_t>(std::min(first + l, n - 1)) * dof_;
-    for (int j = 0; j < dof_; ++j) x_[static_cast<std::size_t>(kLanes * j + l)] = q[j];
+    for (int j = 0; j < dof_; ++j) {
+      x_[static_cast<std::size_t>(kLanes * j + l)] = q[j];
+      within = within && !(std::abs(q[j]) > travel_[static_cast<std::size_t>(j)]);
+    }
   }
   detail::sincos_batch(x_.data(), s_.data(), c_.data(), kLanes * dof_);
+  return within;
 }
 
 SphereBatchChecker::Verdict SphereBatchChecker::classify(const double* Q, int n, double lo, double hi,
                                                          unsigned char* each) {
-  const Kernel k = kernel();
+  Kernel k = kernel();
   bool near = false;
   for (int first = 0; first < n; first += kLanes) {
-    load_lanes(Q, n, first);
+    k.use_reach = load_lanes(Q, n, first);
 #if NULLSPACE_HAVE_AVX2_KERNEL
     const int bits =
         avx2_ ? kernel_avx2::classify_group(k, lo, hi) : kernel_portable::classify_group(k, lo, hi);
@@ -307,16 +321,21 @@ SphereBatchChecker::Verdict SphereBatchChecker::classify(const double* Q, int n,
       }
     }
     const int mask = (1 << lanes) - 1;
-    if ((bits >> kLanes) & mask) return Verdict::Below;
+    if ((bits >> kLanes) & mask) {
+      // Stopped: the lanes of this group not found below lo were not all tested, and the
+      // configurations after it not at all: none is known to be clear.
+      if (each) std::fill(each + first, each + n, static_cast<unsigned char>(2));
+      return Verdict::Below;
+    }
     near = near || (bits & mask);
   }
   return near ? Verdict::Near : Verdict::Clear;
 }
 
 bool SphereBatchChecker::clearances(const double* Q, int n, const double* caps, double stop, double* out) {
-  const Kernel k = kernel();
+  Kernel k = kernel();
   for (int first = 0; first < n; first += kLanes) {
-    load_lanes(Q, n, first);
+    k.use_reach = load_lanes(Q, n, first);
     const int lanes = std::min(kLanes, n - first);
     double best[kLanes];
     for (int l = 0; l < kLanes; ++l) best[l] = caps[first + std::min(l, lanes - 1)];

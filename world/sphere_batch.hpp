@@ -14,7 +14,7 @@
 // (then evaluation stops). The clearance meant is CollisionChecker::clearance's: the smallest
 // signed distance over the robot's spheres against the primitives and over the checker's self
 // pairs; the verdicts equal the scalar checker's (tests/world/sphere_batch_test.cpp) but for
-// rounding, when a clearance lies within ~1e-15 m of a threshold.
+// rounding (the two forward kinematics differ by ~1e-15 m), within or beyond the joint limits.
 //
 // Nothing allocates after construction; one instance per thread (it holds its work arrays).
 #pragma once
@@ -44,7 +44,8 @@ class SphereBatchChecker {
   /// has a clearance < lo (evaluation stops at the first group of four that has one), else Near
   /// if some has a clearance < hi, else Clear. Requires 0 ≤ lo ≤ hi. Joint limits are not
   /// looked at. With `each` (n entries), also each configuration's own verdict (0 Clear,
-  /// 1 Near, 2 Below), up to the group where evaluation stopped.
+  /// 1 Near, 2 Below); after a stop, every entry from the stopping group on says Below (not
+  /// known to be clear).
   Verdict classify(const double* Q, int n, double lo, double hi, unsigned char* each = nullptr);
 
   /// The clearance of each of the n configurations of Q, as CollisionChecker::clearance(q, cap)
@@ -105,8 +106,9 @@ class SphereBatchChecker {
  private:
   SphereBatchChecker() = default;
   Kernel kernel();
-  // The joint angles of configurations first.. of Q into the lanes, with their sines and cosines.
-  void load_lanes(const double* Q, int n, int first);
+  // The joint angles of configurations first.. of Q into the lanes, with their sines and cosines;
+  // false when a prismatic joint of one is beyond the travel the reach bounds assume.
+  bool load_lanes(const double* Q, int n, int first);
 
   int dof_ = 0;
   int bodies_ = 0;
@@ -117,7 +119,8 @@ class SphereBatchChecker {
   std::vector<BodySpheres> groups_;     // bodies with spheres
   std::vector<Primitive> primitives_;
   std::vector<SelfPair> self_pairs_;
-  std::vector<Reach> reach_;  // per group, every primitive, by increasing lower bound
+  std::vector<Reach> reach_;    // per group, every primitive, by increasing lower bound
+  std::vector<double> travel_;  // per joint: the |q| the reach bounds assume (prismatic: the limits)
   // Work arrays: joint angles of a group lane by lane, their sines and cosines, and the
   // kernel's transforms and sphere centres (vectors of four doubles, stored as doubles).
   std::vector<double> x_, s_, c_;

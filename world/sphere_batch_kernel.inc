@@ -229,7 +229,7 @@ template <class Beyond, class MayReach, class BodyMayReach, class SphereTest, cl
     const V gx = load(Gc), gy = load(Gc + L), gz = load(Gc + 2 * L);
     const Checker::Reach* reach = k.reach + b.reach_first;
     for (int n = 0; n < k.num_primitives; ++n) {
-      if (beyond(reach[n].lower)) break;  // this one and the rest are out of the body's reach
+      if (k.use_reach && beyond(reach[n].lower)) break;  // this one and the rest are out of reach
       const Checker::Primitive& prim = k.primitives[reach[n].primitive];
       // The bounding balls first: no rotation, most pairs end here.
       const V dx = gx - prim.p[0], dy = gy - prim.p[1], dz = gz - prim.p[2];

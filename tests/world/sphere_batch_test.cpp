@@ -78,13 +78,19 @@ struct HandScene {
   }
 };
 
-Eigen::VectorXd random_configuration(const RobotModel& model, std::mt19937& rng) {
+// Within the joint limits, or (beyond) in a range half as wide again on each side: the checkers
+// do not look at limits, and the batch's reach culling must not assume them.
+Eigen::VectorXd random_configuration(const RobotModel& model, std::mt19937& rng, bool beyond = false) {
   Eigen::VectorXd q(model.dof());
   for (int j = 0; j < model.dof(); ++j) {
     const bool bounded = model.joints()[j].bounded();
-    std::uniform_real_distribution<double> u(bounded ? model.lower_limits()[j] : -4.0,
-                                             bounded ? model.upper_limits()[j] : 4.0);
-    q[j] = u(rng);
+    double lo = bounded ? model.lower_limits()[j] : -4.0, hi = bounded ? model.upper_limits()[j] : 4.0;
+    if (beyond) {
+      const double w = 0.5 * (hi - lo);
+      lo -= w;
+      hi += w;
+    }
+    q[j] = std::uniform_real_distribution<double>(lo, hi)(rng);
   }
   return q;
 }
@@ -113,8 +119,9 @@ void compare(const RobotModel& model, CollisionChecker& scalar, int states, unsi
     // Five states: a first group of four and a second that the last lane's copies fill.
     group.clear();
     clearances.clear();
+    const bool beyond = (s / 5) % 3 == 2;  // a third of the groups beyond the limits
     for (int k = 0; k < 5; ++k) {
-      const Eigen::VectorXd q = random_configuration(model, rng);
+      const Eigen::VectorXd q = random_configuration(model, rng, beyond);
       group.insert(group.end(), q.data(), q.data() + n);
       clearances.push_back(scalar.clearance(q));
     }

@@ -463,8 +463,8 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
                          -std::numeric_limits<double>::infinity(), end_c.data());
     for (int k = 0; k < static_cast<int>(pieces.size()); ++k) {
       const auto& piece = pieces[k];
-      blended.position(k, piece.s0, qa);
-      blended.position(k, piece.s0 + piece.length, qb);
+      qa = Eigen::Map<const Eigen::VectorXd>(ends.data() + 2 * k * n, n);
+      qb = Eigen::Map<const Eigen::VectorXd>(ends.data() + (2 * k + 1) * n, n);
       const double ca = end_c[2 * k], cb = end_c[2 * k + 1];
       bool piece_ok = ca >= threshold && cb >= threshold;
       if (piece_ok && !piece.arc) {

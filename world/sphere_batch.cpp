@@ -83,8 +83,13 @@ std::unique_ptr<SphereBatchChecker> SphereBatchChecker::make(const CollisionChec
   if (space.field() != nullptr) return refuse("the collision space has voxel obstacles (a distance field)");
   std::unique_ptr<SphereBatchChecker> b(new SphereBatchChecker());
   b->dof_ = model.dof();
+  b->classify_group_ = kernel_portable::classify_group;
+  b->clearance_group_ = kernel_portable::clearance_group;
 #if NULLSPACE_HAVE_AVX2_KERNEL
-  b->avx2_ = __builtin_cpu_supports("avx2");
+  if (__builtin_cpu_supports("avx2")) {
+    b->classify_group_ = kernel_avx2::classify_group;
+    b->clearance_group_ = kernel_avx2::clearance_group;
+  }
 #endif
   b->bodies_ = model.num_bodies();
 
@@ -308,24 +313,17 @@ SphereBatchChecker::Verdict SphereBatchChecker::classify(const double* Q, int n,
   bool near = false;
   for (int first = 0; first < n; first += kLanes) {
     k.use_reach = load_lanes(Q, n, first);
-#if NULLSPACE_HAVE_AVX2_KERNEL
-    const int bits =
-        avx2_ ? kernel_avx2::classify_group(k, lo, hi) : kernel_portable::classify_group(k, lo, hi);
-#else
-    const int bits = kernel_portable::classify_group(k, lo, hi);
-#endif
+    const int bits = classify_group_(k, lo, hi);
     const int lanes = std::min(kLanes, n - first);
-    if (each) {
-      for (int l = 0; l < lanes; ++l) {
-        each[first + l] = (bits >> (kLanes + l) & 1) ? 2 : ((bits >> l & 1) ? 1 : 0);
-      }
-    }
     const int mask = (1 << lanes) - 1;
     if ((bits >> kLanes) & mask) {
       // Stopped: the lanes of this group not found below lo were not all tested, and the
       // configurations after it not at all: none is known to be clear.
       if (each) std::fill(each + first, each + n, static_cast<unsigned char>(2));
       return Verdict::Below;
+    }
+    if (each) {
+      for (int l = 0; l < lanes; ++l) each[first + l] = (bits >> l & 1) ? 1 : 0;
     }
     near = near || (bits & mask);
   }
@@ -339,12 +337,7 @@ bool SphereBatchChecker::clearances(const double* Q, int n, const double* caps, 
     const int lanes = std::min(kLanes, n - first);
     double best[kLanes];
     for (int l = 0; l < kLanes; ++l) best[l] = caps[first + std::min(l, lanes - 1)];
-#if NULLSPACE_HAVE_AVX2_KERNEL
-    const int stopped =
-        avx2_ ? kernel_avx2::clearance_group(k, best, stop) : kernel_portable::clearance_group(k, best, stop);
-#else
-    const int stopped = kernel_portable::clearance_group(k, best, stop);
-#endif
+    const int stopped = clearance_group_(k, best, stop);
     std::copy_n(best, lanes, out + first);
     if (stopped) {
       for (int l = 0; l < lanes; ++l) {

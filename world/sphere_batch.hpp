@@ -112,11 +112,13 @@ class SphereBatchChecker {
 
   int dof_ = 0;
   int bodies_ = 0;
-  [[maybe_unused]] bool avx2_ = false;  // the AVX2 kernels (GCC on x86-64, a CPU with AVX2)
-  double root_[12] = {};                // root pose: R row-major, then p
-  std::vector<BodyStep> steps_;         // one per body after the root
-  std::vector<Sphere> spheres_;         // grouped by body
-  std::vector<BodySpheres> groups_;     // bodies with spheres
+  // The kernels of this CPU (AVX2 where GCC on x86-64 built them and the CPU has it, else portable).
+  int (*classify_group_)(const Kernel&, double, double) = nullptr;
+  int (*clearance_group_)(const Kernel&, double*, double) = nullptr;
+  double root_[12] = {};             // root pose: R row-major, then p
+  std::vector<BodyStep> steps_;      // one per body after the root
+  std::vector<Sphere> spheres_;      // grouped by body
+  std::vector<BodySpheres> groups_;  // bodies with spheres
   std::vector<Primitive> primitives_;
   std::vector<SelfPair> self_pairs_;
   std::vector<Reach> reach_;    // per group, every primitive, by increasing lower bound

@@ -243,51 +243,49 @@ void run_pool(benchmark::State& state, const std::vector<std::pair<int, int>>& p
   state.counters["free_fraction"] = static_cast<double>(free_count) / static_cast<double>(state.iterations());
 }
 
-// The batch path: each iteration classifies every state of one problem's pool (10 states, in
-// groups of four; the last group is padded), threshold 0 (valid or not); items are states.
-template <bool kUniform>
-void batch_pool(benchmark::State& state) {
+// Each iteration runs `check(problem, states, n)` on one problem's n states (one after another,
+// as the batch path takes them), problem after problem; items are states.
+template <typename Check>
+void state_pool(benchmark::State& state, bool uniform, Check&& check) {
   std::size_t at = 0;
   long states = 0;
   for (auto _ : state) {
     Problem& p = setup().problems[at];
-    const std::vector<double>& q = kUniform ? p.uniform : p.flat;
+    const std::vector<double>& q = uniform ? p.uniform : p.flat;
     const int n = static_cast<int>(q.size()) / p.scene->model.dof();
-    for (int k = 0; k < n; k += 4) {
-      benchmark::DoNotOptimize(
-          p.batch->classify(q.data() + k * p.scene->model.dof(), std::min(4, n - k), 0.0, 0.0));
-    }
+    check(p, q.data(), n);
     states += n;
     if (++at == setup().problems.size()) at = 0;
   }
   state.SetItemsProcessed(states);
   state.counters["ns_per_state"] = benchmark::Counter(
       static_cast<double>(states) * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+// The batch path: each problem's 10 states in groups of four (the last group is padded),
+// threshold 0 (valid or not).
+void batch_pool(benchmark::State& state, bool uniform) {
+  state_pool(state, uniform, [](Problem& p, const double* q, int n) {
+    const int dof = p.scene->model.dof();
+    for (int k = 0; k < n; k += 4) {
+      benchmark::DoNotOptimize(p.batch->classify(q + k * dof, std::min(4, n - k), 0.0, 0.0));
+    }
+  });
 }
 // The scalar path on the same uniform states, for the ratio.
 void BM_ExactModeUniform(benchmark::State& state) {
-  std::size_t at = 0;
-  long states = 0;
-  for (auto _ : state) {
-    Problem& p = setup().problems[at];
+  state_pool(state, true, [](Problem& p, const double* q, int n) {
     const int dof = p.scene->model.dof();
-    const int n = static_cast<int>(p.uniform.size()) / dof;
     for (int k = 0; k < n; ++k) {
-      benchmark::DoNotOptimize(
-          p.exact->clearance(Eigen::Map<const Eigen::VectorXd>(p.uniform.data() + k * dof, dof), 0.0) >= 0.0);
+      benchmark::DoNotOptimize(p.exact->clearance(Eigen::Map<const Eigen::VectorXd>(q + k * dof, dof), 0.0) >=
+                               0.0);
     }
-    states += n;
-    if (++at == setup().problems.size()) at = 0;
-  }
-  state.SetItemsProcessed(states);
-  state.counters["ns_per_state"] = benchmark::Counter(
-      static_cast<double>(states) * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  });
 }
 void BM_BatchValidity(benchmark::State& state) {
-  batch_pool<false>(state);
+  batch_pool(state, false);
 }
 void BM_BatchValidityUniform(benchmark::State& state) {
-  batch_pool<true>(state);
+  batch_pool(state, true);
 }
 
 void BM_ExactMode(benchmark::State& state) {

@@ -51,10 +51,12 @@ struct TickInput {
 /// What the loop records of a tick.
 struct TickReport {
   int active_pairs = 0;
-  bool limited = false;     // scaled to respect velocity or torque limits
-  bool saturated = false;   // torque clipped (dynamic: h + g alone beyond a limit)
-  bool invalid = false;     // the controller refused its input
-  double time_scale = 1.0;  // how far the task part was scaled into the limits (kinematic), 1 otherwise
+  bool limited = false;    // scaled to respect velocity or torque limits
+  bool saturated = false;  // torque clipped (dynamic: h + g alone beyond a limit)
+  bool invalid = false;    // the controller refused its input
+  // how far the task part was scaled into the limits (kinematic), or the correction's saturation
+  // factor ν (dynamic, reactive/dynamic_controller.hpp)
+  double time_scale = 1.0;
   const Eigen::VectorXd* expected_qdd = nullptr;  // torque mode: the controller's commanded q̈
 };
 
@@ -265,6 +267,7 @@ class DynamicLoop final : public LoopController {
     report.limited = o.status == DynamicStatus::Limited;
     report.saturated = o.status == DynamicStatus::Saturated;
     report.invalid = o.status == DynamicStatus::InvalidInput;
+    report.time_scale = o.time_scale;  // the reference waits for an arm held back (the correction's cap)
     const bool solved = o.status != DynamicStatus::ProtectiveStop && o.status != DynamicStatus::InvalidInput;
     if (solved && in.q_ref && posture_stiffness_ > 0.0) {
       const Eigen::VectorXd& q = in.state->q;

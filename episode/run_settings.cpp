@@ -27,11 +27,16 @@ const std::vector<std::string>& avoidance_methods(const std::string& controller)
 namespace {
 
 void read_dynamic(const YamlReader& r, const YAML::Node& c, const std::string& ctx, DynamicSettings& d) {
-  r.expect_map(c, ctx,
-               {"kp_position", "kv_position", "kp_orientation", "kv_orientation", "ki_position",
-                "ki_orientation", "null_damping", "null_stiffness", "posture_stiffness", "virtual_force",
-                "max_force", "impedance_stiffness", "impedance_damping", "impedance_max_acceleration",
-                "torque_scale", "brake_bandwidth", "model_error", "observer_bandwidth"});
+  r.expect_map(c, ctx, {"kp_position",       "kv_position",
+                        "kp_orientation",    "kv_orientation",
+                        "ki_position",       "ki_orientation",
+                        "null_damping",      "null_stiffness",
+                        "posture_stiffness", "virtual_force",
+                        "max_force",         "impedance_stiffness",
+                        "impedance_damping", "impedance_max_acceleration",
+                        "torque_scale",      "brake_bandwidth",
+                        "model_error",       "observer_bandwidth",
+                        "correction_speed",  "correction_angular_speed"});
   auto positive = [&](const char* key, double& out) {
     if (const YAML::Node n = YamlReader::optional(c, key)) out = r.positive(n, ctx + "." + key);
   };
@@ -44,6 +49,8 @@ void read_dynamic(const YamlReader& r, const YAML::Node& c, const std::string& c
   positive("kv_orientation", d.kv_orientation);
   non_negative("ki_position", d.ki_position);
   non_negative("ki_orientation", d.ki_orientation);
+  positive("correction_speed", d.correction_speed);
+  positive("correction_angular_speed", d.correction_angular_speed);
   non_negative("null_damping", d.null_damping);
   non_negative("null_stiffness", d.null_stiffness);
   non_negative("posture_stiffness", d.posture_stiffness);
@@ -357,6 +364,10 @@ nlohmann::json to_json(const RunSettings& s) {
   if (!s.faults.empty()) j["faults"] = s.faults;  // likewise: a run without faults keeps its digest
   if (s.controller == "dynamic" && s.dynamic.observer_bandwidth > 0.0)  // a kinematic run keeps its digest
     j["dynamic"]["observer_bandwidth"] = s.dynamic.observer_bandwidth;
+  if (s.controller == "dynamic") {
+    j["dynamic"]["correction_speed"] = s.dynamic.correction_speed;
+    j["dynamic"]["correction_angular_speed"] = s.dynamic.correction_angular_speed;
+  }
   return j;
 }
 
@@ -434,6 +445,8 @@ reactive::DynamicControllerOptions dynamic_controller_options(const RunSettings&
   o.kv_orientation = d.kv_orientation;
   o.ki_position = d.ki_position;
   o.ki_orientation = d.ki_orientation;
+  o.max_correction_speed = d.correction_speed;
+  o.max_correction_angular_speed = d.correction_angular_speed;
   static_cast<reactive::NullSpaceObjective&>(o.null_space) = null_space_objective(s);
   o.null_space.damping = d.null_damping;
   o.null_space.stiffness = planned ? 0.0 : d.null_stiffness;

@@ -27,7 +27,12 @@ struct DynamicSettings {
   double kv_orientation = 20.0;   // 1/s
   double ki_position = 0.0;       // K_i, 1/s³ (0: no integral action)
   double ki_orientation = 0.0;    // 1/s³
-  double null_damping = 10.0;     // K_n, 1/s: damping of the self-motion
+  // The velocity saturation of the task's correction (reactive/dynamic_controller.hpp): the
+  // operational point returns to a reference it lags behind at no more than these, and the
+  // reference waits for it by as much.
+  double correction_speed = 0.5;          // m/s
+  double correction_angular_speed = 1.2;  // rad/s
+  double null_damping = 10.0;             // K_n, 1/s: damping of the self-motion
   double null_stiffness =
       25.0;  // K_s, 1/s²: holds the self-motion (local; 0 where the plan's posture guides it)
   double posture_stiffness = 25.0;     // global, hybrid: null-space pull toward the plan's joints, 1/s²

@@ -72,6 +72,10 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
   if (!(options.max_deceleration > 0.0) || !(options.brake_bandwidth > 0.0)) {
     throw std::invalid_argument("DynamicController: max_deceleration and brake_bandwidth must be positive");
   }
+  if (!(options.max_correction_speed > 0.0) || !(options.max_correction_angular_speed > 0.0)) {
+    throw std::invalid_argument(
+        "DynamicController: max_correction_speed and max_correction_angular_speed must be positive");
+  }
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
   out_.tau = zero;
   out_.tau_bias = zero;
@@ -101,9 +105,11 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
   kv_ = Eigen::VectorXd::Zero(m);
   ki_ = Eigen::VectorXd::Zero(m);
   integral_ = Eigen::VectorXd::Zero(m);
+  correction_ = Eigen::VectorXd::Zero(m);
   out_.integral = integral_;
   for (int a = 0, r = 0; a < 6; ++a) {
     if (!options.pose.axes[a]) continue;
+    if (a < 3) ++linear_rows_;
     kp_[r] = a < 3 ? options.kp_position : options.kp_orientation;
     kv_[r] = a < 3 ? options.kv_position : options.kv_orientation;
     ki_[r] = a < 3 ? options.ki_position : options.ki_orientation;
@@ -148,7 +154,9 @@ double DynamicController::fit(const Eigen::VectorXd& base,
 }
 
 namespace {
-constexpr double kLimitHorizon = 0.01;  // s, over which a joint's velocity may close on its bound
+constexpr double kLimitHorizon = 0.01;     // s, over which a joint's velocity may close on its bound
+constexpr double kBrakeTorqueShare = 0.5;  // of a drive's torque beyond the bias, for braking at a limit
+constexpr double kMinBrakeShare = 0.1;     // the braking deceleration never planned below this share
 }  // namespace
 
 bool DynamicController::keep_joint_limits(const RobotState& state) {
@@ -165,7 +173,15 @@ bool DynamicController::keep_joint_limits(const RobotState& state) {
     const double horizon = std::max(dt, kLimitHorizon);
     double alo = (-vmax_[i] - v) / horizon, ahi = (vmax_[i] - v) / horizon;
     const double qlo = model_.lower_limits()[i], qhi = model_.upper_limits()[i];
-    const double brake = std::min(options_.max_deceleration, amax_[i]);
+    // The deceleration a position limit is braked for: at most what the drive has left beyond
+    // the bias, (τ_max − |b|)/H_ii, halved for what the other joints' accelerations take of it
+    // through H's coupling (kBrakeTorqueShare), so that the joint is not brought closer to its
+    // limit than its torque can stop it from.
+    double brake = std::min(options_.max_deceleration, amax_[i]);
+    if (std::isfinite(tau_max_[i]) && H_(i, i) > 0.0) {
+      const double available = kBrakeTorqueShare * (tau_max_[i] - std::abs(base_[i])) / H_(i, i);
+      brake = std::min(brake, std::max(available, kMinBrakeShare * brake));
+    }
     const double m = position_limit_margin(qlo, qhi);
     if (std::isfinite(qlo)) alo = std::max(alo, (-braking_speed(state.q[i] - (qlo + m), brake, dt) - v) / dt);
     if (std::isfinite(qhi)) ahi = std::min(ahi, (braking_speed((qhi - m) - state.q[i], brake, dt) - v) / dt);
@@ -231,6 +247,27 @@ double DynamicController::stop_ahead(int i, const Eigen::VectorXd& qd) const {
   const double t_stop = qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
   const double rate = obstacles_.normal_jacobian(i).dot(qd) - obstacles_.point(i).obstacle_rate;
   return obstacles_.point(i).distance + (options_.dt + t_stop) * std::min(0.0, rate);
+}
+
+// The correction term K_v ν v_c of ẍ_c (file comment, step 3), v_c = K_v⁻¹K_p e on the rows with
+// K_v > 0 (K_p e as it is on the others), into correction_; out_.time_scale = min(ν_lin, ν_ang).
+void DynamicController::correct(const Eigen::VectorXd& e) {
+  const int m = static_cast<int>(e.size());
+  double lin2 = 0.0, ang2 = 0.0;
+  for (int r = 0; r < m; ++r) {
+    correction_[r] = kv_[r] > 0.0 ? kp_[r] / kv_[r] * e[r] : 0.0;
+    (r < linear_rows_ ? lin2 : ang2) += correction_[r] * correction_[r];
+  }
+  auto cap = [](double norm2, double limit) {
+    return norm2 > limit * limit ? limit / std::sqrt(norm2) : 1.0;
+  };
+  const double nu_lin = cap(lin2, options_.max_correction_speed);
+  const double nu_ang = cap(ang2, options_.max_correction_angular_speed);
+  for (int r = 0; r < m; ++r) {
+    const double nu = r < linear_rows_ ? nu_lin : nu_ang;
+    correction_[r] = kv_[r] > 0.0 ? kv_[r] * nu * correction_[r] : kp_[r] * e[r];
+  }
+  out_.time_scale = std::min(nu_lin, nu_ang);
 }
 
 void DynamicController::recover_avoidance(const RobotState& state) {
@@ -397,6 +434,7 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   out_.dropped_pairs = 0;
   out_.max_force = 0.0;
   out_.yield = 0.0;
+  out_.time_scale = 1.0;
   if (!valid(state, reference, A_WD, pairs)) {
     const bool q_valid = state.q.size() == n && state.q.allFinite();
     const bool qd_valid = state.qd.size() == n && state.qd.allFinite();
@@ -456,7 +494,9 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   const Eigen::MatrixXd& T = pose_.row_map();
   out_.xdd_c.noalias() = T * A_WD;
   rhs_.noalias() = T * V_err;  // ė
-  out_.xdd_c += kv_.cwiseProduct(rhs_) + kp_.cwiseProduct(pose_.error()) + ki_.cwiseProduct(integral_);
+  out_.xdd_c += kv_.cwiseProduct(rhs_) + ki_.cwiseProduct(integral_);
+  correct(pose_.error());
+  out_.xdd_c += correction_;
   if (mu > 0.0) {
     // Yielding: the task's acceleration blends towards braking the operational point to rest,
     // ẍ_c ← (1 − μ) ẍ_c − μ K_v J q̇, so that the arm can give way to the avoidance forces

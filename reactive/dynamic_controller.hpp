@@ -2,7 +2,7 @@
 // the dynamically consistent inverse (Khatib, "A unified approach for motion and force control of
 // robot manipulators: the operational space formulation", IEEE J. Robot. Autom. 3(1), 1987),
 //     τ = H (J̄ (ẍ_c − J̇q̇) + N̄ q̈_n) + h + g + τ_avoid,
-//     J̄ = H⁻¹Jᵀ(JH⁻¹Jᵀ)⁻¹,   N̄ = I − J̄J,   ẍ_c = ẍ_d + K_v ė + K_p e,
+//     J̄ = H⁻¹Jᵀ(JH⁻¹Jᵀ)⁻¹,   N̄ = I − J̄J,   ẍ_c = ẍ_d + K_v (ė + ν v_c),  v_c = K_v⁻¹K_p e,
 //     q̈_n = K_n (φ̇ − q̇) + K_s N̄ (φ − q)   (H N̄ q̈_n = N̄ᵀ H q̈_n),
 // the self-motion: φ̇ = P gain · (w_m ∇w − w_l ∇H_lim − w_g ∇(gᵀWg) − w_p (q − q_p)) capped at
 // max_speed, with P the orthogonal projector on null(J) (so that φ̇ climbs the measure within the
@@ -21,6 +21,14 @@
 //    Λ(ë + K_v ė + K_p e) = −Λ J H⁻¹ τ_avoid (the lecture's operational-space dynamics).
 // e = [p_d − p; angle-axis of R_d Rᵀ], ė = V_d − J q̇ and ẍ_d are taken in the task frame of the
 // reference (axes mask of the PoseTask); a moving task frame's own rotation rate is neglected.
+// v_c is the velocity with which the law corrects the error; ν scales its position part and,
+// separately, its orientation part down to max_correction_speed and
+// max_correction_angular_speed (the velocity saturation of Khatib 1987, applied to the
+// correction only: the reference's own V_d and ẍ_d pass unchanged). While neither is capped,
+// ν = 1 and the law is the plain ẍ_d + K_v ė + K_p e; far from the reference (an arm held back by
+// an obstacle, a limit, a stop) the operational point returns at a bounded speed instead of with
+// an acceleration that grows with the error, and DynamicOutput::time_scale = ν tells the loop to
+// slow the reference by as much. ν is continuous in e (a norm's cap).
 //
 // Every tick, in this order:
 //  1. inputs are checked (sizes, finite values, unit normals, valid bodies); bad input gives
@@ -37,7 +45,10 @@
 //  5. joint limits (when max_acceleration is set): the acceleration the model expects, q̈ = H⁻¹(τ − b), must
 //  keep every joint
 //     within a_max, and close on its velocity limit and on the fastest speed that can still brake
-//     before a position limit (braking_speed of reactive/velocity_limits.hpp) no faster than
+//     before a position limit (braking_speed of reactive/velocity_limits.hpp, braking at
+//     a_b = min(max_deceleration, a_max, ½(τ_max − |b|)/H_ii) — no more than half of what the
+//     drive has beyond the bias, the rest left to the coupling of the other joints — and never
+//     planned below a tenth of min(max_deceleration, a_max)) no faster than
 //     (v_bound − q̇)/T, T = 10 ms (so that it eases off instead of stopping its q̈ at once); a joint
 //     outside that interval gets its q̈ clipped into it and τ = H q̈ + b (Limited), then clipped
 //     to the torque limits (Saturated). Where the interval is empty (a velocity already beyond
@@ -104,6 +115,11 @@ struct DynamicControllerOptions {
   double ki_position = 0.0;       // K_i, 1/s³ (0: no integral action)
   double ki_orientation = 0.0;    // 1/s³
   double max_integral = 0.05;     // clamp of each component of ∫e, m·s (rad·s)
+  /// The velocity saturation of the task's correction (step 3 of the file comment): the
+  /// position and orientation parts of v_c = K_v⁻¹K_p e capped at these norms, m/s and rad/s
+  /// (∞: the plain law ẍ_c = ẍ_d + K_v ė + K_p e at any error).
+  double max_correction_speed = INFINITY;
+  double max_correction_angular_speed = INFINITY;
   /// Inverse of the task part, weighted with H. MoorePenrose gives J̄ exactly (rank-aware); a
   /// damped kind trades task accuracy for bounded torques near singularities. N̄ is always exact.
   InverseOptions inverse{InverseKind::MoorePenrose};
@@ -159,6 +175,9 @@ struct DynamicOutput {
   double min_distance = INFINITY;  // over the evaluated pairs, m
   double max_force = 0.0;          // largest |F_o,i|, N
   double yield = 0.0;              // μ ∈ [0, 1], the task's yield to the avoidance
+  /// ν ∈ (0, 1]: the smaller of the correction's saturation factors (step 3), 1 while neither
+  /// part is capped: the rate at which a reference may run on while the arm lags behind it.
+  double time_scale = 1.0;
 };
 
 class DynamicController {
@@ -226,6 +245,7 @@ class DynamicController {
   double fit(const Eigen::VectorXd& base, const Eigen::Ref<const Eigen::VectorXd>& part) const;
   bool keep_joint_limits(const RobotState& state);
   void recover_avoidance(const RobotState& state);
+  void correct(const Eigen::VectorXd& e);
   /// The distance of critical point i after one period and a whole stop (‖q̇‖∞ / max_deceleration)
   /// at its present rate, d + (dt + t_stop) min(0, ḋ − ḋ_obstacle): the yield's and the recovery's.
   double stop_ahead(int i, const Eigen::VectorXd& qd) const;
@@ -245,6 +265,8 @@ class DynamicController {
   mutable Eigen::VectorXd qdd_part_;
   Eigen::VectorXd tau_max_, qdd_, qdd_n_, x_, zero_, base_, q_hold_, q_last_, qd_last_;
   Eigen::VectorXd rhs_, kp_, kv_, ki_, integral_, phi_, delta_;
+  Eigen::VectorXd correction_;       // v_c (rows with K_v > 0), then ν v_c
+  int linear_rows_ = 0;              // the task's position rows come first, then its orientation rows
   mutable Eigen::VectorXd w_, z_;    // scratch of project_null_torque
   Eigen::VectorXd bias_correction_;  // set_bias_correction
   bool correct_bias_ = false;

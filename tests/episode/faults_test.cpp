@@ -285,8 +285,8 @@ TEST(Faults, NoiseLatencyAndOverrunsOnAStaticUnknownObstacle) {
 
 // An unknown 1 kg payload at the Panda's flange, dynamic level: the disturbance observer
 // (control.dynamic.observer_bandwidth, default 50 rad/s) estimates what the model misses and the
-// arm reaches the goal within every limit; without it the wrist joints run past their velocity
-// limit and the limit reflex stops the arm.
+// arm reaches the goal within every limit; without it the arm does not succeed (it stalls short
+// of the goal, held by the gravity the model misses, or runs past a limit and is stopped).
 TEST(Faults, TheDisturbanceObserverCarriesAnUnknownPayload) {
   const std::string path = test::source_path("world/scenes/surprise.yaml");
   std::ifstream in(path);
@@ -302,7 +302,8 @@ TEST(Faults, TheDisturbanceObserverCarriesAnUnknownPayload) {
       load_scene_from_string(text.str() + "control: {dynamic: {observer_bandwidth: 0}}\n", path);
   const Episode f = run(without, {"payload:mass=1"}, o);
   EXPECT_FALSE(f.success());
-  EXPECT_EQ(f.metrics["end_detail"]["protective_stop"]["cause"], "joint limit reflex");
+  EXPECT_GT(f.metrics["final_position_error_m"].get<double>(),
+            e.metrics["final_position_error_m"].get<double>());
   // Without a payload the observer changes next to nothing: the nominal run succeeds either way.
   EXPECT_TRUE(run(with, {}, o).success());
   EXPECT_TRUE(run(without, {}, o).success());

@@ -262,6 +262,82 @@ TEST_P(DynamicArm, TheCommandRealisesTheTaskAccelerationInBullet) {
   }
 }
 
+// The velocity saturation of the correction (Khatib 1987): with a reference far from the
+// operational point the correction K_v⁻¹K_p e is capped at max_correction_speed (position rows)
+// and max_correction_angular_speed (orientation rows) and time_scale is the smaller factor; with
+// one within the caps the law is the plain ẍ_d + K_v ė + K_p e and time_scale is 1. ẍ_c is
+// rebuilt here from the state, independently of the controller.
+TEST_P(DynamicArm, TheCorrectionIsCappedAtItsSpeedAndTheReferenceSlowedByAsMuch) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  options_.torque_scale = 1e6;
+  options_.max_correction_speed = 0.25;
+  options_.max_correction_angular_speed = 0.6;
+  DynamicController controller(model, options_);
+  RobotData data(model);
+  std::mt19937 rng(29);
+  int capped = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.7);
+    state.qd = test::random_vector(n, rng, 0.3);
+    PoseReference ref = reference_near(model, state.q, options_.pose.frame, rng);
+    const bool far = trial % 2 == 0;
+    forward_kinematics(model, data, state.q);
+    const Transform X_WF = frame_pose(model, data, options_.pose.frame);
+    if (far) {  // 0.2–0.6 m and up to 1 rad away
+      ref.X_WD.p = X_WF.p + test::random_vector(3, rng, 1.0).normalized() *
+                                std::uniform_real_distribution<double>(0.2, 0.6)(rng);
+      const Eigen::Vector3d r = test::random_vector(3, rng, 1.0);
+      ref.X_WD.R = Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix() * X_WF.R;
+    } else {  // within 2 mm and 0.01 rad: below both caps (5 mm·5/s, 0.01 rad·5/s)
+      ref.X_WD.p = X_WF.p + test::random_vector(3, rng, 0.001);
+      const Eigen::Vector3d r = test::random_vector(3, rng, 0.005);
+      ref.X_WD.R = Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix() * X_WF.R;
+    }
+    const Vector6d A = test::random_vector(6, rng, 0.5);
+    const DynamicOutput& out = controller.update(state, ref, A);
+    ASSERT_NE(out.status, DynamicStatus::InvalidInput);
+    Matrix6Xd J6(6, n);
+    frame_jacobian(model, data, options_.pose.frame, J6);
+    Vector6d e;
+    e.head<3>() = ref.X_WD.p - X_WF.p;
+    e.tail<3>() = rotation_error(ref.X_WD.R, X_WF.R);
+    const Vector6d ed = ref.V_WD - J6 * state.qd;
+    const double kl = options_.kp_position / options_.kv_position;
+    const double ka = options_.kp_orientation / options_.kv_orientation;
+    // The rows the axes select, position rows first.
+    double lin2 = 0.0, ang2 = 0.0;
+    for (int a = 0; a < 6; ++a) {
+      if (!GetParam().axes[a]) continue;
+      const double v = (a < 3 ? kl : ka) * e[a];
+      (a < 3 ? lin2 : ang2) += v * v;
+    }
+    const double nu_lin = std::min(1.0, options_.max_correction_speed / std::sqrt(lin2));
+    const double nu_ang =
+        ang2 > 0.0 ? std::min(1.0, options_.max_correction_angular_speed / std::sqrt(ang2)) : 1.0;
+    Vector6d xc;
+    xc.head<3>() = A.head<3>() + options_.kv_position * (ed.head<3>() + nu_lin * kl * e.head<3>());
+    xc.tail<3>() = A.tail<3>() + options_.kv_orientation * (ed.tail<3>() + nu_ang * ka * e.tail<3>());
+    const Eigen::MatrixXd& T = controller.pose_task().row_map();
+    EXPECT_LT(test::rel_error(Eigen::VectorXd(T * xc), out.xdd_c), 1e-12) << "trial " << trial;
+    EXPECT_NEAR(out.time_scale, std::min(nu_lin, nu_ang), 1e-12);
+    if (far) {
+      EXPECT_LT(out.time_scale, 1.0);
+      ++capped;
+    } else {
+      EXPECT_EQ(out.time_scale, 1.0);
+      Vector6d plain;
+      plain.head<3>() =
+          A.head<3>() + options_.kv_position * ed.head<3>() + options_.kp_position * e.head<3>();
+      plain.tail<3>() =
+          A.tail<3>() + options_.kv_orientation * ed.tail<3>() + options_.kp_orientation * e.tail<3>();
+      EXPECT_LT(test::rel_error(Eigen::VectorXd(T * plain), out.xdd_c), 1e-12);
+    }
+  }
+  EXPECT_EQ(capped, 10);
+}
+
 // The lecture's operational-space dynamics under impedance avoidance, at single states: with the
 // whole command applied in Bullet, the task error obeys ë + K_v ė + K_p e = −J H⁻¹ J_oᵀ F_o, where
 // e, ė, ë come from models/ at the simulated state and acceleration, and F_o is rebuilt from the

@@ -401,6 +401,21 @@ RunSettings resolve_settings(const Scene& scene, const RunOverrides& o) {
   return s;
 }
 
+reactive::ActivationParams planned_activation(const reactive::ActivationParams& base, double plan_clearance,
+                                              double safety_distance, double deviation) {
+  reactive::ActivationParams p = base;
+  p.influence_distance = plan_clearance;
+  p.unity_gain_distance =
+      plan_clearance > safety_distance ? 0.5 * (plan_clearance + safety_distance) : 0.5 * plan_clearance;
+  const double w =
+      std::clamp((deviation - kPlanDeviationStart) / (kPlanDeviationFull - kPlanDeviationStart), 0.0, 1.0);
+  if (!(w > 0.0)) return p;
+  p.influence_distance += w * (std::max(base.influence_distance, plan_clearance) - p.influence_distance);
+  p.unity_gain_distance +=
+      w * (std::max(base.unity_gain_distance, p.unity_gain_distance) - p.unity_gain_distance);
+  return p;
+}
+
 Episode run_episode(const Scene& scene, const RunSettings& s, const JointTrajectory* path,
                     std::optional<double> path_plan_time_s) {
   const MultiTaskSettings multi = multi_task_settings(scene, s);  // control.tasks (validated)
@@ -504,12 +519,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   // halfway down to the safety distance), as every pair's does from d_o, instead of entering at
   // λ ≈ 1 (and the default d_m's speed or force) once closer. Both levels use it.
   auto planned_params = [&](const reactive::ActivationParams& base) {
-    reactive::ActivationParams planned = base;
-    planned.influence_distance = plan_clearance;
-    planned.unity_gain_distance = plan_clearance > s.safety_distance
-                                      ? 0.5 * (plan_clearance + s.safety_distance)
-                                      : 0.5 * plan_clearance;
-    return planned;
+    return planned_activation(base, plan_clearance, s.safety_distance, 0.0);
   };
   auto planned_obstacle_activation = [&](const reactive::ActivationParams& base) {
     std::vector<reactive::ActivationParams> per_obstacle;
@@ -630,6 +640,11 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     const Obstacle& o = scene.world.obstacles[i];
     planned_static[i] = o.known && !o.moving();
   }
+  // Hybrid: the plan's clearance from the known static obstacles holds near the plan only; as the
+  // joints leave the plan's, those obstacles' pairs are admitted, and their λ ramps, from farther
+  // out (planned_activation): the deviation of the last tick's reading from the plan's joints.
+  double admit_distance = plan_clearance, plan_deviation = 0.0;
+  double admit_unity = planned_params(reactive::ActivationParams{}).unity_gain_distance;
   std::vector<int> around;  // the perceived static obstacles a replan planned around
   std::unique_ptr<Replanner> replanner;
   if (replanning) replanner = std::make_unique<Replanner>(scene, s, plan_clearance);
@@ -682,6 +697,17 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     predictor.push(t_tick, monitor.use_motor_side() ? state.q : link.q);
     double stamp = no_stamp;
     pairs.clear();
+    if (hybrid && plan_clearance > 0.0 && controller->activation()) {
+      const reactive::ActivationParams p =
+          planned_activation(*controller->activation(), plan_clearance, s.safety_distance, plan_deviation);
+      if (p.influence_distance != admit_distance || p.unity_gain_distance != admit_unity) {
+        admit_distance = p.influence_distance;  // the obstacles' parameters are sized: no allocation
+        admit_unity = p.unity_gain_distance;
+        for (int i = 0; i < num_obstacles; ++i) {
+          if (planned_static[i]) controller->set_obstacle_activation(i, p);
+        }
+      }
+    }
     if (controller->senses()) {
       sim.sense(pairs);                             // exact sensing includes the obstacles' velocities
       stamp = fault_layer.sense(t_tick, pairs);     // the reading the controller gets, and when it was taken
@@ -697,7 +723,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
       if (hybrid) {
         std::erase_if(pairs, [&](const ProximityPair& pr) {
           if (pr.obstacle < 0 || pr.obstacle >= num_obstacles) return false;
-          return planned_static[pr.obstacle] && pr.distance >= plan_clearance;
+          return planned_static[pr.obstacle] && pr.distance >= admit_distance;
         });
       }
     }
@@ -754,6 +780,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
         qdd_ref.setZero();
       } else {
         plan_reference->joints_at(t, q_ref, qd_ref);
+        plan_deviation = (state.q - q_ref).cwiseAbs().maxCoeff();
         qd_ref *= rate;
         if (torque_mode) plan_reference->joint_acceleration_at(t, qdd_ref);
       }

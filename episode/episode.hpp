@@ -12,6 +12,7 @@
 #include "nullspace/episode/run_record.hpp"
 #include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/types.hpp"
+#include "nullspace/reactive/activation.hpp"
 #include "nullspace/world/scene.hpp"
 
 namespace nullspace::episode {
@@ -56,5 +57,17 @@ struct Episode {
 /// process and on any thread.
 Episode run_episode(const Scene& scene, const RunSettings& settings, const JointTrajectory* path = nullptr,
                     std::optional<double> path_plan_time_s = std::nullopt);
+
+/// Hybrid: the activation of a known static obstacle's pairs, whose clearance the plan keeps at
+/// plan_clearance (> 0). On the plan (deviation ‖q − q_ref‖∞ ≤ kPlanDeviationStart) they act only
+/// closer than that: d_o = plan_clearance, d_m halfway from it to the safety distance, so λ ramps
+/// from 0 there as every pair's does from its d_o. As the joints leave the plan's, up to
+/// kPlanDeviationFull, d_o and d_m move linearly to `base`'s (the default ones): an arm that
+/// has left the plan's shape, where its clearance no longer holds, avoids them as it avoids the
+/// others. Continuous in the deviation; the other fields are `base`'s.
+inline constexpr double kPlanDeviationStart = 0.02;  // rad
+inline constexpr double kPlanDeviationFull = 0.12;   // rad
+reactive::ActivationParams planned_activation(const reactive::ActivationParams& base, double plan_clearance,
+                                              double safety_distance, double deviation);
 
 }  // namespace nullspace::episode

@@ -18,3 +18,8 @@ nullspace_add_test(episode_replan_test
 nullspace_add_test(episode_faults_test
   SOURCES faults_test.cpp
   LIBS nullspace::episode)
+
+# The hybrid strategy's admission of the known static obstacles off the plan.
+nullspace_add_test(episode_hybrid_test
+  SOURCES hybrid_test.cpp
+  LIBS nullspace::episode nullspace::planning)

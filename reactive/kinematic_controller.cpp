@@ -70,6 +70,25 @@ bool KinematicCommand::begin(const RobotState& state, const PoseReference& refer
   return true;
 }
 
+bool KinematicCommand::may_evade(const RobotState& state, const PoseReference& reference,
+                                 std::span<const ProximityPair> pairs, ControlOutput& out) {
+  if (!latched_ || stop_pair_ < 0) return false;
+  if (!valid_state(model_, state, false) || !valid_reference(reference) || !valid_pairs(model_, pairs))
+    return false;
+  out.active_pairs = 0;
+  out.dropped_pairs = 0;
+  out.avoidance_velocity_error = 0.0;
+  out.yield = 0.0;
+  limits_.set_bounds(state.q);
+  return true;
+}
+
+void KinematicCommand::evade(ControlOutput& out) {
+  fit(out);
+  limits_.accept(out.qd);
+  out.status = ControlStatus::ProtectiveStop;
+}
+
 JointVelocityLimits::Fit KinematicCommand::fit(ControlOutput& out) const {
   const JointVelocityLimits::Fit fit = limits_.fit(out.qd_task, out.qd_null, out.qd);
   out.task_scale = fit.task_scale;
@@ -121,8 +140,38 @@ KinematicController::KinematicController(const RobotModel& model, const Kinemati
   posture_qd_ref_ = Eigen::VectorXd::Zero(n);
 }
 
+namespace {
+constexpr double kApproachRate = 1e-3;  // m/s: an obstacle approaching faster is evaded by a stop
+}  // namespace
+
+bool KinematicController::evade(const RobotState& state, std::span<const ProximityPair> pairs) {
+  if (options_.avoidance.method == AvoidanceMethod::None) return false;
+  forward_kinematics(model_, data_, state.q);
+  obstacles_.update(model_, data_, pairs, options_.avoidance.activation, options_.obstacle_activation);
+  bool approaching = false;
+  for (int i = 0; i < obstacles_.size() && !approaching; ++i) {
+    const ObstaclePoint& pt = obstacles_.point(i);
+    approaching = pt.activation > 0.0 && pt.obstacle_rate > kApproachRate;
+  }
+  if (!approaching) return false;
+  out_.active_pairs = obstacles_.active();
+  out_.dropped_pairs = obstacles_.dropped();
+  out_.min_distance = obstacles_.min_distance();
+  pose_.update(model_, data_, hold_);
+  AvoidanceOptions a = options_.avoidance;
+  a.priority = AvoidancePriority::Higher;
+  qd_n_.setZero();
+  strategy_.build(pose_, obstacles_, a, ExtraTasks{}, options_.scheme ? &*options_.scheme : nullptr);
+  out_.solve = strategy_.solve(qd_n_, out_.qd_task, out_.qd_null, options_.solver);
+  if (!out_.qd_task.allFinite() || !out_.qd_null.allFinite()) return false;
+  command_.evade(out_);
+  out_.yield = 1.0;
+  return true;
+}
+
 const ControlOutput& KinematicController::update(const RobotState& state, const PoseReference& reference,
                                                  std::span<const ProximityPair> pairs) {
+  if (options_.evade && command_.may_evade(state, reference, pairs, out_) && evade(state, pairs)) return out_;
   if (!command_.begin(state, reference, pairs, out_)) return out_;
 
   // Tasks.
@@ -193,7 +242,13 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
     fit = command_.fit(out_);
     out_.yield = mu;
   }
-  if (!command_.finish(state, obstacles_, out_)) return out_;
+  if (!command_.finish(state, obstacles_, out_)) {
+    // Latched: the operational point as it is now, for the evasive stop to hold (step 2).
+    hold_.X_WD = pose_.pose();
+    hold_.V_WD.setZero();
+    hold_.R_WT = reference.R_WT;
+    return out_;
+  }
   out_.status = fit.limited || out_.yield > 0.0 ? ControlStatus::Limited : ControlStatus::Ok;
   return out_;
 }

@@ -6,7 +6,13 @@
 // Every tick, in this order:
 //  1. inputs are checked (sizes, finite values, valid bodies); bad input gives InvalidInput and a
 //     deceleration towards rest, nothing else;
-//  2. a latched protective stop keeps decelerating (ProtectiveStop) until reset();
+//  2. a latched protective stop keeps decelerating (ProtectiveStop) until reset(); a stop that a
+//     critical point latched (step 5) evades instead (options.evade) while an obstacle within
+//     its influence distance approaches (n_oᵀv_obstacle > 1 mm/s): the tracking task is given
+//     up, the operational point is held where the stop latched, the avoidance is solved above
+//     it, and that command is fitted into the limits (step 4) and sent, still ProtectiveStop —
+//     braking to rest in front of a moving obstacle is no escape from it. Once nothing
+//     approaches, the stop decelerates to rest from the last evasive command;
 //  3. the tasks are solved into q̇_task (tracking and avoidance) and q̇_null (from q̇_n);
 //  4. limits: per joint the velocity must lie in [lo, hi], the velocity limits intersected with
 //     the fastest approach to a position limit that braking still stops there (never pushing a
@@ -91,6 +97,9 @@ struct KinematicControllerOptions {
   double yield_release = 0.2;  // s: μ falls from 1 to 0 in no less than this
   bool posture_task = false;   // a joint posture task at the lowest priority
   double posture_gain = 1.0;
+  /// The evasive stop (see 2.): a stop latched by an obstacle keeps avoiding while an obstacle
+  /// within its influence distance approaches; false: it only decelerates.
+  bool evade = true;
 };
 
 struct ControlOutput {
@@ -140,6 +149,14 @@ class KinematicCommand {
   /// out (status ProtectiveStop) and returns false; else sends out.qd (the starting point of
   /// the next tick's ramp) and returns true, out.status left to the caller.
   bool finish(const RobotState& state, const ObstacleTasks& obstacles, ControlOutput& out);
+  /// The evasive stop (step 2): true when a stop latched by a critical point (stop_pair() ≥ 0)
+  /// may evade this tick (valid input): clears out's per-tick figures and sets the bounds at
+  /// state.q, as begin() does. False: begin() decides.
+  bool may_evade(const RobotState& state, const PoseReference& reference,
+                 std::span<const ProximityPair> pairs, ControlOutput& out);
+  /// Sends the evasive command: out.qd_task and out.qd_null fitted into the limits (step 4),
+  /// status ProtectiveStop.
+  void evade(ControlOutput& out);
 
   /// Clears a latched protective stop.
   void reset() { latched_ = false, stop_pair_ = -1; }
@@ -203,6 +220,8 @@ class KinematicController {
   const Eigen::VectorXd& upper_bound() const { return command_.limits().upper(); }
 
  private:
+  bool evade(const RobotState& state, std::span<const ProximityPair> pairs);
+
   const RobotModel& model_;
   KinematicControllerOptions options_;
   RobotData data_;
@@ -218,6 +237,7 @@ class KinematicController {
   Eigen::Vector3d com_ref_ = Eigen::Vector3d::Zero();
   bool have_com_ref_ = false, have_posture_ref_ = false;
   double yield_ = 0.0;  // μ of the last tick
+  PoseReference hold_;  // the evasive stop's: the operational point where the stop latched
 };
 
 }  // namespace nullspace::reactive

@@ -243,6 +243,59 @@ TEST_F(KinematicControllerTest, ProtectiveStopLatchesAndDeceleratesToRest) {
   EXPECT_NE(c.update(s, ref).status, ControlStatus::ProtectiveStop);
 }
 
+// The evasive stop: latched by a critical point, the stop keeps avoiding while the obstacle it
+// faces approaches — the command turns into a retreat along the normal that outruns the
+// obstacle's approach, within the velocity and acceleration limits, status still ProtectiveStop —
+// and decelerates to rest once nothing approaches. With options.evade false it only decelerates.
+TEST_F(KinematicControllerTest, AStopLatchedByAnApproachingObstacleEvadesItThenComesToRest) {
+  for (bool evade : {true, false}) {
+    SCOPED_TRACE(evade ? "evade" : "stop only");
+    KinematicControllerOptions o;
+    o.safety_distance = 0.02;
+    o.max_deceleration = 4.0;
+    o.max_acceleration = Eigen::VectorXd::Constant(7, 20.0);
+    o.evade = evade;
+    KinematicController c(*model_, o);
+    PoseReference ref;
+    ref.X_WD = tip_pose(q0_);
+    forward_kinematics(*model_, *data_, q0_);
+    ProximityPair close;
+    close.body = 4;
+    close.p_robot = data_->X_WB[4].p;
+    close.normal = Eigen::Vector3d::UnitY();
+    close.distance = 0.015;  // inside the safety distance
+    close.p_obstacle = close.p_robot - close.distance * close.normal;
+    RobotState s = state(q0_);
+    ASSERT_EQ(c.update(s, ref, std::vector<ProximityPair>{close}).status, ControlStatus::ProtectiveStop);
+    ProximityPair moving = close;
+    moving.v_obstacle = 0.1 * close.normal;  // towards the robot at 0.1 m/s
+    const Eigen::VectorXd& vmax = model_->velocity_limits();
+    double rate = 0.0;
+    for (int tick = 0; tick < 300; ++tick) {
+      const ControlOutput& out = c.update(s, ref, std::vector<ProximityPair>{moving});
+      ASSERT_EQ(out.status, ControlStatus::ProtectiveStop);
+      EXPECT_LE((out.qd - s.qd).cwiseAbs().maxCoeff(), 20.0 * o.dt * (1 + 1e-9));
+      EXPECT_TRUE((out.qd.cwiseAbs().array() <= vmax.array() * (1 + 1e-12)).all());
+      rate = c.obstacles().normal_jacobian(0).dot(out.qd);  // n_oᵀ J_o q̇: the point's speed away
+      s.qd = out.qd;
+    }
+    if (evade) {
+      EXPECT_GT(rate, 0.1) << "the critical point outruns the obstacle's approach";
+    } else {
+      EXPECT_EQ(s.qd.norm(), 0.0);
+    }
+    // Nothing approaches any more: to rest within the deceleration limit, no reversal.
+    for (int tick = 0; tick < 2000 && s.qd.norm() > 0.0; ++tick) {
+      const ControlOutput& out = c.update(s, ref, std::vector<ProximityPair>{close});
+      ASSERT_EQ(out.status, ControlStatus::ProtectiveStop);
+      EXPECT_LE((out.qd - s.qd).cwiseAbs().maxCoeff(), o.max_deceleration * o.dt + 1e-12);
+      EXPECT_TRUE((out.qd.array() * s.qd.array() >= 0.0).all());
+      s.qd = out.qd;
+    }
+    EXPECT_EQ(s.qd.norm(), 0.0);
+  }
+}
+
 // With avoidance above tracking, an obstacle pushing against the task wins: the critical point
 // keeps the unity-gain distance while the tip gives way; below tracking the opposite.
 TEST_F(KinematicControllerTest, AvoidanceAboveTrackingKeepsTheDistanceWhenTheyConflict) {

@@ -643,6 +643,10 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   // Hybrid: the plan's clearance from the known static obstacles holds near the plan only; as the
   // joints leave the plan's, those obstacles' pairs are admitted, and their λ ramps, from farther
   // out (planned_activation): the deviation of the last tick's reading from the plan's joints.
+  // Not for impedance: its forces move the operational point too, and a goal the plan reaches
+  // within d_o of a known obstacle would then be pushed off (the method is not asked to keep off
+  // unknown obstacles without contact either, docs/examples.md).
+  const bool widen_admission = hybrid && s.avoidance != "impedance";
   double admit_distance = plan_clearance, plan_deviation = 0.0;
   double admit_unity = planned_params(reactive::ActivationParams{}).unity_gain_distance;
   std::vector<int> around;  // the perceived static obstacles a replan planned around
@@ -697,7 +701,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     predictor.push(t_tick, monitor.use_motor_side() ? state.q : link.q);
     double stamp = no_stamp;
     pairs.clear();
-    if (hybrid && plan_clearance > 0.0 && controller->activation()) {
+    if (widen_admission && plan_clearance > 0.0 && controller->activation()) {
       const reactive::ActivationParams p =
           planned_activation(*controller->activation(), plan_clearance, s.safety_distance, plan_deviation);
       if (p.influence_distance != admit_distance || p.unity_gain_distance != admit_unity) {

@@ -64,7 +64,8 @@ Episode run_episode(const Scene& scene, const RunSettings& settings, const Joint
 /// from 0 there as every pair's does from its d_o. As the joints leave the plan's, up to
 /// kPlanDeviationFull, d_o and d_m move linearly to `base`'s (the default ones): an arm that
 /// has left the plan's shape, where its clearance no longer holds, avoids them as it avoids the
-/// others. Continuous in the deviation; the other fields are `base`'s.
+/// others. Continuous in the deviation; the other fields are `base`'s. The loop widens it so for
+/// every avoidance method but impedance (run_episode).
 inline constexpr double kPlanDeviationStart = 0.02;  // rad
 inline constexpr double kPlanDeviationFull = 0.12;   // rad
 reactive::ActivationParams planned_activation(const reactive::ActivationParams& base, double plan_clearance,

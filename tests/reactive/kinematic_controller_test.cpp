@@ -31,6 +31,17 @@ class KinematicControllerTest : public ::testing::Test {
     forward_kinematics(*model_, *data_, q);
     return frame_pose(*model_, *data_, tip_);
   }
+  /// A proximity pair at body's origin at q0_, its obstacle `distance` away along −y.
+  ProximityPair pair_on(int body, double distance) {
+    forward_kinematics(*model_, *data_, q0_);
+    ProximityPair p;
+    p.body = body;
+    p.p_robot = data_->X_WB[body].p;
+    p.normal = Eigen::Vector3d::UnitY();
+    p.distance = distance;
+    p.p_obstacle = p.p_robot - distance * p.normal;
+    return p;
+  }
   RobotState state(const Eigen::VectorXd& q, const Eigen::VectorXd& qd = Eigen::VectorXd()) const {
     RobotState s;
     s.q = q;
@@ -207,16 +218,8 @@ TEST_F(KinematicControllerTest, ProtectiveStopLatchesAndDeceleratesToRest) {
   Eigen::VectorXd v(7);
   v << 0.8, -0.5, 0.3, 0.6, -0.9, 0.4, 1.0;
   RobotState s = state(q0_, v);
-  forward_kinematics(*model_, *data_, q0_);
-  ProximityPair close;
-  close.body = 4;
-  close.p_robot = data_->X_WB[4].p;
-  close.normal = Eigen::Vector3d::UnitY();
-  close.distance = 0.015;  // inside the safety distance
-  ProximityPair clear = close;
-  clear.body = 2;
-  clear.p_robot = data_->X_WB[2].p;
-  clear.distance = 0.4;
+  const ProximityPair close = pair_on(4, 0.015);  // inside the safety distance
+  const ProximityPair clear = pair_on(2, 0.4);
   EXPECT_EQ(c.protective_stop_pair(), -1);
   const ControlOutput& first = c.update(s, ref, std::vector<ProximityPair>{clear, close});
   EXPECT_EQ(first.status, ControlStatus::ProtectiveStop);
@@ -258,13 +261,7 @@ TEST_F(KinematicControllerTest, AStopLatchedByAnApproachingObstacleEvadesItThenC
     KinematicController c(*model_, o);
     PoseReference ref;
     ref.X_WD = tip_pose(q0_);
-    forward_kinematics(*model_, *data_, q0_);
-    ProximityPair close;
-    close.body = 4;
-    close.p_robot = data_->X_WB[4].p;
-    close.normal = Eigen::Vector3d::UnitY();
-    close.distance = 0.015;  // inside the safety distance
-    close.p_obstacle = close.p_robot - close.distance * close.normal;
+    const ProximityPair close = pair_on(4, 0.015);  // inside the safety distance
     RobotState s = state(q0_);
     ASSERT_EQ(c.update(s, ref, std::vector<ProximityPair>{close}).status, ControlStatus::ProtectiveStop);
     ProximityPair moving = close;

@@ -648,6 +648,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   // unknown obstacles without contact either, docs/examples.md).
   const bool widen_admission = hybrid && s.avoidance != "impedance";
   double admit_distance = plan_clearance, plan_deviation = 0.0;
+  bool pushed_off = false;
   double admit_unity = planned_params(reactive::ActivationParams{}).unity_gain_distance;
   std::vector<int> around;  // the perceived static obstacles a replan planned around
   std::unique_ptr<Replanner> replanner;
@@ -702,8 +703,8 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     double stamp = no_stamp;
     pairs.clear();
     if (widen_admission && plan_clearance > 0.0 && controller->activation()) {
-      const reactive::ActivationParams p =
-          planned_activation(*controller->activation(), plan_clearance, s.safety_distance, plan_deviation);
+      const reactive::ActivationParams p = planned_activation(
+          *controller->activation(), plan_clearance, s.safety_distance, pushed_off ? plan_deviation : 0.0);
       if (p.influence_distance != admit_distance || p.unity_gain_distance != admit_unity) {
         admit_distance = p.influence_distance;  // the obstacles' parameters are sized: no allocation
         admit_unity = p.unity_gain_distance;
@@ -729,6 +730,18 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
           if (pr.obstacle < 0 || pr.obstacle >= num_obstacles) return false;
           return planned_static[pr.obstacle] && pr.distance >= admit_distance;
         });
+        // Pushed off the plan: something the plan did not clear (unknown, moving, perceived) is
+        // within its influence distance, and from then on until the joints are back near the
+        // plan's. Only then does the deviation widen the known obstacles' admission: a lag of
+        // the tracking alone does not, nor does the avoidance of the known obstacles themselves
+        // (which would otherwise feed the deviation that widens it).
+        bool unplanned_near = false;
+        const double d_o = controller->activation() ? controller->activation()->influence_distance : 0.0;
+        for (const ProximityPair& pr : pairs) {
+          const bool planned = pr.obstacle >= 0 && pr.obstacle < num_obstacles && planned_static[pr.obstacle];
+          if (!planned && pr.other_body < 0 && pr.distance < d_o) unplanned_near = true;
+        }
+        pushed_off = unplanned_near || (pushed_off && plan_deviation > kPlanDeviationStart);
       }
     }
     // The reflexes: the reference's rate r, and a protective stop when one is due.

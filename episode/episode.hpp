@@ -65,7 +65,9 @@ Episode run_episode(const Scene& scene, const RunSettings& settings, const Joint
 /// kPlanDeviationFull, d_o and d_m move linearly to `base`'s (the default ones): an arm that
 /// has left the plan's shape, where its clearance no longer holds, avoids them as it avoids the
 /// others. Continuous in the deviation; the other fields are `base`'s. The loop widens it so for
-/// every avoidance method but impedance (run_episode).
+/// every avoidance method but impedance, and only while the arm has been pushed off the plan by
+/// the avoidance of something the plan did not clear (run_episode): a tracking lag, or the
+/// avoidance of the known obstacles themselves, does not widen it.
 inline constexpr double kPlanDeviationStart = 0.02;  // rad
 inline constexpr double kPlanDeviationFull = 0.12;   // rad
 reactive::ActivationParams planned_activation(const reactive::ActivationParams& base, double plan_clearance,

@@ -517,7 +517,8 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   // Hybrid: the plan keeps the known static obstacles at plan_clearance, so their pairs are
   // admitted only closer than that (the loop below) and their activation ramps from 0 there (to 1
   // halfway down to the safety distance), as every pair's does from d_o, instead of entering at
-  // λ ≈ 1 (and the default d_m's speed or force) once closer. Both levels use it.
+  // λ ≈ 1 (and the default d_m's speed or force) once closer. Both levels use it. The loop widens
+  // it while the arm has been pushed off the plan (planned_activation, episode/episode.hpp).
   auto planned_params = [&](const reactive::ActivationParams& base) {
     return planned_activation(base, plan_clearance, s.safety_distance, 0.0);
   };

@@ -50,14 +50,19 @@ KinematicCommand::KinematicCommand(const RobotModel& model, const KinematicContr
       limits_(model, options.velocity_scale, options.dt, options.max_deceleration, options.max_acceleration),
       safety_distance_(options.safety_distance) {}
 
-bool KinematicCommand::begin(const RobotState& state, const PoseReference& reference,
+bool KinematicCommand::start(const RobotState& state, const PoseReference& reference,
                              std::span<const ProximityPair> pairs, ControlOutput& out) {
   out.active_pairs = 0;
   out.dropped_pairs = 0;
   out.avoidance_velocity_error = 0.0;
   out.yield = 0.0;
   limits_.set_bounds(state.q);
-  if (!valid_state(model_, state, false) || !valid_reference(reference) || !valid_pairs(model_, pairs)) {
+  return valid_state(model_, state, false) && valid_reference(reference) && valid_pairs(model_, pairs);
+}
+
+bool KinematicCommand::begin(const RobotState& state, const PoseReference& reference,
+                             std::span<const ProximityPair> pairs, ControlOutput& out) {
+  if (!start(state, reference, pairs, out)) {
     decelerate(state, out);
     out.status = ControlStatus::InvalidInput;
     return false;
@@ -72,15 +77,7 @@ bool KinematicCommand::begin(const RobotState& state, const PoseReference& refer
 
 bool KinematicCommand::may_evade(const RobotState& state, const PoseReference& reference,
                                  std::span<const ProximityPair> pairs, ControlOutput& out) {
-  if (!latched_ || stop_pair_ < 0) return false;
-  if (!valid_state(model_, state, false) || !valid_reference(reference) || !valid_pairs(model_, pairs))
-    return false;
-  out.active_pairs = 0;
-  out.dropped_pairs = 0;
-  out.avoidance_velocity_error = 0.0;
-  out.yield = 0.0;
-  limits_.set_bounds(state.q);
-  return true;
+  return latched_ && stop_pair_ >= 0 && start(state, reference, pairs, out);
 }
 
 void KinematicCommand::evade(ControlOutput& out) {

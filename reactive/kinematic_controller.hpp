@@ -169,6 +169,10 @@ class KinematicCommand {
   const JointVelocityLimits& limits() const { return limits_; }
 
  private:
+  /// What begin() and may_evade() do first: clears out's per-tick figures, sets the bounds at
+  /// state.q, and tells whether the input is valid.
+  bool start(const RobotState& state, const PoseReference& reference, std::span<const ProximityPair> pairs,
+             ControlOutput& out);
   void decelerate(const RobotState& state, ControlOutput& out);
 
   const RobotModel& model_;

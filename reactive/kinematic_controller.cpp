@@ -56,6 +56,8 @@ bool KinematicCommand::start(const RobotState& state, const PoseReference& refer
   out.dropped_pairs = 0;
   out.avoidance_velocity_error = 0.0;
   out.yield = 0.0;
+  if (out.qd_first.size() == model_.dof()) out.qd_first.setZero();
+  out.first_scale = 1.0;
   limits_.set_bounds(state.q);
   return valid_state(model_, state, false) && valid_reference(reference) && valid_pairs(model_, pairs);
 }
@@ -87,7 +89,8 @@ void KinematicCommand::evade(ControlOutput& out) {
 }
 
 JointVelocityLimits::Fit KinematicCommand::fit(ControlOutput& out) const {
-  const JointVelocityLimits::Fit fit = limits_.fit(out.qd_task, out.qd_null, out.qd);
+  const JointVelocityLimits::Fit fit = limits_.fit(out.qd_first, out.qd_task, out.qd_null, out.qd);
+  out.first_scale = fit.first_scale;
   out.task_scale = fit.task_scale;
   out.null_scale = fit.null_scale;
   return fit;
@@ -110,6 +113,8 @@ void KinematicCommand::decelerate(const RobotState& state, ControlOutput& out) {
   limits_.decelerate(state, out.qd);
   out.qd_task.setZero();
   out.qd_null.setZero();
+  if (out.qd_first.size() == model_.dof()) out.qd_first.setZero();
+  out.first_scale = 0.0;
   out.task_scale = 0.0;
   out.null_scale = 0.0;
 }
@@ -130,7 +135,10 @@ KinematicController::KinematicController(const RobotModel& model, const Kinemati
   out_.qd = Eigen::VectorXd::Zero(n);
   out_.qd_task = Eigen::VectorXd::Zero(n);
   out_.qd_null = Eigen::VectorXd::Zero(n);
+  out_.qd_first = Eigen::VectorXd::Zero(n);
   qd_n_ = Eigen::VectorXd::Zero(n);
+  alone_null_ = Eigen::VectorXd::Zero(n);
+  zero_ = Eigen::VectorXd::Zero(n);
   lower_task_ = Eigen::VectorXd::Zero(n);
   lower_null_ = Eigen::VectorXd::Zero(n);
   posture_ref_ = Eigen::VectorXd::Zero(n);
@@ -158,11 +166,41 @@ bool KinematicController::evade(const RobotState& state, std::span<const Proximi
   AvoidanceOptions a = options_.avoidance;
   a.priority = AvoidancePriority::Higher;
   qd_n_.setZero();
-  strategy_.build(pose_, obstacles_, a, ExtraTasks{}, options_.scheme ? &*options_.scheme : nullptr);
-  out_.solve = strategy_.solve(qd_n_, out_.qd_task, out_.qd_null, options_.solver);
-  if (!out_.qd_task.allFinite() || !out_.qd_null.allFinite()) return false;
+  if (!solve_tasks(a, ExtraTasks{}, 1.0)) return false;
   command_.evade(out_);
   out_.yield = 1.0;
+  return true;
+}
+
+bool KinematicController::solve_tasks(const AvoidanceOptions& a, const ExtraTasks& extra,
+                                      double first_weight) {
+  const Scheme* scheme = options_.scheme ? &*options_.scheme : nullptr;
+  const bool first = first_weight > 0.0 && a.method != AvoidanceMethod::None;
+  // The avoidance's own part is the first level of the solve with it on top, except in the
+  // extended schemes (one level of stacked rows): there the obstacle rows are solved alone first.
+  const Scheme s = scheme ? *scheme : default_scheme(a.method, a.priority);
+  const bool from_solve = s == Scheme::Augmented || s == Scheme::Successive || s == Scheme::Blended;
+  if (first && !from_solve) {
+    strategy_.build_avoidance(obstacles_, a, scheme);
+    strategy_.solve(zero_, out_.qd_first, alone_null_, options_.solver);
+  }
+  strategy_.build(pose_, obstacles_, a, extra, scheme);
+  out_.solve = strategy_.solve(qd_n_, out_.qd_task, out_.qd_null, options_.solver);
+  if (first && from_solve) {
+    // Without active obstacle rows the first level is another task's: no avoidance part then.
+    if (strategy_.first_obstacle_task() != 0 || !strategy_.first_level_part(out_.qd_first))
+      out_.qd_first.setZero();
+  }
+  if (first) {
+    if (!out_.qd_first.allFinite()) out_.qd_first.setZero();
+    out_.qd_first *= first_weight;
+  }
+  if (!out_.qd_task.allFinite() || !out_.qd_null.allFinite()) {
+    out_.qd_task.setZero();
+    out_.qd_null.setZero();
+    out_.qd_first.setZero();
+    return false;
+  }
   return true;
 }
 
@@ -198,17 +236,9 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
   }
   AvoidanceOptions avoidance = options_.avoidance;
   if (!avoid) avoidance.method = AvoidanceMethod::None;
-  // The tasks in the priority order of `a` into qd_task and qd_null (zero if not finite).
-  auto solve_tasks = [&](const AvoidanceOptions& a) {
-    strategy_.build(pose_, obstacles_, a, extra, options_.scheme ? &*options_.scheme : nullptr);
-    out_.solve = strategy_.solve(qd_n_, out_.qd_task, out_.qd_null, options_.solver);
-    if (!out_.qd_task.allFinite() || !out_.qd_null.allFinite()) {
-      out_.qd_task.setZero();
-      out_.qd_null.setZero();
-    }
-  };
   objective_.velocity(data_, state.q, pose_.jacobian_world(), pose_.row_map(), qd_n_);
-  solve_tasks(avoidance);
+  // Above tracking, the avoidance's own part is fitted first (step 4).
+  solve_tasks(avoidance, extra, avoidance.priority == AvoidancePriority::Higher ? 1.0 : 0.0);
 
   // Limits: scale the task part, then fit the null-space part into what is left.
   JointVelocityLimits::Fit fit = command_.fit(out_);
@@ -233,7 +263,7 @@ const ControlOutput& KinematicController::update(const RobotState& state, const 
     lower_task_ = out_.qd_task;
     lower_null_ = out_.qd_null;
     avoidance.priority = AvoidancePriority::Higher;
-    solve_tasks(avoidance);
+    solve_tasks(avoidance, extra, mu);
     out_.qd_task = (1.0 - mu) * lower_task_ + mu * out_.qd_task;
     out_.qd_null = (1.0 - mu) * lower_null_ + mu * out_.qd_null;
     fit = command_.fit(out_);

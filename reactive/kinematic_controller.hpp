@@ -18,8 +18,11 @@
 //     the fastest approach to a position limit that braking still stops there (never pushing a
 //     joint that is already past a limit further out). The task part is scaled by the
 //     largest s ∈ [0, 1] that fits, keeping its direction, then the null-space part by the
-//     largest β ∈ [0, 1] that fits in what is left: q̇* = s q̇_task + β q̇_null; the command then
-//     moves from the last one towards q̇* within the acceleration limits (JointVelocityLimits);
+//     largest β ∈ [0, 1] that fits in what is left: q̇* = s q̇_task + β q̇_null. When the avoidance
+//     is above tracking (priority higher, a yield, an evasive stop) what it asks for by itself,
+//     q̇_first, is fitted before the rest of the task part, q̇* = s₁ q̇_first + s (q̇_task − q̇_first)
+//     + β q̇_null: joints that cannot afford both give up tracking before the escape. The command
+//     then moves from the last one towards q̇* within the acceleration limits (JointVelocityLimits);
 //  5. safety: if a critical point is closer than the safety distance, or the command would bring
 //     it there within one period plus half the time a stop takes from this command
 //     (‖q̇‖∞ / a_max; a braking-distance estimate), the avoidance is infeasible: the controller
@@ -107,8 +110,13 @@ struct ControlOutput {
   Eigen::VectorXd qd;       // the command q̇ (dim dof)
   Eigen::VectorXd qd_task;  // unscaled task part
   Eigen::VectorXd qd_null;  // unscaled null-space part
-  double task_scale = 1.0;  // s
-  double null_scale = 1.0;  // β
+  /// The part of qd_task with the higher priority, fitted first (s₁): what the avoidance asks for
+  /// by itself when it is above tracking (priority higher, a yield (times μ), an evasive stop);
+  /// zero otherwise.
+  Eigen::VectorXd qd_first;
+  double first_scale = 1.0;  // s₁
+  double task_scale = 1.0;   // s
+  double null_scale = 1.0;   // β
   int active_pairs = 0;
   int dropped_pairs = 0;           // beyond max_pairs
   double min_distance = INFINITY;  // over the evaluated pairs, m
@@ -141,8 +149,9 @@ class KinematicCommand {
   /// and begin() returns false: the tick ends there. True: the tasks are to be solved.
   bool begin(const RobotState& state, const PoseReference& reference, std::span<const ProximityPair> pairs,
              ControlOutput& out);
-  /// Step 4: out.qd = s out.qd_task + β out.qd_null within the bounds, ramped within the
-  /// acceleration limits (JointVelocityLimits::fit); sets out.task_scale and out.null_scale.
+  /// Step 4: out.qd = s₁ out.qd_first + s (out.qd_task − out.qd_first) + β out.qd_null within
+  /// the bounds, ramped within the acceleration limits (JointVelocityLimits::fit); sets
+  /// out.first_scale, out.task_scale and out.null_scale.
   JointVelocityLimits::Fit fit(ControlOutput& out) const;
   /// Step 5 for the command out.qd: when a critical point of `obstacles` would come closer than
   /// the safety distance (JointVelocityLimits::breach), latches the protective stop, decelerates
@@ -225,6 +234,11 @@ class KinematicController {
 
  private:
   bool evade(const RobotState& state, std::span<const ProximityPair> pairs);
+  /// The tasks in the priority order of `a` (the extra tasks below) into out_.qd_task and
+  /// out_.qd_null, and out_.qd_first = first_weight × what the avoidance asks for by itself
+  /// (first_weight > 0 only with the avoidance above tracking; else it stays zero). False, and
+  /// all three zero, when the solution is not finite.
+  bool solve_tasks(const AvoidanceOptions& a, const ExtraTasks& extra, double first_weight);
 
   const RobotModel& model_;
   KinematicControllerOptions options_;
@@ -237,7 +251,7 @@ class KinematicController {
   ObjectiveGradient objective_;
   KinematicCommand command_;
   ControlOutput out_;
-  Eigen::VectorXd qd_n_, lower_task_, lower_null_, posture_ref_, posture_qd_ref_;
+  Eigen::VectorXd qd_n_, lower_task_, lower_null_, alone_null_, zero_, posture_ref_, posture_qd_ref_;
   Eigen::Vector3d com_ref_ = Eigen::Vector3d::Zero();
   bool have_com_ref_ = false, have_posture_ref_ = false;
   double yield_ = 0.0;  // μ of the last tick

@@ -108,6 +108,7 @@ MultiTaskController::MultiTaskController(const RobotModel& model, const MultiTas
   out_.qd = Eigen::VectorXd::Zero(n);
   out_.qd_task = Eigen::VectorXd::Zero(n);
   out_.qd_null = Eigen::VectorXd::Zero(n);
+  out_.qd_first = Eigen::VectorXd::Zero(n);
   qd_n_ = Eigen::VectorXd::Zero(n);
   posture_ref_ = Eigen::VectorXd::Zero(n);
 }

@@ -36,6 +36,7 @@ TaskSolver::TaskSolver(int dof, int max_rows)
       qn_(Eigen::VectorXd::Zero(dof)),
       t_(Eigen::VectorXd::Zero(dof)),
       u_(Eigen::VectorXd::Zero(dof)),
+      first_part_(Eigen::VectorXd::Zero(dof)),
       Z0_(Eigen::MatrixXd::Zero(dof, dof)),
       P0_(Eigen::MatrixXd::Zero(dof, dof)),
       t0_(Eigen::VectorXd::Zero(dof)),
@@ -425,6 +426,14 @@ SolveReport TaskSolver::solve(Scheme scheme, const TaskStack& stack,
   u_ = qn_;
   r_ = n;
   identity_ = true;
+  first_part_valid_ = kind != Kind::Extended;
+  first_part_.setZero();
+  // The first level's part: t after the stack's first level (t starts at 0).
+  auto level_kept = [&](int a, int b, double threshold) {
+    level(a, b, threshold);
+    if (a == 0) first_part_ = t_;
+  };
+  bool first_fractional_level = false;  // the fractional level is the stack's first
   if (f == 0) {
     // Every activation is 0 or 1: the scheme itself, once.
     if (kind == Kind::Extended) {
@@ -440,7 +449,7 @@ SolveReport TaskSolver::solve(Scheme scheme, const TaskStack& stack,
         report.null_space_dim = n;
       }
     } else {
-      for_each_level(stack, 0, stack.size(), [&](int first, int last) { level(first, last, 1.0); });
+      for_each_level(stack, 0, stack.size(), [&](int first, int last) { level_kept(first, last, 1.0); });
     }
     if (kind == Kind::Successive) {
       if (identity_) {
@@ -460,8 +469,10 @@ SolveReport TaskSolver::solve(Scheme scheme, const TaskStack& stack,
       while (first > 0 && stack.info(first - 1).level == stack.info(first_fractional).level) --first;
       last = first_fractional + 1;
       while (last < stack.size() && stack.info(last).level == stack.info(first_fractional).level) ++last;
-      for_each_level(stack, 0, first, [&](int a, int b) { level(a, b, 1.0); });
+      for_each_level(stack, 0, first, [&](int a, int b) { level_kept(a, b, 1.0); });
     }
+    // The fractional level is the stack's first: its part is the runs' blend of it.
+    first_fractional_level = kind != Kind::Extended && first == 0;
     prepare_first_level(stack, first, last, kind, priority);
     defer_ = kind == Kind::Augmented && last == stack.size();
     if (defer_) {
@@ -498,6 +509,7 @@ SolveReport TaskSolver::solve(Scheme scheme, const TaskStack& stack,
         }
       }
       run_first_level(stack, threshold, kind, blended, first_inverse, report);
+      if (first_fractional_level && !defer_) first_part_ += weight * t_;
       if (defer_) {
         // Only the first level's correction differs between the runs: average it.
         if (rows_in_ > 0 && cols_ > 0) {
@@ -530,6 +542,7 @@ SolveReport TaskSolver::solve(Scheme scheme, const TaskStack& stack,
     // t = t₀ + Z Σ w_j y_t,j, u = u₀ + Z Σ w_j y_u,j; Z from the last run (every active task).
     // A run with no rows in adds y = 0; the last run has the most rows.
     if (rows_in_ > 0 && cols_ > 0) apply_first_level(cols_, Yt_, Yu_);
+    if (first_fractional_level) first_part_ = t_;  // the only level
     qd_task = t_;
     qd_null = u_;
     defer_ = false;

@@ -71,6 +71,16 @@ class TaskSolver {
                     Eigen::Ref<Eigen::VectorXd> qd_task, Eigen::Ref<Eigen::VectorXd> qd_null,
                     const SolverOptions& options = {});
 
+  /// After a solve with the augmented, successive or blended scheme: the part of qd_task that
+  /// the stack's first priority level contributed (what its tasks ask for by themselves, blended
+  /// over the activations as the whole solution is) into `part` (dim dof), true. False after an
+  /// extended scheme (one level of stacked rows: no such part).
+  bool first_level_part(Eigen::Ref<Eigen::VectorXd> part) const {
+    if (!first_part_valid_) return false;
+    part = first_part_;
+    return true;
+  }
+
   /// After an augmented solve: orthonormal basis of the null space left by every active task
   /// (dof × null_space_dim).
   Eigen::Block<const Eigen::MatrixXd> null_basis() const { return Z_.topLeftCorner(n_, r_); }
@@ -103,6 +113,8 @@ class TaskSolver {
   Eigen::MatrixXd M_;  // the matrix to invert
   Eigen::MatrixXd Z_, Zn_, P_;
   Eigen::VectorXd g_, e_, y_, qn_, t_, u_;
+  Eigen::VectorXd first_part_;  // first_level_part()
+  bool first_part_valid_ = false;
   // The state after the levels shared by all runs.
   Eigen::MatrixXd Z0_, P0_;
   Eigen::VectorXd t0_, u0_;

@@ -78,25 +78,44 @@ void JointVelocityLimits::set_bounds(const Eigen::VectorXd& q) {
   }
 }
 
-JointVelocityLimits::Fit JointVelocityLimits::fit(const Eigen::VectorXd& qd_task,
+namespace {
+
+// The largest scale c ∈ [0, 1] with base + c part inside [lo, hi] for every joint where base is
+// inside (a joint already outside is not pushed further out). part(i) gives the part's entries.
+template <class Part>
+double fit_scale(const Eigen::VectorXd& base, Part part, const Eigen::VectorXd& lo,
+                 const Eigen::VectorXd& hi) {
+  double c = 1.0;
+  for (int i = 0; i < base.size(); ++i) {
+    const double b = base[i];
+    const double v = part(i);
+    if (b + v > hi[i] && v > 0.0) c = std::min(c, std::max(0.0, hi[i] - b) / v);
+    if (b + v < lo[i] && v < 0.0) c = std::min(c, std::min(0.0, lo[i] - b) / v);
+  }
+  return std::max(0.0, c);
+}
+
+}  // namespace
+
+JointVelocityLimits::Fit JointVelocityLimits::fit(const Eigen::VectorXd& qd_first,
+                                                  const Eigen::VectorXd& qd_task,
                                                   const Eigen::VectorXd& qd_null, Eigen::VectorXd& qd) const {
   const int n = model_.dof();
-  double s = 1.0;
-  for (int i = 0; i < n; ++i) {
-    const double v = qd_task[i];
-    if (v > hi_[i]) s = std::min(s, hi_[i] / v);
-    if (v < lo_[i]) s = std::min(s, lo_[i] / v);
+  const bool first = qd_first.size() == n;
+  // qd accumulates the parts in priority order, each scaled into what those before it left.
+  qd.setZero(n);
+  double s1 = 1.0;
+  if (first) {
+    s1 = fit_scale(
+        qd, [&](int i) { return qd_first[i]; }, lo_, hi_);
+    qd = s1 * qd_first;
   }
-  s = std::max(0.0, s);
-  double beta = 1.0;
-  for (int i = 0; i < n; ++i) {
-    const double base = s * qd_task[i];
-    const double v = qd_null[i];
-    if (base + v > hi_[i] && v > 0.0) beta = std::min(beta, std::max(0.0, hi_[i] - base) / v);
-    if (base + v < lo_[i] && v < 0.0) beta = std::min(beta, std::min(0.0, lo_[i] - base) / v);
-  }
-  beta = std::max(0.0, beta);
-  qd = s * qd_task + beta * qd_null;
+  const auto rest = [&](int i) { return first ? qd_task[i] - qd_first[i] : qd_task[i]; };
+  const double s = fit_scale(qd, rest, lo_, hi_);
+  for (int i = 0; i < n; ++i) qd[i] += s * rest(i);
+  const double beta = fit_scale(
+      qd, [&](int i) { return qd_null[i]; }, lo_, hi_);
+  qd += beta * qd_null;
   // The acceleration limit: from the last command towards qd, keeping the change's direction.
   double gamma = 1.0;
   for (int i = 0; i < n; ++i) {
@@ -114,10 +133,12 @@ JointVelocityLimits::Fit JointVelocityLimits::fit(const Eigen::VectorXd& qd_task
     qd[i] = std::clamp(std::clamp(qd[i], lo_[i], hi_[i]), last_[i] - room, last_[i] + room);
   }
   Fit f;
+  f.first_scale = s1;
   f.task_scale = s;
   f.null_scale = beta;
   f.ramp = gamma;
-  f.limited = s < 1.0 || (beta < 1.0 && qd_null.squaredNorm() > 0.0) || gamma < 1.0;
+  f.limited = (s1 < 1.0 && qd_first.squaredNorm() > 0.0) || s < 1.0 ||
+              (beta < 1.0 && qd_null.squaredNorm() > 0.0) || gamma < 1.0;
   return f;
 }
 

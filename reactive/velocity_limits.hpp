@@ -9,6 +9,12 @@
 // out. A command made of a task part and a null-space part is fitted as
 // q̇* = s q̇_task + β q̇_null: s ∈ [0, 1] the largest that keeps the task part (and its direction)
 // inside the bounds, β ∈ [0, 1] the largest that fits the null-space part into what is left.
+// When a part of the task has the higher priority (the avoidance above tracking: a yield, an
+// evasive stop), that part q̇_first comes first, q̇* = s₁ q̇_first + s (q̇_task − q̇_first) + β q̇_null,
+// each scale the largest that fits into what the parts before it left (the priority-preserving
+// scaling of the dynamic controller, and of Flacco, De Luca & Khatib's SNS, IEEE T-RO 31(3) 2015,
+// without its re-solve): the tracking that joints cannot afford is given up before the escape.
+// Each scale is a continuous function of the parts, so the command stays continuous.
 // Acceleration: the command sent moves from the last one sent, q̇_prev, towards q̇* by the largest
 // γ ∈ [0, 1] with |γ (q̇*_i − q̇_prev,i)| ≤ a_max,i dt for every joint, q̇ = q̇_prev + γ (q̇* − q̇_prev):
 // the change keeps its direction, so the command stays a continuous function of its inputs, and
@@ -73,14 +79,22 @@ class JointVelocityLimits {
   void set_bounds(const Eigen::VectorXd& q);
 
   struct Fit {
-    double task_scale = 1.0;  // s
-    double null_scale = 1.0;  // β
-    bool limited = false;     // s < 1, or β < 1 on a non-zero null-space part, or γ < 1
-    double ramp = 1.0;        // γ, the acceleration limit's share of the change
+    double first_scale = 1.0;  // s₁
+    double task_scale = 1.0;   // s
+    double null_scale = 1.0;   // β
+    bool limited = false;      // s₁ < 1, s < 1 or β < 1 on a non-zero part, or γ < 1
+    double ramp = 1.0;         // γ, the acceleration limit's share of the change
   };
   /// qd = s qd_task + β qd_null within the bounds, then ramped from the last accepted command
   /// within the acceleration limits (see the file comment).
-  Fit fit(const Eigen::VectorXd& qd_task, const Eigen::VectorXd& qd_null, Eigen::VectorXd& qd) const;
+  Fit fit(const Eigen::VectorXd& qd_task, const Eigen::VectorXd& qd_null, Eigen::VectorXd& qd) const {
+    return fit(Eigen::VectorXd(), qd_task, qd_null, qd);
+  }
+  /// qd = s₁ qd_first + s (qd_task − qd_first) + β qd_null within the bounds, then ramped as
+  /// above; qd_first is the part of qd_task with the higher priority (dim dof), or empty for none
+  /// (then s₁ = 1 and this is the fit above).
+  Fit fit(const Eigen::VectorXd& qd_first, const Eigen::VectorXd& qd_task, const Eigen::VectorXd& qd_null,
+          Eigen::VectorXd& qd) const;
 
   /// qd one deceleration step (a_b dt) nearer rest than the measured velocity, or than the last
   /// accepted command when the measurement is not usable or the joint has an acceleration limit

@@ -69,6 +69,19 @@ void VelocityStrategy::build(const PoseTask& tracking, const ObstacleTasks& obst
   if (extra.posture != nullptr) extra.posture->add_to(stack_, level++, 1.0, p_low);
 }
 
+void VelocityStrategy::build_avoidance(const ObstacleTasks& obstacles, const AvoidanceOptions& options,
+                                       const Scheme* scheme_override) {
+  scheme_ = scheme_override != nullptr ? *scheme_override : default_scheme(options.method, options.priority);
+  stack_.clear();
+  tracking_ = -1;
+  first_obstacle_ = -1;
+  obstacle_count_ = 0;
+  if (options.method == AvoidanceMethod::None) return;
+  const double alpha = options.priority == AvoidancePriority::Blended ? options.blend_alpha : 1.0;
+  obstacle_count_ = obstacles.add_to(stack_, obstacle_rows(options.method), 0, 1.0, alpha);
+  if (obstacle_count_ > 0) first_obstacle_ = 0;
+}
+
 SolveReport VelocityStrategy::solve(const Eigen::Ref<const Eigen::VectorXd>& qd_n,
                                     Eigen::Ref<Eigen::VectorXd> qd_task, Eigen::Ref<Eigen::VectorXd> qd_null,
                                     const SolverOptions& options) {

@@ -59,9 +59,17 @@ class VelocityStrategy {
   /// Builds the stack for `options` (scheme: the method's default unless `scheme_override`).
   void build(const PoseTask& tracking, const ObstacleTasks& obstacles, const AvoidanceOptions& options,
              const ExtraTasks& extra = {}, const Scheme* scheme_override = nullptr);
+  /// Builds a stack of the obstacle tasks alone (no tracking, no extra tasks): what the
+  /// avoidance asks for by itself, the part of a solution with the avoidance above tracking that
+  /// the limits keep first (JointVelocityLimits::fit).
+  void build_avoidance(const ObstacleTasks& obstacles, const AvoidanceOptions& options,
+                       const Scheme* scheme_override = nullptr);
   /// Solves the built stack with the null-space velocity q̇_n: q̇ = qd_task + qd_null.
   SolveReport solve(const Eigen::Ref<const Eigen::VectorXd>& qd_n, Eigen::Ref<Eigen::VectorXd> qd_task,
                     Eigen::Ref<Eigen::VectorXd> qd_null, const SolverOptions& options = {});
+
+  /// After solve(): the part of qd_task from the stack's first level (TaskSolver::first_level_part).
+  bool first_level_part(Eigen::Ref<Eigen::VectorXd> part) const { return solver_.first_level_part(part); }
 
   Scheme scheme() const { return scheme_; }
   const TaskStack& stack() const { return stack_; }

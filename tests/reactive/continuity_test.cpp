@@ -352,6 +352,50 @@ TEST_P(Continuity, CommandIsLipschitzInTheDistances) {
   std::printf("[ %s ] max ‖Δq̇‖/Δd = %.3g rad/s/m\n", case_.name.c_str(), worst_gain);
 }
 
+// The part of q̇_task that the stack's first level contributed (TaskSolver::first_level_part,
+// what the controller fits first with the avoidance above tracking) is that level solved alone:
+// the same stack with every task below it left out, at random (fractional) activations. The
+// extended schemes, one level of stacked rows, report none.
+TEST_P(Continuity, FirstLevelPartIsTheFirstLevelSolvedAlone) {
+  std::mt19937 rng(1987);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const bool levels = case_.scheme == Scheme::Augmented || case_.scheme == Scheme::Successive ||
+                      case_.scheme == Scheme::Blended;
+  Eigen::VectorXd part(n_), t(n_), u(n_), alone(n_);
+  int fractional_first = 0;
+  for (int c = 0; c < kCases; ++c) {
+    const Problem pb = random_problem(rng);
+    TaskStack st = build(pb);
+    const std::vector<int> obs = obstacle_tasks(st);
+    for (int k : obs) {
+      const unsigned kind = rng() % 3;
+      st.info(k).activation = kind == 0 ? 1.0 : kind == 1 ? 0.0 : unit(rng);
+    }
+    solver_->solve(case_.scheme, st, pb.qd_n, t, u, options_);
+    if (!levels) {
+      EXPECT_FALSE(solver_->first_level_part(part));
+      continue;
+    }
+    ASSERT_TRUE(solver_->first_level_part(part));
+    const int first_level = st.info(0).level;
+    bool fractional = false;
+    TaskStack only = st;
+    for (int i = 0; i < only.size(); ++i) {
+      if (only.info(i).level != first_level) {
+        only.info(i).activation = 0.0;
+      } else {
+        fractional |= only.info(i).activation > 0.0 && only.info(i).activation < 1.0;
+      }
+    }
+    fractional_first += fractional;
+    solver_->solve(case_.scheme, only, pb.qd_n, alone, u, options_);
+    EXPECT_LE((part - alone).norm(), 1e-9 * (1.0 + alone.norm())) << "case " << c;
+  }
+  if (levels && case_.priority == AvoidancePriority::Higher) {
+    EXPECT_GT(fractional_first, kCases / 4);  // obstacle rows on top, fractional λ exercised
+  }
+}
+
 std::vector<std::string> robots() {
   return {test::source_path("models/urdf/panda.urdf"), test::source_path("models/urdf/planar4r.urdf")};
 }

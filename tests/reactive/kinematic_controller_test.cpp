@@ -334,6 +334,51 @@ TEST_F(KinematicControllerTest, AvoidanceAboveTrackingKeepsTheDistanceWhenTheyCo
   }
 }
 
+// With avoidance above tracking and a tracking task no joint can afford (a 3 m/s, 3 rad/s reference), the
+// avoidance keeps its whole speed: what it asks for by itself is fitted before the rest of the
+// task part, which alone gives way (a uniform scale would slow the escape as much as the task).
+TEST_F(KinematicControllerTest, AvoidanceAboveTrackingKeepsItsSpeedWhenTheTaskCannotBeAfforded) {
+  for (AvoidanceMethod method : {AvoidanceMethod::Exact, AvoidanceMethod::Redefined}) {
+    SCOPED_TRACE(to_string(method));
+    KinematicControllerOptions o;
+    o.avoidance.method = method;
+    o.avoidance.priority = AvoidancePriority::Higher;
+    o.avoidance.activation.nominal_speed = 0.02;  // v(0.03 m) = 0.12 m/s
+    o.safety_distance = -1.0;
+    KinematicController c(*model_, o);
+    PoseReference ref;
+    ref.X_WD = tip_pose(q0_);
+    ref.V_WD << 3.0, -3.0, 3.0, 3.0, 3.0, 3.0;
+    const ProximityPair pair = pair_on(4, 0.03);  // inside d_m: λ = 1
+    const ControlOutput& out = c.update(state(q0_), ref, std::vector<ProximityPair>{pair});
+    ASSERT_EQ(c.obstacles().size(), 1);
+    const ObstaclePoint& pt = c.obstacles().point(0);
+    ASSERT_EQ(pt.activation, 1.0);
+    ASSERT_GT(pt.speed, 0.1);
+    EXPECT_LT(out.task_scale, 0.5) << "the tracking task does not fit";
+    EXPECT_EQ(out.first_scale, 1.0) << "the avoidance alone does";
+    const Eigen::RowVectorXd jn = c.obstacles().normal_jacobian(0);
+    const double asked = jn.dot(out.qd_first);  // the avoidance's own solution (damped for exact)
+    const double achieved = jn.dot(out.qd);
+    if (method == AvoidanceMethod::Redefined) {
+      EXPECT_NEAR(asked, pt.speed, 1e-6);
+    }
+    EXPECT_GT(asked, 0.8 * pt.speed);
+    EXPECT_NEAR(achieved, asked, 1e-9) << "the tracking given up takes nothing from the avoidance";
+    // The uniform scale the two parts would have had slows the escape with the task.
+    JointVelocityLimits uniform(*model_, o.velocity_scale, o.dt, o.max_deceleration);
+    uniform.set_bounds(q0_);
+    Eigen::VectorXd qd_uniform(7);
+    const double s_uniform = uniform.fit(out.qd_task, out.qd_null, qd_uniform).task_scale;
+    EXPECT_LT(jn.dot(qd_uniform), 0.5 * achieved);
+    EXPECT_LT(s_uniform, 0.5);
+    for (int i = 0; i < 7; ++i) {
+      EXPECT_LE(out.qd[i], c.upper_bound()[i] + 1e-12);
+      EXPECT_GE(out.qd[i], c.lower_bound()[i] - 1e-12);
+    }
+  }
+}
+
 // Every scheme and avoidance method inside the controller tracks a pose with obstacles around.
 TEST_F(KinematicControllerTest, EverySchemeAndMethodTracksWithObstacles) {
   const std::vector<std::optional<Scheme>> schemes = {

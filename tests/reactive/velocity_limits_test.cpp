@@ -161,6 +161,59 @@ TEST(JointVelocityLimits, FitKeepsTheTaskDirectionWithTheLargestScale) {
   EXPECT_FALSE(f.limited);
 }
 
+// The part with the higher priority is fitted first: it keeps the largest scale it has alone,
+// the rest of the task part takes the largest scale left after it, the null-space part what is
+// left after both; a zero first part is the two-part fit exactly.
+TEST(JointVelocityLimits, AFirstPartKeepsItsScaleBeforeTheRestOfTheTask) {
+  const RobotModel model = panda();
+  const int n = model.dof();
+  JointVelocityLimits limits(model, 1.0, kDt, kDecel);
+  std::mt19937 rng(12);
+  Eigen::VectorXd qd(n), two(n), alone(n);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+  auto inside = [&](const Eigen::VectorXd& v) {
+    for (int i = 0; i < n; ++i)
+      if (v[i] > limits.upper()[i] + 1e-12 || v[i] < limits.lower()[i] - 1e-12) return false;
+    return true;
+  };
+  int first_scaled = 0, rest_given_up = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    limits.set_bounds(test::random_configuration(model, rng));
+    const Eigen::VectorXd first = test::random_vector(n, rng, 1.5);
+    const Eigen::VectorXd task = first + test::random_vector(n, rng, 3.0);
+    const Eigen::VectorXd null = test::random_vector(n, rng, 1.0);
+    const JointVelocityLimits::Fit f = limits.fit(first, task, null, qd);
+    ASSERT_TRUE(inside(qd)) << "trial " << trial;
+    ASSERT_LT((qd - (f.first_scale * first + f.task_scale * (task - first) + f.null_scale * null))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-12);
+    // s₁ is the first part's own largest scale: what the two-part fit gives it alone.
+    const JointVelocityLimits::Fit a = limits.fit(first, zero, alone);
+    EXPECT_NEAR(f.first_scale, a.task_scale, 1e-12) << "trial " << trial;
+    // Largest at each step: a little more of the rest, or of the null-space part, leaves the bounds.
+    if (f.task_scale < 1.0) {
+      const Eigen::VectorXd more = f.first_scale * first + (f.task_scale + 1e-6) * (task - first);
+      EXPECT_FALSE(inside(more)) << "trial " << trial;
+    }
+    if (f.null_scale < 1.0) {
+      const Eigen::VectorXd more = qd + 1e-6 * null;
+      EXPECT_FALSE(inside(more)) << "trial " << trial;
+    }
+    first_scaled += f.first_scale < 1.0;
+    rest_given_up += f.task_scale < f.first_scale;
+    // With no first part: the two-part fit, bit for bit.
+    const JointVelocityLimits::Fit g = limits.fit(zero, task, null, qd);
+    const JointVelocityLimits::Fit h = limits.fit(task, null, two);
+    EXPECT_EQ(qd, two);
+    EXPECT_EQ(g.task_scale, h.task_scale);
+    EXPECT_EQ(g.null_scale, h.null_scale);
+    EXPECT_EQ(g.first_scale, 1.0);
+  }
+  EXPECT_GT(first_scaled, 50);    // the trials exercised a first part beyond the bounds
+  EXPECT_GT(rest_given_up, 200);  // and the rest given up before it
+}
+
 TEST(JointVelocityLimits, DecelerationRemovesAMaxDtPerTick) {
   const RobotModel model = panda();
   const int n = model.dof();

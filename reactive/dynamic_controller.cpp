@@ -573,18 +573,21 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
                        (beta < 1.0 && out_.tau_null.squaredNorm() > 0.0);
 
   // The joint acceleration the model expects, within the joint limits; the safety check one
-  // period ahead.
+  // period and half a stop ahead (the robot's own approach only over the stop: braking does not
+  // slow an obstacle down).
   out_.qdd = tau - base_;
   llt_.solveInPlace(out_.qdd);
   const bool joint_limited = options_.max_acceleration.size() != 0 && keep_joint_limits(state);
   const double dt = options_.dt;
+  const double half_stop = 0.5 * qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
   int breach = -1;  // the critical point that breaches worst
   double worst = options_.safety_distance;
   for (int i = 0; i < obstacles_.size(); ++i) {
     const double d = obstacles_.point(i).distance;
     const auto Jd = obstacles_.normal_jacobian(i);
-    const double ahead =
-        d + dt * (Jd.dot(qd) - obstacles_.point(i).obstacle_rate) + 0.5 * dt * dt * Jd.dot(out_.qdd);
+    const double approach = Jd.dot(qd);
+    const double ahead = d + dt * (approach - obstacles_.point(i).obstacle_rate) +
+                         0.5 * dt * dt * Jd.dot(out_.qdd) + half_stop * std::min(0.0, approach);
     if (std::min(d, ahead) < worst) {
       breach = i;
       worst = std::min(d, ahead);

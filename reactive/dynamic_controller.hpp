@@ -57,8 +57,9 @@
 //     back through the joints with room left (recover_avoidance: saturation in the null space
 //     for that row), before the torque limits;
 //  6. safety: if a critical point is closer than the safety distance, or the command would bring
-//     it there within one period (d + dt ḋ + ½dt² d̈ under the model), the controller latches
-//     ProtectiveStop and brakes.
+//     it there within one period and half a stop (d + dt ḋ + ½dt² d̈ under the model, plus
+//     ½ t_stop min(0, J_d q̇) with t_stop = ‖q̇‖∞ / max_deceleration: the robot's own approach, as the
+//     kinematic controller looks ahead), the controller latches ProtectiveStop and brakes.
 // Braking: q̈_b = sat_{a_max}(−2ω q̇ − ω² (q − q_hold)) per joint, with q_hold following q while the
 // joint still moves faster than 0.02 rad/s, through τ = b + s H q̈_b scaled to the torque limits:
 // the robot comes to rest and is held there.

@@ -94,7 +94,7 @@ class DynamicArm : public ::testing::TestWithParam<Arm> {
     model_ = std::make_unique<RobotModel>(RobotModel::from_urdf_file(GetParam().urdf));
     options_.pose.axes = GetParam().axes;
     options_.pose.frame = test::tip_frame_of(*model_);
-    options_.safety_distance = 0.0;  // these tests look at single ticks, not at the stop
+    options_.safety_distance = -1.0;  // these tests look at single ticks, not at the stop
     options_.null_space.posture = 1.0;
   }
   std::unique_ptr<RobotModel> model_;
@@ -517,6 +517,50 @@ TEST_P(DynamicArm, JointAccelerationAndVelocityLimitsAreKept) {
     }
   }
   EXPECT_GT(beyond_without, 10) << "without a_max the same ticks must need more";
+}
+
+// The protective stop looks one period and half a stop ahead (t_stop = ‖q̇‖∞ / max_deceleration):
+// a critical point approaching its obstacle head-on latches the stop while it is still farther
+// than one period's travel from the safety distance, and not while the whole look-ahead is clear.
+TEST_P(DynamicArm, TheProtectiveStopLooksHalfAStopAhead) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  options_.safety_distance = 0.01;
+  options_.yield = false;
+  RobotData data(model);
+  std::mt19937 rng(31);
+  Matrix6Xd J(6, n);
+  int checked = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.8);
+    state.qd = test::random_vector(n, rng, 0.5);
+    forward_kinematics(model, data, state.q);
+    const int body = model.num_bodies() - 1;
+    const Eigen::Vector3d p = data.X_WB[body].p;
+    point_jacobian(model, data, body, p, J);
+    const Eigen::Vector3d v = J.topRows<3>() * state.qd;  // the point's velocity
+    if (v.norm() < 0.1) continue;
+    const double dt = options_.dt;
+    const double half_stop = 0.5 * state.qd.cwiseAbs().maxCoeff() / options_.max_deceleration;
+    const PoseReference ref = reference_near(model, state.q, options_.pose.frame, rng);
+    for (bool inside : {true, false}) {
+      ProximityPair pr;
+      pr.body = body;
+      pr.p_robot = p;
+      pr.normal = -v.normalized();  // the point heads straight for the obstacle
+      // Inside: beyond one period's travel, within half a stop's; outside: beyond both.
+      pr.distance =
+          options_.safety_distance + v.norm() * (inside ? dt + 0.5 * half_stop : 1.5 * (dt + half_stop));
+      pr.p_obstacle = p - pr.distance * pr.normal;
+      DynamicController c(model, options_);
+      const DynamicOutput& out = c.update(state, ref, std::vector<ProximityPair>{pr});
+      EXPECT_EQ(out.status == DynamicStatus::ProtectiveStop, inside) << "trial " << trial;
+      EXPECT_TRUE(out.tau.allFinite());
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
 }
 
 TEST_P(DynamicArm, MalformedInputIsRejectedWithAStatus) {

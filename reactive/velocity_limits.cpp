@@ -80,17 +80,18 @@ void JointVelocityLimits::set_bounds(const Eigen::VectorXd& q) {
 
 namespace {
 
-// The largest scale c ∈ [0, 1] with base + c part inside [lo, hi] for every joint where base is
-// inside (a joint already outside is not pushed further out). part(i) gives the part's entries.
+// The largest scale c ∈ [0, 1] with base + c part inside [lo, hi] on every joint, given that some
+// c ∈ [0, 1] keeps it inside (the upper end of that interval: a joint whose base is outside
+// constrains c from below only, which the caller's known feasible scale satisfies). part(i) gives
+// the part's entries.
 template <class Part>
-double fit_scale(const Eigen::VectorXd& base, Part part, const Eigen::VectorXd& lo,
-                 const Eigen::VectorXd& hi) {
+double largest_scale(const Eigen::VectorXd& base, Part part, const Eigen::VectorXd& lo,
+                     const Eigen::VectorXd& hi) {
   double c = 1.0;
   for (int i = 0; i < base.size(); ++i) {
-    const double b = base[i];
     const double v = part(i);
-    if (b + v > hi[i] && v > 0.0) c = std::min(c, std::max(0.0, hi[i] - b) / v);
-    if (b + v < lo[i] && v < 0.0) c = std::min(c, std::min(0.0, lo[i] - b) / v);
+    if (v > 0.0) c = std::min(c, (hi[i] - base[i]) / v);
+    if (v < 0.0) c = std::min(c, (lo[i] - base[i]) / v);
   }
   return std::max(0.0, c);
 }
@@ -106,14 +107,20 @@ JointVelocityLimits::Fit JointVelocityLimits::fit(const Eigen::VectorXd& qd_firs
   qd.setZero(n);
   double s1 = 1.0;
   if (first) {
-    s1 = fit_scale(
-        qd, [&](int i) { return qd_first[i]; }, lo_, hi_);
+    // The first part's own scale, but never below the whole task part's: where the rest frees
+    // the joints the first part alone would saturate, scaling both alike gives the first more.
+    s1 = std::max(largest_scale(
+                      qd, [&](int i) { return qd_first[i]; }, lo_, hi_),
+                  largest_scale(
+                      qd, [&](int i) { return qd_task[i]; }, lo_, hi_));
     qd = s1 * qd_first;
   }
+  // The rest: the largest scale that keeps the joints inside (at least s₁ when s₁ came from the
+  // whole task part, which keeps them inside).
   const auto rest = [&](int i) { return first ? qd_task[i] - qd_first[i] : qd_task[i]; };
-  const double s = fit_scale(qd, rest, lo_, hi_);
+  const double s = largest_scale(qd, rest, lo_, hi_);
   for (int i = 0; i < n; ++i) qd[i] += s * rest(i);
-  const double beta = fit_scale(
+  const double beta = largest_scale(
       qd, [&](int i) { return qd_null[i]; }, lo_, hi_);
   qd += beta * qd_null;
   // The acceleration limit: from the last command towards qd, keeping the change's direction.

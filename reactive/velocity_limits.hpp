@@ -10,11 +10,14 @@
 // q̇* = s q̇_task + β q̇_null: s ∈ [0, 1] the largest that keeps the task part (and its direction)
 // inside the bounds, β ∈ [0, 1] the largest that fits the null-space part into what is left.
 // When a part of the task has the higher priority (the avoidance above tracking: a yield, an
-// evasive stop), that part q̇_first comes first, q̇* = s₁ q̇_first + s (q̇_task − q̇_first) + β q̇_null,
-// each scale the largest that fits into what the parts before it left (the priority-preserving
+// evasive stop), that part q̇_first comes first, q̇* = s₁ q̇_first + s (q̇_task − q̇_first) + β q̇_null:
+// s₁ the larger of the first part's own largest scale and the whole task part's (where the rest
+// frees joints the first part alone saturates, scaling both alike gives the first more), s and β
+// each the largest that keeps the joints inside after the parts before it (the priority-preserving
 // scaling of the dynamic controller, and of Flacco, De Luca & Khatib's SNS, IEEE T-RO 31(3) 2015,
-// without its re-solve): the tracking that joints cannot afford is given up before the escape.
-// Each scale is a continuous function of the parts, so the command stays continuous.
+// without its re-solve): the tracking that joints cannot afford is given up before the escape,
+// and the first part never gets less than one scale for the whole task would give it. Each scale
+// is a continuous function of the parts, so the command stays continuous.
 // Acceleration: the command sent moves from the last one sent, q̇_prev, towards q̇* by the largest
 // γ ∈ [0, 1] with |γ (q̇*_i − q̇_prev,i)| ≤ a_max,i dt for every joint, q̇ = q̇_prev + γ (q̇* − q̇_prev):
 // the change keeps its direction, so the command stays a continuous function of its inputs, and

@@ -161,9 +161,10 @@ TEST(JointVelocityLimits, FitKeepsTheTaskDirectionWithTheLargestScale) {
   EXPECT_FALSE(f.limited);
 }
 
-// The part with the higher priority is fitted first: it keeps the largest scale it has alone,
-// the rest of the task part takes the largest scale left after it, the null-space part what is
-// left after both; a zero first part is the two-part fit exactly.
+// The part with the higher priority is fitted first: it keeps the larger of the largest scale it
+// has alone and the whole task part's, the rest of the task part takes the largest scale left
+// after it, the null-space part what is left after both; a zero first part is the two-part fit
+// exactly.
 TEST(JointVelocityLimits, AFirstPartKeepsItsScaleBeforeTheRestOfTheTask) {
   const RobotModel model = panda();
   const int n = model.dof();
@@ -176,7 +177,7 @@ TEST(JointVelocityLimits, AFirstPartKeepsItsScaleBeforeTheRestOfTheTask) {
       if (v[i] > limits.upper()[i] + 1e-12 || v[i] < limits.lower()[i] - 1e-12) return false;
     return true;
   };
-  int first_scaled = 0, rest_given_up = 0;
+  int first_scaled = 0, rest_given_up = 0, uniform_won = 0;
   for (int trial = 0; trial < 500; ++trial) {
     limits.set_bounds(test::random_configuration(model, rng));
     const Eigen::VectorXd first = test::random_vector(n, rng, 1.5);
@@ -188,9 +189,14 @@ TEST(JointVelocityLimits, AFirstPartKeepsItsScaleBeforeTheRestOfTheTask) {
                   .cwiseAbs()
                   .maxCoeff(),
               1e-12);
-    // s₁ is the first part's own largest scale: what the two-part fit gives it alone.
+    // s₁: the larger of the first part's own largest scale and the whole task part's.
     const JointVelocityLimits::Fit a = limits.fit(first, zero, alone);
-    EXPECT_NEAR(f.first_scale, a.task_scale, 1e-12) << "trial " << trial;
+    const JointVelocityLimits::Fit w = limits.fit(task, zero, alone);
+    EXPECT_NEAR(f.first_scale, std::max(a.task_scale, w.task_scale), 1e-12) << "trial " << trial;
+    if (w.task_scale >= a.task_scale) {  // s₁ from the whole task part: the rest keeps at least as much
+      EXPECT_GE(f.task_scale, w.task_scale - 1e-12) << "trial " << trial;
+    }
+    uniform_won += w.task_scale > a.task_scale;
     // Largest at each step: a little more of the rest, or of the null-space part, leaves the bounds.
     if (f.task_scale < 1.0) {
       const Eigen::VectorXd more = f.first_scale * first + (f.task_scale + 1e-6) * (task - first);
@@ -212,6 +218,7 @@ TEST(JointVelocityLimits, AFirstPartKeepsItsScaleBeforeTheRestOfTheTask) {
   }
   EXPECT_GT(first_scaled, 50);    // the trials exercised a first part beyond the bounds
   EXPECT_GT(rest_given_up, 200);  // and the rest given up before it
+  EXPECT_GT(uniform_won, 20);     // and the whole task part's scale above the first part's own
 }
 
 TEST(JointVelocityLimits, DecelerationRemovesAMaxDtPerTick) {

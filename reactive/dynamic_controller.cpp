@@ -243,8 +243,12 @@ bool DynamicController::keep_joint_limits(const RobotState& state) {
 // least-norm change of those joints), clipped again, for at most n passes. The torque limits
 // then apply as to every q̈ of this step (the passes of keep_joint_limits: clipped where they
 // must be, counted as Saturated).
+double DynamicController::stop_time(const Eigen::VectorXd& qd) const {
+  return qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
+}
+
 double DynamicController::stop_ahead(int i, const Eigen::VectorXd& qd) const {
-  const double t_stop = qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
+  const double t_stop = stop_time(qd);
   const double rate = obstacles_.normal_jacobian(i).dot(qd) - obstacles_.point(i).obstacle_rate;
   return obstacles_.point(i).distance + (options_.dt + t_stop) * std::min(0.0, rate);
 }
@@ -579,7 +583,7 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   llt_.solveInPlace(out_.qdd);
   const bool joint_limited = options_.max_acceleration.size() != 0 && keep_joint_limits(state);
   const double dt = options_.dt;
-  const double half_stop = 0.5 * qd.cwiseAbs().maxCoeff() / std::max(1e-9, options_.max_deceleration);
+  const double half_stop = 0.5 * stop_time(qd);
   int breach = -1;  // the critical point that breaches worst
   double worst = options_.safety_distance;
   for (int i = 0; i < obstacles_.size(); ++i) {

@@ -250,6 +250,8 @@ class DynamicController {
   /// The distance of critical point i after one period and a whole stop (‖q̇‖∞ / max_deceleration)
   /// at its present rate, d + (dt + t_stop) min(0, ḋ − ḋ_obstacle): the yield's and the recovery's.
   double stop_ahead(int i, const Eigen::VectorXd& qd) const;
+  /// t_stop = ‖q̇‖∞ / max_deceleration: how long braking from q̇ takes (an estimate).
+  double stop_time(const Eigen::VectorXd& qd) const;
 
   const RobotModel& model_;
   DynamicControllerOptions options_;

@@ -178,8 +178,7 @@ bool KinematicController::solve_tasks(const AvoidanceOptions& a, const ExtraTask
   const bool first = first_weight > 0.0 && a.method != AvoidanceMethod::None;
   // The avoidance's own part is the first level of the solve with it on top, except in the
   // extended schemes (one level of stacked rows): there the obstacle rows are solved alone first.
-  const Scheme s = scheme ? *scheme : default_scheme(a.method, a.priority);
-  const bool from_solve = s == Scheme::Augmented || s == Scheme::Successive || s == Scheme::Blended;
+  const bool from_solve = solves_by_level(scheme ? *scheme : default_scheme(a.method, a.priority));
   if (first && !from_solve) {
     strategy_.build_avoidance(obstacles_, a, scheme);
     strategy_.solve(zero_, out_.qd_first, alone_null_, options_.solver);

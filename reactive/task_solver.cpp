@@ -406,9 +406,9 @@ SolveReport TaskSolver::solve(Scheme scheme, const TaskStack& stack,
   report.levels = for_each_level(stack, 0, stack.size(), [](int, int) {});
   report.runs = f + 1;
 
-  const Kind kind = scheme == Scheme::Augmented                                   ? Kind::Augmented
-                    : (scheme == Scheme::Successive || scheme == Scheme::Blended) ? Kind::Successive
-                                                                                  : Kind::Extended;
+  const Kind kind = !solves_by_level(scheme)      ? Kind::Extended
+                    : scheme == Scheme::Augmented ? Kind::Augmented
+                                                  : Kind::Successive;
   const bool blended = scheme == Scheme::Blended;
   const bool priority = scheme == Scheme::ExtendedPriorityDls;
   InverseOptions extended_inverse = options.damping;

@@ -42,6 +42,13 @@ enum class Scheme { Successive, Augmented, Extended, DlsExtended, ExtendedPriori
 
 const char* to_string(Scheme scheme);
 
+/// Whether the scheme solves its stack level by level (successive, blended, augmented), so that
+/// a solve has a first level's part (TaskSolver::first_level_part); the extended schemes stack
+/// every row into one level.
+inline bool solves_by_level(Scheme scheme) {
+  return scheme == Scheme::Successive || scheme == Scheme::Blended || scheme == Scheme::Augmented;
+}
+
 struct SolverOptions {
   /// Inverse of the task terms in the successive, blended and augmented schemes.
   InverseOptions inverse;
@@ -71,10 +78,10 @@ class TaskSolver {
                     Eigen::Ref<Eigen::VectorXd> qd_task, Eigen::Ref<Eigen::VectorXd> qd_null,
                     const SolverOptions& options = {});
 
-  /// After a solve with the augmented, successive or blended scheme: the part of qd_task that
-  /// the stack's first priority level contributed (what its tasks ask for by themselves, blended
-  /// over the activations as the whole solution is) into `part` (dim dof), true. False after an
-  /// extended scheme (one level of stacked rows: no such part).
+  /// After a solve with a scheme that solves_by_level(): the part of qd_task that the stack's
+  /// first priority level contributed (what its tasks ask for by themselves, blended over the
+  /// activations as the whole solution is) into `part` (dim dof), true. False after an extended
+  /// scheme (one level of stacked rows: no such part).
   bool first_level_part(Eigen::Ref<Eigen::VectorXd> part) const {
     if (!first_part_valid_) return false;
     part = first_part_;

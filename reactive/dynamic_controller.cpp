@@ -446,7 +446,10 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
     out_.status = DynamicStatus::InvalidInput;
     return out_;
   }
-  if (latched_) {
+  // A stop a critical point latched may evade (step 2), decided once the pairs are evaluated.
+  const bool evading =
+      latched_ && options_.evade && stop_pair_ >= 0 && options_.avoidance != DynamicAvoidance::None;
+  if (latched_ && !evading) {
     brake(state, true, true);
     out_.status = DynamicStatus::ProtectiveStop;
     return out_;
@@ -477,6 +480,11 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   out_.active_pairs = obstacles_.active();
   out_.dropped_pairs = obstacles_.dropped();
   out_.min_distance = obstacles_.min_distance();
+  if (evading && !obstacles_.obstacle_approaches()) {  // nothing approaches: to rest from here
+    brake(state, true, true);
+    out_.status = DynamicStatus::ProtectiveStop;
+    return out_;
+  }
   // The yield (options.yield): μ from the distance the current velocity leads to over one period
   // and a whole stop, d̂ = d + (dt + t_stop) min(0, ḋ − ḋ_obstacle), t_stop = ‖q̇‖∞ / a_b, rising
   // from 0 at d_s + yield_margin to 1 at d_s, released at most dt / yield_release per tick.
@@ -487,16 +495,17 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
     mu = yield_weight(ahead, options_.safety_distance, options_.yield_margin, yield_, options_.dt,
                       options_.yield_release);
   }
+  if (evading) mu = 1.0;  // the evasive stop: the operational point braked, the forces on the whole arm
   yield_ = mu;
   out_.yield = mu;
   // Task: ẍ_c = ẍ_d + K_v ė + K_p e in the task frame, and q̈_task = J̄ (ẍ_c − J̇q̇).
-  pose_.update(model_, data_, reference);
+  pose_.update(model_, data_, evading ? hold_ : reference);
   const int body = model_.frames()[pose_.frame()].body;
   const Vector6d Jdqd = point_jdot_qdot(model_, data_, qd, body, pose_.pose().p);
-  Vector6d V_err = reference.V_WD;
+  Vector6d V_err = evading ? hold_.V_WD : reference.V_WD;
   V_err.noalias() -= pose_.jacobian_world() * qd;
   const Eigen::MatrixXd& T = pose_.row_map();
-  out_.xdd_c.noalias() = T * A_WD;
+  out_.xdd_c.noalias() = T * (evading ? Vector6d::Zero() : A_WD);
   rhs_.noalias() = T * V_err;  // ė
   out_.xdd_c += kv_.cwiseProduct(rhs_) + ki_.cwiseProduct(integral_);
   correct(pose_.error());
@@ -538,6 +547,10 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
 
   // Self-motion: q̈_n = K_n (φ̇ − q̇) + K_s N̄ (φ − q), torque N̄ᵀ H q̈_n.
   self_motion(q);
+  if (evading) {  // no objective, no pull back to φ: the self-motion is only damped
+    out_.phi_dot.setZero();
+    have_phi_ = false;
+  }
   if (!have_phi_) {
     phi_ = q;
     have_phi_ = true;
@@ -582,6 +595,12 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   out_.qdd = tau - base_;
   llt_.solveInPlace(out_.qdd);
   const bool joint_limited = options_.max_acceleration.size() != 0 && keep_joint_limits(state);
+  if (evading) {  // still latched: no look-ahead, no integral, the stop is what is reported
+    have_hold_ = false;
+    have_phi_ = false;
+    out_.status = DynamicStatus::ProtectiveStop;
+    return out_;
+  }
   const double dt = options_.dt;
   const double half_stop = 0.5 * stop_time(qd);
   int breach = -1;  // the critical point that breaches worst
@@ -600,6 +619,9 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   if (breach >= 0) {
     latched_ = true;
     stop_pair_ = obstacles_.point(breach).source;
+    hold_.X_WD = pose_.pose();  // where the evasive stop holds the operational point
+    hold_.V_WD.setZero();
+    hold_.R_WT = reference.R_WT;
     brake(state, true, true);
     out_.status = DynamicStatus::ProtectiveStop;
     return out_;

@@ -33,7 +33,14 @@
 // Every tick, in this order:
 //  1. inputs are checked (sizes, finite values, unit normals, valid bodies); bad input gives
 //     InvalidInput and the braking command (below) from what is still valid, nothing else;
-//  2. a latched protective stop keeps braking (ProtectiveStop) until reset();
+//  2. a latched protective stop keeps braking (ProtectiveStop) until reset(); a stop that a
+//     critical point latched (step 6) evades instead (options.evade) while an obstacle within
+//     its influence distance approaches (n_oᵀv_obstacle > 1 mm/s), as the kinematic controller's
+//     does: the tick runs as a yield with μ = 1 towards the operational point where the stop
+//     latched (the task brakes that point, the avoidance forces act on the whole arm, the
+//     self-motion is only damped, K_n (0 − q̇)), through the torque and joint limits of steps 4
+//     and 5, without the look-ahead of step 6, still ProtectiveStop — braking to rest in front
+//     of a moving obstacle is no escape from it. Once nothing approaches it brakes to rest;
 //  3. H (CRBA), h + g (RNEA at q̈ = 0), the critical points, the yield μ (options.yield: the
 //     task brakes the operational point and the virtual forces act on the whole arm by μ), J,
 //     J̇q̇, the tasks and the avoidance forces;
@@ -148,6 +155,9 @@ struct DynamicControllerOptions {
   /// to safety_distance, μ rises from 0 to 1 (released over no less than yield_release); the task
   /// torque is scaled by 1 − μ and a virtual force acts on the whole arm by μ (unprojected).
   bool yield = true;
+  /// The evasive stop (step 2 of the file comment): a stop latched by a critical point keeps
+  /// avoiding while an obstacle within its influence distance approaches; false: it only brakes.
+  bool evade = true;
   double yield_margin = 0.01;      // m
   double yield_release = 0.2;      // s
   double brake_bandwidth = 20.0;   // ω of braking, rad/s
@@ -277,6 +287,7 @@ class DynamicController {
   bool latched_ = false;
   int stop_pair_ = -1;
   double yield_ = 0.0;  // μ of the last tick
+  PoseReference hold_;  // the evasive stop's: the operational point where the stop latched
 };
 
 }  // namespace nullspace::reactive

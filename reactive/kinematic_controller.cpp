@@ -145,20 +145,11 @@ KinematicController::KinematicController(const RobotModel& model, const Kinemati
   posture_qd_ref_ = Eigen::VectorXd::Zero(n);
 }
 
-namespace {
-constexpr double kApproachRate = 1e-3;  // m/s: an obstacle approaching faster is evaded by a stop
-}  // namespace
-
 bool KinematicController::evade(const RobotState& state, std::span<const ProximityPair> pairs) {
   if (options_.avoidance.method == AvoidanceMethod::None) return false;
   forward_kinematics(model_, data_, state.q);
   obstacles_.update(model_, data_, pairs, options_.avoidance.activation, options_.obstacle_activation);
-  bool approaching = false;
-  for (int i = 0; i < obstacles_.size() && !approaching; ++i) {
-    const ObstaclePoint& pt = obstacles_.point(i);
-    approaching = pt.activation > 0.0 && pt.obstacle_rate > kApproachRate;
-  }
-  if (!approaching) return false;
+  if (!obstacles_.obstacle_approaches()) return false;
   out_.active_pairs = obstacles_.active();
   out_.dropped_pairs = obstacles_.dropped();
   out_.min_distance = obstacles_.min_distance();

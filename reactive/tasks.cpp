@@ -119,6 +119,13 @@ ObstacleTasks::ObstacleTasks(const RobotModel& model, int max_pairs)
       Jd_(Eigen::MatrixXd::Zero(max_pairs, model.dof())),
       J6_(Matrix6Xd::Zero(6, model.dof())) {}
 
+bool ObstacleTasks::obstacle_approaches() const {
+  for (int i = 0; i < count_; ++i) {
+    if (points_[i].activation > 0.0 && points_[i].obstacle_rate > kEvadeApproachRate) return true;
+  }
+  return false;
+}
+
 int ObstacleTasks::update(const RobotModel& model, const RobotData& data,
                           std::span<const ProximityPair> pairs, const ActivationParams& params,
                           std::span<const ActivationParams> per_obstacle) {

@@ -152,6 +152,10 @@ class ObstacleTasks {
   int active() const { return active_; }
   int dropped() const { return dropped_; }
   double min_distance() const { return min_distance_; }
+  /// True when an active pair's obstacle approaches it faster than kEvadeApproachRate along its
+  /// normal (n_oᵀ v_obstacle): what keeps an evasive stop evading (the controllers' step 2).
+  bool obstacle_approaches() const;
+  static constexpr double kEvadeApproachRate = 1e-3;  // m/s
   const ObstaclePoint& point(int i) const { return points_[i]; }
   Eigen::Block<const Eigen::MatrixXd> point_jacobian(int i) const { return Jo_.middleRows(3 * i, 3); }
   Eigen::Block<const Eigen::MatrixXd, 1, Eigen::Dynamic, false> normal_jacobian(int i) const {

@@ -563,6 +563,81 @@ TEST_P(DynamicArm, TheProtectiveStopLooksHalfAStopAhead) {
   EXPECT_GE(checked, 10);
 }
 
+// The evasive stop at the torque level: latched by a critical point that a ball approaches, the
+// stop keeps avoiding — the point keeps clear of the ball, within the torque, velocity and
+// acceleration limits, status still ProtectiveStop — and brakes to rest once the ball stands
+// still. With options.evade false it only brakes, and the ball runs into the arm. Closed loop on
+// the model (q̈ = H⁻¹(τ − b), the controller's own expectation, integrated).
+TEST_P(DynamicArm, AStopLatchedByAnApproachingObstacleEvadesItThenComesToRest) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  options_.safety_distance = 0.02;
+  options_.max_acceleration = Eigen::VectorXd::Constant(n, 20.0);
+  RobotData data(model);
+  Matrix6Xd J(6, n);
+  const Eigen::VectorXd& vmax = model.velocity_limits();
+  const int body = model.num_bodies() / 2;
+  for (bool evade : {true, false}) {
+    SCOPED_TRACE(evade ? "evade" : "brake only");
+    options_.evade = evade;
+    DynamicController c(model, options_);
+    std::mt19937 rng(41);
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.5);
+    state.qd = Eigen::VectorXd::Zero(n);
+    forward_kinematics(model, data, state.q);
+    point_jacobian(model, data, body, data.X_WB[body].p, J);
+    // The ball comes along a direction the point can move in, 15 mm from it (inside d_s).
+    const Eigen::Vector3d towards = (J.topRows<3>() * test::random_vector(n, rng, 1.0)).normalized();
+    const double radius = 0.05, speed = 0.1;
+    Eigen::Vector3d centre = data.X_WB[body].p - (radius + 0.015) * towards;
+    PoseReference ref;
+    ref.X_WD = frame_pose(model, data, options_.pose.frame);
+    auto pair_now = [&](bool moving) {
+      forward_kinematics(model, data, state.q);
+      ProximityPair pr;
+      pr.body = body;
+      pr.obstacle = 0;
+      pr.p_robot = data.X_WB[body].p;
+      pr.normal = (pr.p_robot - centre).normalized();
+      pr.distance = (pr.p_robot - centre).norm() - radius;
+      pr.p_obstacle = centre + radius * pr.normal;
+      if (moving) pr.v_obstacle = speed * towards;
+      return std::vector<ProximityPair>{pr};
+    };
+    const double dt = options_.dt;
+    double closest = INFINITY;
+    auto tick = [&](bool moving) {
+      const std::vector<ProximityPair> pairs = pair_now(moving);
+      closest = std::min(closest, pairs[0].distance);
+      const DynamicOutput& out = c.update(state, ref, pairs);
+      EXPECT_EQ(out.status, DynamicStatus::ProtectiveStop);
+      EXPECT_TRUE(out.tau.allFinite());
+      for (int i = 0; i < n; ++i) {
+        EXPECT_LE(std::abs(out.tau[i]), c.torque_limits()[i] * (1 + 1e-9)) << "joint " << i;
+        EXPECT_LE(std::abs(out.qdd[i]), options_.max_acceleration[i] * (1 + 1e-9)) << "joint " << i;
+      }
+      state.qd += dt * out.qdd;
+      state.q += dt * state.qd;
+      for (int i = 0; i < n; ++i) EXPECT_LE(std::abs(state.qd[i]), vmax[i] * (1 + 1e-6)) << "joint " << i;
+      if (moving) centre += dt * speed * towards;
+      return out.tau_avoid.squaredNorm() > 0.0;  // an evasive tick (braking sends no avoidance)
+    };
+    int evasive = 0;
+    for (int k = 0; k < 1500; ++k) evasive += tick(true);  // 1.5 s: the ball travels 15 cm
+    if (evade) {
+      EXPECT_GT(closest, 0.0) << "the point keeps clear of the ball";
+      EXPECT_GT(evasive, 100);
+    } else {
+      EXPECT_LT(closest, -0.04) << "braked to rest, the arm is run into";
+      EXPECT_EQ(evasive, 0);
+    }
+    // The ball stands still: the stop brakes to rest and holds there.
+    for (int k = 0; k < 3000; ++k) EXPECT_FALSE(tick(false)) << "tick " << k;
+    EXPECT_LT(state.qd.cwiseAbs().maxCoeff(), 1e-3);
+  }
+}
+
 TEST_P(DynamicArm, MalformedInputIsRejectedWithAStatus) {
   const RobotModel& model = *model_;
   const int n = model.dof();
@@ -643,19 +718,25 @@ TEST_P(DynamicArm, NoHeapAllocationInsideATick) {
       states.push_back(s);
       refs.push_back(reference_near(model, test::random_configuration(model, rng, 0.8), o.pose.frame, rng));
       pairs.push_back(random_pairs(model, test::random_configuration(model, rng, 0.8), 20, rng, 0.0, 0.2));
+      for (std::size_t i = 0; i < pairs.back().size(); i += 2)
+        pairs.back()[i].v_obstacle = 0.05 * pairs.back()[i].normal;
     }
     const Vector6d A = Vector6d::Constant(0.1);
     controller.update(states[0], refs[0], A, pairs[0]);  // warm-up outside the count
     const long before = test::allocation_count();
-    int stops = 0;
+    int stops = 0, evasive = 0;
     for (int k = 0; k < 20; ++k) {
       const DynamicOutput& out = controller.update(states[k], refs[k], A, pairs[k]);
       stops += out.status == DynamicStatus::ProtectiveStop;
+      evasive += out.status == DynamicStatus::ProtectiveStop && out.tau_avoid.squaredNorm() > 0.0;
       if (k % 5 == 4) controller.reset();
     }
     const long after = test::allocation_count();
     EXPECT_EQ(after - before, 0) << to_string(avoidance);
     EXPECT_GT(stops, 0) << "the braking path must be exercised too";
+    if (avoidance != DynamicAvoidance::None) {
+      EXPECT_GT(evasive, 0) << "and the evasive stop";
+    }
   }
 }
 

@@ -158,9 +158,12 @@ class KinematicLoop final : public LoopController {
 };
 
 /// Torque level: reactive::DynamicController. With a plan (global, hybrid) the plan's joints
-/// guide the self-motion: the null-space torque N̄ᵀ H (K_post (q_ref − q) + K_n q̇_ref + q̈_ref),
-/// which with the controller's own damping K_n (φ̇ − q̇) makes the self-motion track q_ref(t);
-/// it is scaled (never clipped) into what the torque limits leave. Global takes no pairs.
+/// guide the self-motion: the joint acceleration K_post (q_ref − q) + K_n q̇_ref + q̈_ref added to
+/// the controller's own q̈_n (DynamicController::set_null_acceleration), whose torque N̄ᵀ H q̈_n,
+/// with the damping K_n (φ̇ − q̇) there, makes the self-motion track q_ref(t) and goes through the
+/// controller's torque and joint limits with the rest of its command: kept apart and added after
+/// them, a pull that cancels part of the avoidance's would have been clipped as if it did not.
+/// Global takes no pairs.
 /// Kinematic local and hybrid with `control.tasks`: reactive::MultiTaskController (MultiTaskRun,
 /// extra_tasks.hpp), the plan's joints (if any) as the posture task's reference.
 class MultiTaskLoop final : public LoopController {
@@ -226,8 +229,7 @@ class DynamicLoop final : public LoopController {
         max_acceleration_(max_acceleration),
         cmd_(controller_model.dof()),
         a_(controller_model.dof()),
-        x_(controller_model.dof()),
-        tau_posture_(controller_model.dof()),
+        posture_(controller_model.dof()),
         q_hold_(controller_model.dof()),
         observer_alpha_(observer_bandwidth * o.dt / (1.0 + observer_bandwidth * o.dt)),
         dt_(o.dt),
@@ -261,6 +263,13 @@ class DynamicLoop final : public LoopController {
     using reactive::DynamicStatus;
     if (observer_alpha_ > 0.0) observe(*in.state);
     if (hold_) return hold(*in.state, report);
+    posture_.setZero();
+    if (in.q_ref && posture_stiffness_ > 0.0) {  // the plan's joints guide the self-motion
+      posture_ = posture_stiffness_ * (*in.q_ref - in.state->q) +
+                 controller_.options().null_space.damping * *in.qd_ref + *in.qdd_ref;
+      if (!posture_.allFinite()) posture_.setZero();  // a bad reading: the controller answers it
+    }
+    controller_.set_null_acceleration(posture_);
     const reactive::DynamicOutput& o = controller_.update(*in.state, in.pose, in.A_WD, in.pairs);
     cmd_ = o.tau;
     report.active_pairs = o.active_pairs;
@@ -268,19 +277,6 @@ class DynamicLoop final : public LoopController {
     report.saturated = o.status == DynamicStatus::Saturated;
     report.invalid = o.status == DynamicStatus::InvalidInput;
     report.time_scale = o.time_scale;  // the reference waits for an arm held back (the correction's cap)
-    const bool solved = o.status != DynamicStatus::ProtectiveStop && o.status != DynamicStatus::InvalidInput;
-    if (solved && in.q_ref && posture_stiffness_ > 0.0) {
-      const Eigen::VectorXd& q = in.state->q;
-      const Eigen::MatrixXd& H = mass_matrix(model_, data_, q);
-      a_ = posture_stiffness_ * (*in.q_ref - q) + controller_.options().null_space.damping * *in.qd_ref +
-           *in.qdd_ref;
-      x_.noalias() = H * a_;
-      controller_.project_null_torque(x_, tau_posture_);
-      // Scaled into the torque and joint limits the controller kept (never clipped).
-      const double beta = controller_.add_torque(tau_posture_);
-      cmd_ = o.tau;
-      report.limited = report.limited || (beta < 1.0 && tau_posture_.squaredNorm() > 0.0);
-    }
     report.expected_qdd = &o.qdd;
     return cmd_;
   }
@@ -341,7 +337,7 @@ class DynamicLoop final : public LoopController {
   double posture_stiffness_;
   double hold_kp_, hold_kd_;
   Eigen::VectorXd max_acceleration_;
-  Eigen::VectorXd cmd_, a_, x_, tau_posture_, q_hold_;
+  Eigen::VectorXd cmd_, a_, posture_, q_hold_;
   bool hold_ = false, have_hold_ = false;
   double observer_alpha_, dt_;
   Eigen::VectorXd delta_, residual_, dqd_, q_prev_, qd_prev_, tau_prev_;

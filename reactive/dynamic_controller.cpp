@@ -129,7 +129,7 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
   qdd_lo_ = Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
   qdd_wanted_ = Eigen::VectorXd::Zero(n);
   qdd_hi_ = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
-  qdd_part_ = zero;
+  null_acceleration_ = zero;
 }
 
 bool DynamicController::valid(const RobotState& state, const PoseReference& reference, const Vector6d& A_WD,
@@ -304,29 +304,6 @@ void DynamicController::recover_avoidance(const RobotState& state) {
       out_.qdd[i] = std::clamp(out_.qdd[i] + Jd[i] / norm2 * lost, qdd_lo_[i], qdd_hi_[i]);
     }
   }
-}
-
-double DynamicController::add_torque(const Eigen::Ref<const Eigen::VectorXd>& part) {
-  if (!solved_ || latched_ || out_.status == DynamicStatus::InvalidInput) return 0.0;
-  double beta = fit(out_.tau, part);
-  if (options_.max_acceleration.size() == 0) {  // no joint limits at the acceleration level
-    out_.tau += beta * part;
-    qdd_part_ = beta * part;
-    llt_.solveInPlace(qdd_part_);
-    out_.qdd += qdd_part_;
-    return beta;
-  }
-  qdd_part_ = part;
-  llt_.solveInPlace(qdd_part_);  // H⁻¹ part: the expected q̈ grows by β times it
-  for (int i = 0; i < model_.dof(); ++i) {
-    const double a = out_.qdd[i], v = qdd_part_[i];
-    if (a + v > qdd_hi_[i] && v > 0.0) beta = std::min(beta, std::max(0.0, qdd_hi_[i] - a) / v);
-    if (a + v < qdd_lo_[i] && v < 0.0) beta = std::min(beta, std::min(0.0, qdd_lo_[i] - a) / v);
-  }
-  beta = std::max(0.0, beta);
-  out_.tau += beta * part;
-  out_.qdd += beta * qdd_part_;
-  return beta;
 }
 
 void DynamicController::project_null_torque(const Eigen::Ref<const Eigen::VectorXd>& x,
@@ -558,6 +535,7 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   x_ = phi_ - q;
   inv_.project_null(x_, delta_);  // N̄ (φ − q)
   qdd_n_ = options_.null_space.damping * (out_.phi_dot - qd) + options_.null_space.stiffness * delta_;
+  if (!evading) qdd_n_ += null_acceleration_;
   x_.noalias() = H_ * qdd_n_;
   project_null_torque(x_, out_.tau_null);
 

@@ -3,7 +3,7 @@
 // robot manipulators: the operational space formulation", IEEE J. Robot. Autom. 3(1), 1987),
 //     τ = H (J̄ (ẍ_c − J̇q̇) + N̄ q̈_n) + h + g + τ_avoid,
 //     J̄ = H⁻¹Jᵀ(JH⁻¹Jᵀ)⁻¹,   N̄ = I − J̄J,   ẍ_c = ẍ_d + K_v (ė + ν v_c),  v_c = K_v⁻¹K_p e,
-//     q̈_n = K_n (φ̇ − q̇) + K_s N̄ (φ − q)   (H N̄ q̈_n = N̄ᵀ H q̈_n),
+//     q̈_n = K_n (φ̇ − q̇) + K_s N̄ (φ − q) + a_n   (H N̄ q̈_n = N̄ᵀ H q̈_n, a_n: set_null_acceleration),
 // the self-motion: φ̇ = P gain · (w_m ∇w − w_l ∇H_lim − w_g ∇(gᵀWg) − w_p (q − q_p)) capped at
 // max_speed, with P the orthogonal projector on null(J) (so that φ̇ climbs the measure within the
 // null space; N̄ is the identity on it), damped with K_n as in the lecture; φ is the self-motion's
@@ -210,11 +210,12 @@ class DynamicController {
   /// y = N̄ᵀ x at the last solved tick (dim dof each): a torque that cannot accelerate the task.
   void project_null_torque(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> y) const;
 
-  /// Adds β·part to the last solved command, β ∈ [0, 1] the largest that keeps it within the
-  /// torque limits and its expected q̈ within the joint limits' interval of that tick (step 5),
-  /// never pushing a joint that is already outside further out; updates tau and qdd, returns β.
-  /// 0 (nothing added) unless the last update() solved its tasks. Never allocates.
-  double add_torque(const Eigen::Ref<const Eigen::VectorXd>& part);
+  /// A joint acceleration a added to the self-motion's from the next update() on, q̈_n + a, so
+  /// that its torque N̄ᵀ H a cannot accelerate the task and passes through the torque and joint
+  /// limits of steps 4 and 5 with the rest of the command (the episode's pull towards the plan's
+  /// joints). Size dof; zero to remove it. Not applied while a stop brakes or evades. Never
+  /// allocates.
+  void set_null_acceleration(const Eigen::Ref<const Eigen::VectorXd>& a) { null_acceleration_ = a; }
 
   /// Clears a latched protective stop.
   void reset() { latched_ = false, stop_pair_ = -1, yield_ = 0.0; }
@@ -275,13 +276,13 @@ class DynamicController {
   DynamicOutput out_;
   Eigen::MatrixXd H_, gram_;
   Eigen::VectorXd amax_, vmax_, qdd_lo_, qdd_hi_, qdd_wanted_;
-  mutable Eigen::VectorXd qdd_part_;
   Eigen::VectorXd tau_max_, qdd_, qdd_n_, x_, zero_, base_, q_hold_, q_last_, qd_last_;
   Eigen::VectorXd rhs_, kp_, kv_, ki_, integral_, phi_, delta_;
-  Eigen::VectorXd correction_;       // v_c (rows with K_v > 0), then ν v_c
-  int linear_rows_ = 0;              // the task's position rows come first, then its orientation rows
-  mutable Eigen::VectorXd w_, z_;    // scratch of project_null_torque
-  Eigen::VectorXd bias_correction_;  // set_bias_correction
+  Eigen::VectorXd correction_;         // v_c (rows with K_v > 0), then ν v_c
+  int linear_rows_ = 0;                // the task's position rows come first, then its orientation rows
+  mutable Eigen::VectorXd w_, z_;      // scratch of project_null_torque
+  Eigen::VectorXd bias_correction_;    // set_bias_correction
+  Eigen::VectorXd null_acceleration_;  // set_null_acceleration
   bool correct_bias_ = false;
   bool have_hold_ = false, have_last_ = false, solved_ = false, have_phi_ = false;
   bool latched_ = false;

@@ -481,8 +481,8 @@ TEST_P(DynamicArm, TorqueLimitsAreRespectedByScalingAndReported) {
 // Step 5 of reactive/dynamic_controller.hpp: with a_max set, the q̈ the controller expects of its
 // command stays within a_max, and the velocity after one period within the velocity limit, on
 // every joint, wherever the torque limits leave room (no joint saturated); the same large task
-// errors without a_max do need more, so the limit is exercised. The posture torque added with
-// add_torque keeps them too.
+// errors without a_max do need more, so the limit is exercised. A null-space acceleration set with
+// set_null_acceleration is kept within them too.
 TEST_P(DynamicArm, JointAccelerationAndVelocityLimitsAreKept) {
   const RobotModel& model = *model_;
   const int n = model.dof();
@@ -502,14 +502,15 @@ TEST_P(DynamicArm, JointAccelerationAndVelocityLimitsAreKept) {
     PoseReference ref = reference_near(model, state.q, options_.pose.frame, rng);
     ref.X_WD.p += test::random_vector(3, rng, 0.3);
     const auto pairs = random_pairs(model, state.q, 3, rng);
+    const Eigen::VectorXd extra = test::random_vector(n, rng, 20.0);
+    free_controller.set_null_acceleration(extra);
+    controller.set_null_acceleration(extra);
     const DynamicOutput& free_out = free_controller.update(state, ref, pairs);
     for (int i = 0; i < n; ++i)
       beyond_without += std::abs(free_out.qdd[i]) > options_.max_acceleration[i] * 1.01;
     const DynamicOutput& out = controller.update(state, ref, pairs);
     ASSERT_TRUE(out.tau.allFinite());
     ASSERT_EQ(out.saturated_joints, 0);
-    const Eigen::VectorXd part = test::random_vector(n, rng, 50.0);
-    controller.add_torque(part);
     for (int i = 0; i < n; ++i) {
       EXPECT_LE(std::abs(out.qdd[i]), options_.max_acceleration[i] * (1 + 1e-9)) << "joint " << i;
       const double v_next = state.qd[i] + options_.dt * out.qdd[i];
@@ -517,6 +518,46 @@ TEST_P(DynamicArm, JointAccelerationAndVelocityLimitsAreKept) {
     }
   }
   EXPECT_GT(beyond_without, 10) << "without a_max the same ticks must need more";
+}
+
+// A null-space acceleration (set_null_acceleration: the episode's pull towards the plan) goes
+// through the joint limits with the rest of the command: one that cancels what the avoidance
+// asks of the self-motion leaves nothing to clip, although the avoidance's q̈ alone lies beyond
+// a_max — kept apart and added after the limits, the avoidance's part would have been clipped
+// and the task with it. At rest on the reference, so that the avoidance is all of q̈.
+TEST_P(DynamicArm, ANullSpaceAccelerationIsLimitedWithTheRestOfTheCommand) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  options_.torque_scale = 1e6;
+  options_.null_space.posture = 0.0;
+  options_.yield = false;
+  std::mt19937 rng(43);
+  RobotData data(model);
+  int checked = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.7);
+    state.qd = Eigen::VectorXd::Zero(n);
+    forward_kinematics(model, data, state.q);
+    PoseReference ref;
+    ref.X_WD = frame_pose(model, data, options_.pose.frame);
+    const auto pairs = random_pairs(model, state.q, 2, rng, 0.02, 0.05);
+    DynamicControllerOptions o = options_;
+    DynamicController probe(model, o);
+    const Eigen::VectorXd avoid = probe.update(state, ref, pairs).qdd;  // the avoidance's, in null(J)
+    const double largest = avoid.cwiseAbs().maxCoeff();
+    if (largest < 1.0) continue;
+    o.max_acceleration = Eigen::VectorXd::Constant(n, 0.5 * largest);
+    DynamicController c(model, o);
+    EXPECT_GT(c.update(state, ref, pairs).limited_joints, 0) << "alone, the avoidance is clipped";
+    DynamicController d(model, o);
+    d.set_null_acceleration(-avoid);
+    const DynamicOutput& out = d.update(state, ref, pairs);
+    EXPECT_EQ(out.limited_joints, 0) << "trial " << trial;
+    EXPECT_LT(out.qdd.cwiseAbs().maxCoeff(), 1e-6 * largest) << "trial " << trial;
+    ++checked;
+  }
+  EXPECT_GE(checked, 5);
 }
 
 // The protective stop looks one period and half a stop ahead (t_stop = ‖q̇‖∞ / max_deceleration):

@@ -265,7 +265,8 @@ TEST_P(NoMalloc, MultiTaskControlTickNeverAllocates) {
 }
 
 // The dynamic controller's tick, with every avoidance, the joint limits at the acceleration level
-// (max_acceleration) and add_torque, through bad input and a latched protective stop.
+// (max_acceleration) and a null-space acceleration set (set_null_acceleration), through bad input
+// and a latched protective stop.
 TEST_P(NoMalloc, DynamicControlTickNeverAllocates) {
   const RobotModel model = RobotModel::from_urdf_file(GetParam());
   const int n = model.dof();
@@ -313,8 +314,8 @@ TEST_P(NoMalloc, DynamicControlTickNeverAllocates) {
     {
       Window w;
       for (int k = 0; k < kTicks; ++k) {
+        c.set_null_acceleration(extra);
         c.update(states[k], refs[k], pairs[k]);
-        c.add_torque(extra);
       }
       invalid += c.update(bad, refs[0], pairs[0]).status == DynamicStatus::InvalidInput;
       stops += c.update(states[0], refs[0], touching).status == DynamicStatus::ProtectiveStop;

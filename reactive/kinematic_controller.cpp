@@ -82,8 +82,21 @@ bool KinematicCommand::may_evade(const RobotState& state, const PoseReference& r
   return latched_ && stop_pair_ >= 0 && start(state, reference, pairs, out);
 }
 
-void KinematicCommand::evade(ControlOutput& out) {
+void KinematicCommand::evade(const ObstacleTasks& obstacles, ControlOutput& out) {
   fit(out);
+  int worst = -1;
+  double closest = INFINITY;
+  for (int i = 0; i < obstacles.size(); ++i) {
+    const ObstaclePoint& pt = obstacles.point(i);
+    if (!(pt.activation > 0.0)) continue;
+    const double ahead = pt.distance + limits_.dt() * std::min(0.0, obstacles.normal_jacobian(i).dot(out.qd) -
+                                                                        pt.obstacle_rate);
+    if (ahead < closest) closest = ahead, worst = i;
+  }
+  if (worst >= 0) {
+    const ObstaclePoint& pt = obstacles.point(worst);
+    limits_.raise_along(obstacles.normal_jacobian(worst), pt.activation * pt.speed, out.qd);
+  }
   limits_.accept(out.qd);
   out.status = ControlStatus::ProtectiveStop;
 }
@@ -158,7 +171,7 @@ bool KinematicController::evade(const RobotState& state, std::span<const Proximi
   a.priority = AvoidancePriority::Higher;
   qd_n_.setZero();
   if (!solve_tasks(a, ExtraTasks{}, 1.0)) return false;
-  command_.evade(out_);
+  command_.evade(obstacles_, out_);
   out_.yield = 1.0;
   return true;
 }

@@ -164,8 +164,11 @@ class KinematicCommand {
   bool may_evade(const RobotState& state, const PoseReference& reference,
                  std::span<const ProximityPair> pairs, ControlOutput& out);
   /// Sends the evasive command: out.qd_task and out.qd_null fitted into the limits (step 4),
-  /// status ProtectiveStop.
-  void evade(ControlOutput& out);
+  /// then the normal speed the avoidance asks of the most threatened critical point (the smallest
+  /// look-ahead distance among the active ones), λ (v(d) + the obstacle's approach), raised
+  /// towards with the joints the fit left room in (JointVelocityLimits::raise_along): in a stop
+  /// the escape comes before the hold. Status ProtectiveStop.
+  void evade(const ObstacleTasks& obstacles, ControlOutput& out);
 
   /// Clears a latched protective stop.
   void reset() { latched_ = false, stop_pair_ = -1; }

@@ -149,6 +149,28 @@ JointVelocityLimits::Fit JointVelocityLimits::fit(const Eigen::VectorXd& qd_firs
   return f;
 }
 
+double JointVelocityLimits::raise_along(const Eigen::Ref<const Eigen::RowVectorXd>& row, double wanted,
+                                        Eigen::VectorXd& qd) const {
+  const int n = static_cast<int>(qd.size());
+  const auto low = [&](int i) { return std::max(lo_[i], last_[i] - amax_[i] * dt_); };
+  const auto high = [&](int i) { return std::min(hi_[i], last_[i] + amax_[i] * dt_); };
+  const auto room = [&](int i) { return row[i] > 0.0 ? qd[i] < high(i) : row[i] < 0.0 && qd[i] > low(i); };
+  double lost = wanted - row.dot(qd);
+  for (int pass = 0; pass < n && lost > 1e-12; ++pass) {
+    double norm2 = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (room(i)) norm2 += row[i] * row[i];
+    }
+    if (!(norm2 > 1e-18)) break;
+    const double k = lost / norm2;
+    for (int i = 0; i < n; ++i) {
+      if (room(i)) qd[i] = std::clamp(qd[i] + k * row[i], low(i), high(i));
+    }
+    lost = wanted - row.dot(qd);
+  }
+  return std::max(0.0, lost);
+}
+
 void JointVelocityLimits::decelerate(const RobotState& state, Eigen::VectorXd& qd) {
   const int n = model_.dof();
   const bool measured = state.qd.size() == n && state.qd.allFinite();

@@ -99,6 +99,14 @@ class JointVelocityLimits {
   Fit fit(const Eigen::VectorXd& qd_first, const Eigen::VectorXd& qd_task, const Eigen::VectorXd& qd_null,
           Eigen::VectorXd& qd) const;
 
+  /// Raises row·qd towards `wanted` with the joints that still have room, within the bounds and
+  /// within a_max dt of the last accepted command: the least-norm change of those joints, in
+  /// passes until the shortfall is gone or no joint with room is left (after the saturation in
+  /// the null space of Flacco, De Luca & Khatib, IEEE T-RO 31(3) 2015, for one row). A row·qd at
+  /// or above `wanted` is left as it is. Returns the shortfall left. Never allocates.
+  double raise_along(const Eigen::Ref<const Eigen::RowVectorXd>& row, double wanted,
+                     Eigen::VectorXd& qd) const;
+
   /// qd one deceleration step (a_b dt) nearer rest than the measured velocity, or than the last
   /// accepted command when the measurement is not usable or the joint has an acceleration limit
   /// (the command stays continuous); within the bounds. Accepts it.

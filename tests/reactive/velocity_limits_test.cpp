@@ -165,6 +165,56 @@ TEST(JointVelocityLimits, FitKeepsTheTaskDirectionWithTheLargestScale) {
 // has alone and the whole task part's, the rest of the task part takes the largest scale left
 // after it, the null-space part what is left after both; a zero first part is the two-part fit
 // exactly.
+// raise_along (the evasive stop's): row·q̇ rises to the wanted value when the joints' room
+// allows it, else to the most the room allows (every joint that helps at its bound), never
+// leaving the bounds or a_max dt from the last command; a row already at or above it is left.
+TEST(JointVelocityLimits, RaiseAlongReachesTheWantedRateOrTheMostTheRoomAllows) {
+  const RobotModel model = panda();
+  const int n = model.dof();
+  const Eigen::VectorXd amax = Eigen::VectorXd::Constant(n, 20.0);
+  JointVelocityLimits limits(model, 1.0, kDt, kDecel, amax);
+  std::mt19937 rng(19);
+  Eigen::VectorXd qd(n);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+  int reached = 0, capped = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    limits.set_bounds(test::random_configuration(model, rng));
+    const Eigen::VectorXd last =
+        test::random_vector(n, rng, 1.0).cwiseMax(limits.lower()).cwiseMin(limits.upper());
+    limits.accept(last);
+    limits.fit(test::random_vector(n, rng, 2.0), zero, qd);  // a command within the bounds and the ramp
+    const Eigen::RowVectorXd row = test::random_vector(n, rng, 1.0).transpose();
+    Eigen::VectorXd lo(n), hi(n);
+    double most = 0.0;
+    for (int i = 0; i < n; ++i) {
+      lo[i] = std::max(limits.lower()[i], last[i] - amax[i] * kDt);
+      hi[i] = std::min(limits.upper()[i], last[i] + amax[i] * kDt);
+      most += row[i] * (row[i] > 0.0 ? hi[i] : lo[i]);
+    }
+    const double before = row.dot(qd);
+    const double wanted = before + std::uniform_real_distribution<double>(-0.05, 3.0)(rng);
+    const Eigen::VectorXd given = qd;
+    const double shortfall = limits.raise_along(row, wanted, qd);
+    for (int i = 0; i < n; ++i) {
+      ASSERT_GE(qd[i], lo[i] - 1e-12) << "trial " << trial;
+      ASSERT_LE(qd[i], hi[i] + 1e-12) << "trial " << trial;
+    }
+    if (wanted <= before) {
+      EXPECT_EQ(qd, given) << "trial " << trial;
+    } else if (wanted <= most - 1e-9) {
+      EXPECT_NEAR(row.dot(qd), wanted, 1e-9) << "trial " << trial;
+      EXPECT_LT(shortfall, 1e-9);
+      ++reached;
+    } else {
+      EXPECT_NEAR(row.dot(qd), most, 1e-9) << "trial " << trial;
+      EXPECT_NEAR(shortfall, wanted - most, 1e-9);
+      ++capped;
+    }
+  }
+  EXPECT_GT(reached, 50);
+  EXPECT_GT(capped, 20);
+}
+
 TEST(JointVelocityLimits, AFirstPartKeepsItsScaleBeforeTheRestOfTheTask) {
   const RobotModel model = panda();
   const int n = model.dof();

@@ -149,8 +149,9 @@ JointVelocityLimits::Fit JointVelocityLimits::fit(const Eigen::VectorXd& qd_firs
   return f;
 }
 
-double JointVelocityLimits::raise_along(const Eigen::Ref<const Eigen::RowVectorXd>& row, double wanted,
-                                        Eigen::VectorXd& qd) const {
+double JointVelocityLimits::raise_along(
+    const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row, double wanted,
+    Eigen::VectorXd& qd) const {
   const int n = static_cast<int>(qd.size());
   const auto low = [&](int i) { return std::max(lo_[i], last_[i] - amax_[i] * dt_); };
   const auto high = [&](int i) { return std::min(hi_[i], last_[i] + amax_[i] * dt_); };

@@ -104,7 +104,7 @@ class JointVelocityLimits {
   /// passes until the shortfall is gone or no joint with room is left (after the saturation in
   /// the null space of Flacco, De Luca & Khatib, IEEE T-RO 31(3) 2015, for one row). A row·qd at
   /// or above `wanted` is left as it is. Returns the shortfall left. Never allocates.
-  double raise_along(const Eigen::Ref<const Eigen::RowVectorXd>& row, double wanted,
+  double raise_along(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row, double wanted,
                      Eigen::VectorXd& qd) const;
 
   /// qd one deceleration step (a_b dt) nearer rest than the measured velocity, or than the last

@@ -97,6 +97,8 @@ TEST_P(NoMalloc, ControlTickNeverAllocates) {
   bad.q[0] = std::numeric_limits<double>::quiet_NaN();
   std::vector<ProximityPair> touching = pairs[0];
   touching[0].distance = 0.001;
+  std::vector<ProximityPair> approaching = pairs[1];  // the evasive stop's ticks
+  for (ProximityPair& pr : approaching) pr.v_obstacle = 0.05 * pr.normal;
 
   std::vector<Config> configs;
   for (AvoidanceMethod m : {AvoidanceMethod::None, AvoidanceMethod::Exact, AvoidanceMethod::Redefined,
@@ -129,7 +131,7 @@ TEST_P(NoMalloc, ControlTickNeverAllocates) {
     KinematicController c(model, o);
     long allocations = 0;
     std::string eigen;
-    int statuses[4] = {0, 0, 0, 0};
+    int statuses[4] = {0, 0, 0, 0}, evasive = 0;
     {
       Window w;  // from the very first tick after construction
       for (int k = 0; k < kTicks; ++k)
@@ -137,12 +139,14 @@ TEST_P(NoMalloc, ControlTickNeverAllocates) {
       statuses[static_cast<int>(c.update(bad, refs[0], pairs[0]).status)]++;
       statuses[static_cast<int>(c.update(states[0], refs[0], touching).status)]++;
       statuses[static_cast<int>(c.update(states[1], refs[1], pairs[1]).status)]++;  // latched
+      for (int k = 0; k < 3; ++k) evasive += c.update(states[1], refs[1], approaching).yield == 1.0;
       c.reset();
       allocations = w.allocations();
     }
     eigen = failure();
     const std::string name = std::string(to_string(cfg.method)) + "/" + to_string(cfg.priority) + "/" +
                              (cfg.scheme ? to_string(*cfg.scheme) : "default");
+    EXPECT_EQ(evasive, cfg.method == AvoidanceMethod::None ? 0 : 3) << name;
     EXPECT_EQ(allocations, 0) << name;
     EXPECT_EQ(eigen, "") << name;
     EXPECT_EQ(statuses[static_cast<int>(ControlStatus::InvalidInput)], 1) << name;

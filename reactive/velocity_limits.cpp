@@ -155,7 +155,10 @@ double JointVelocityLimits::raise_along(
   const int n = static_cast<int>(qd.size());
   const auto low = [&](int i) { return std::max(lo_[i], last_[i] - amax_[i] * dt_); };
   const auto high = [&](int i) { return std::min(hi_[i], last_[i] + amax_[i] * dt_); };
-  const auto room = [&](int i) { return row[i] > 0.0 ? qd[i] < high(i) : row[i] < 0.0 && qd[i] > low(i); };
+  const auto room = [&](int i) {  // an empty interval (the ramp cannot reach the bounds): no room
+    if (!(low(i) <= high(i))) return false;
+    return row[i] > 0.0 ? qd[i] < high(i) : row[i] < 0.0 && qd[i] > low(i);
+  };
   double lost = wanted - row.dot(qd);
   for (int pass = 0; pass < n && lost > 1e-12; ++pass) {
     double norm2 = 0.0;

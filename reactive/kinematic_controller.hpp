@@ -10,9 +10,10 @@
 //     critical point latched (step 5) evades instead (options.evade) while an obstacle within
 //     its influence distance approaches (n_oᵀv_obstacle > 1 mm/s): the tracking task is given
 //     up, the operational point is held where the stop latched, the avoidance is solved above
-//     it, and that command is fitted into the limits (step 4) and sent, still ProtectiveStop —
-//     braking to rest in front of a moving obstacle is no escape from it. Once nothing
-//     approaches, the stop decelerates to rest from the last evasive command;
+//     it, and that command is fitted into the limits (step 4), the most threatened point's
+//     escape raised with the joints left free (JointVelocityLimits::raise_along), and sent, still
+//     ProtectiveStop — braking to rest in front of a moving obstacle is no escape from it. Once
+//     nothing approaches, the stop decelerates to rest from the last evasive command;
 //  3. the tasks are solved into q̇_task (tracking and avoidance) and q̇_null (from q̇_n);
 //  4. limits: per joint the velocity must lie in [lo, hi], the velocity limits intersected with
 //     the fastest approach to a position limit that braking still stops there (never pushing a

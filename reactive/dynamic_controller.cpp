@@ -275,7 +275,6 @@ void DynamicController::correct(const Eigen::VectorXd& e) {
 }
 
 void DynamicController::recover_avoidance(const RobotState& state) {
-  const int n = model_.dof();
   int w = -1;
   double worst = INFINITY;
   for (int i = 0; i < obstacles_.size(); ++i) {
@@ -288,22 +287,7 @@ void DynamicController::recover_avoidance(const RobotState& state) {
   }
   if (w < 0) return;
   const auto Jd = obstacles_.normal_jacobian(w);
-  const double wanted = Jd.dot(qdd_wanted_);
-  for (int pass = 0; pass < n; ++pass) {
-    const double lost = wanted - Jd.dot(out_.qdd);
-    if (!(lost > 1e-9)) break;  // only an avoidance that was cut back
-    double norm2 = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const bool room = Jd[i] > 0.0 ? out_.qdd[i] < qdd_hi_[i] : out_.qdd[i] > qdd_lo_[i];
-      if (Jd[i] != 0.0 && room) norm2 += Jd[i] * Jd[i];
-    }
-    if (!(norm2 > 1e-18)) break;
-    for (int i = 0; i < n; ++i) {
-      const bool room = Jd[i] > 0.0 ? out_.qdd[i] < qdd_hi_[i] : out_.qdd[i] > qdd_lo_[i];
-      if (Jd[i] == 0.0 || !room) continue;
-      out_.qdd[i] = std::clamp(out_.qdd[i] + Jd[i] / norm2 * lost, qdd_lo_[i], qdd_hi_[i]);
-    }
-  }
+  raise_along_row(Jd, Jd.dot(qdd_wanted_), qdd_lo_, qdd_hi_, 1e-9, out_.qdd);  // only a cut-back avoidance
 }
 
 void DynamicController::project_null_torque(const Eigen::Ref<const Eigen::VectorXd>& x,

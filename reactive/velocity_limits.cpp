@@ -55,6 +55,8 @@ JointVelocityLimits::JointVelocityLimits(const RobotModel& model, double velocit
   lo_ = -vmax_;
   hi_ = vmax_;
   last_ = Eigen::VectorXd::Zero(n);
+  low_ = last_;
+  high_ = last_;
 }
 
 void JointVelocityLimits::set_bounds(const Eigen::VectorXd& q) {
@@ -149,30 +151,37 @@ JointVelocityLimits::Fit JointVelocityLimits::fit(const Eigen::VectorXd& qd_firs
   return f;
 }
 
-double JointVelocityLimits::raise_along(
-    const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row, double wanted,
-    Eigen::VectorXd& qd) const {
-  const int n = static_cast<int>(qd.size());
-  const auto low = [&](int i) { return std::max(lo_[i], last_[i] - amax_[i] * dt_); };
-  const auto high = [&](int i) { return std::min(hi_[i], last_[i] + amax_[i] * dt_); };
-  const auto room = [&](int i) {  // an empty interval (the ramp cannot reach the bounds): no room
-    if (!(low(i) <= high(i))) return false;
-    return row[i] > 0.0 ? qd[i] < high(i) : row[i] < 0.0 && qd[i] > low(i);
+double raise_along_row(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row,
+                       double wanted, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double tolerance,
+                       Eigen::VectorXd& x) {
+  const int n = static_cast<int>(x.size());
+  const auto room = [&](int i) {
+    if (!(lo[i] <= hi[i])) return false;
+    return row[i] > 0.0 ? x[i] < hi[i] : row[i] < 0.0 && x[i] > lo[i];
   };
-  double lost = wanted - row.dot(qd);
-  for (int pass = 0; pass < n && lost > 1e-12; ++pass) {
+  double lost = wanted - row.dot(x);
+  for (int pass = 0; pass < n && lost > tolerance; ++pass) {
     double norm2 = 0.0;
     for (int i = 0; i < n; ++i) {
       if (room(i)) norm2 += row[i] * row[i];
     }
     if (!(norm2 > 1e-18)) break;
-    const double k = lost / norm2;
     for (int i = 0; i < n; ++i) {
-      if (room(i)) qd[i] = std::clamp(qd[i] + k * row[i], low(i), high(i));
+      if (room(i)) x[i] = std::clamp(x[i] + row[i] / norm2 * lost, lo[i], hi[i]);
     }
-    lost = wanted - row.dot(qd);
+    lost = wanted - row.dot(x);
   }
   return std::max(0.0, lost);
+}
+
+double JointVelocityLimits::raise_along(
+    const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row, double wanted,
+    Eigen::VectorXd& qd) const {
+  for (int i = 0; i < static_cast<int>(qd.size()); ++i) {
+    low_[i] = std::max(lo_[i], last_[i] - amax_[i] * dt_);
+    high_[i] = std::min(hi_[i], last_[i] + amax_[i] * dt_);
+  }
+  return raise_along_row(row, wanted, low_, high_, 1e-12, qd);
 }
 
 void JointVelocityLimits::decelerate(const RobotState& state, Eigen::VectorXd& qd) {

@@ -56,6 +56,17 @@ inline double position_limit_margin(double lower, double upper) {
   return std::min(kPositionLimitMargin, 0.1 * (upper - lower));
 }
 
+/// Raises row·x towards `wanted` with the entries that still have room in [lo_i, hi_i] in the
+/// row's direction: the least-norm change of those entries, Δx_F = row_Fᵀ ℓ / ‖row_F‖², clipped,
+/// in at most dim passes (each closes the shortfall ℓ or saturates an entry) until ℓ ≤ tolerance
+/// (after the saturation in the null space of Flacco, De Luca & Khatib, IEEE T-RO 31(3) 2015, for
+/// one row; both controllers' escape along the most threatened normal, at the velocity and at
+/// the acceleration level). An entry whose interval is empty has no room; a row·x at or above
+/// `wanted` is left as it is. Returns the shortfall left (≥ 0). Never allocates.
+double raise_along_row(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row,
+                       double wanted, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double tolerance,
+                       Eigen::VectorXd& x);
+
 /// The yield's blend weight μ ∈ [0, 1] (both controllers): rising from 0 as the predicted distance
 /// `ahead` falls below safety_distance + margin to 1 at safety_distance (at once when margin is 0),
 /// and released from `previous` by at most dt / release per tick.
@@ -99,11 +110,9 @@ class JointVelocityLimits {
   Fit fit(const Eigen::VectorXd& qd_first, const Eigen::VectorXd& qd_task, const Eigen::VectorXd& qd_null,
           Eigen::VectorXd& qd) const;
 
-  /// Raises row·qd towards `wanted` with the joints that still have room, within the bounds and
-  /// within a_max dt of the last accepted command: the least-norm change of those joints, in
-  /// passes until the shortfall is gone or no joint with room is left (after the saturation in
-  /// the null space of Flacco, De Luca & Khatib, IEEE T-RO 31(3) 2015, for one row). A row·qd at
-  /// or above `wanted` is left as it is. Returns the shortfall left. Never allocates.
+  /// Raises row·qd towards `wanted` with the joints that still have room (raise_along_row), within
+  /// the bounds and within a_max dt of the last accepted command. Returns the shortfall left.
+  /// Never allocates.
   double raise_along(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& row, double wanted,
                      Eigen::VectorXd& qd) const;
 
@@ -139,6 +148,7 @@ class JointVelocityLimits {
   const RobotModel& model_;
   double dt_, max_deceleration_;
   Eigen::VectorXd vmax_, amax_, lo_, hi_, last_;
+  mutable Eigen::VectorXd low_, high_;  // raise_along's intervals
 };
 
 }  // namespace nullspace::reactive

@@ -18,15 +18,23 @@ struct Affine {
   double at(double x) const { return c + d * x; }
 };
 
-// The constraints of one stage on (x, u), x = ṡ² at its start and u = s̈ over it.
+// The constraints of one stage on (x, u), x = ṡ² at its start and u = s̈ over it: lower(x) ≤
+// u ≤ upper(x), views into the timing's flat arrays; x_max: constraints on x alone (velocity,
+// accelerations with q' = 0).
 struct StageBounds {
-  std::vector<Affine> lower, upper;  // lower(x) ≤ u ≤ upper(x)
-  double x_max = kInf;               // constraints on x alone (velocity, accelerations with q' = 0)
+  Affine* lower;
+  Affine* upper;
+  int lower_count = 0, upper_count = 0;
+  double x_max = kInf;
+  void add(Affine lo, Affine hi) {
+    lower[lower_count++] = lo;
+    upper[upper_count++] = hi;
+  }
 };
 
 // −A ≤ alpha·u + beta·x ≤ A for every joint.
-void add_acceleration(const Eigen::VectorXd& alpha, const Eigen::VectorXd& beta, const Eigen::VectorXd& A,
-                      StageBounds& b) {
+template <typename Alpha, typename Beta>
+void add_acceleration(const Alpha& alpha, const Beta& beta, const Eigen::VectorXd& A, StageBounds& b) {
   for (Eigen::Index j = 0; j < alpha.size(); ++j) {
     const double al = alpha[j];
     const double be = beta[j];
@@ -34,11 +42,9 @@ void add_acceleration(const Eigen::VectorXd& alpha, const Eigen::VectorXd& beta,
       const Affine lo{-A[j] / al, -be / al};
       const Affine hi{A[j] / al, -be / al};
       if (al > 0) {
-        b.lower.push_back(lo);
-        b.upper.push_back(hi);
+        b.add(lo, hi);
       } else {
-        b.lower.push_back(hi);
-        b.upper.push_back(lo);
+        b.add(hi, lo);
       }
     } else if (std::abs(be) > kTiny) {
       b.x_max = std::min(b.x_max, A[j] / std::abs(be));
@@ -50,11 +56,13 @@ void add_acceleration(const Eigen::VectorXd& alpha, const Eigen::VectorXd& beta,
 // always feasible: u = 0 keeps x at 0, which every next set contains).
 double feasible_max(const StageBounds& b, double x_cap) {
   double hi = std::min(x_cap, b.x_max);
-  for (const Affine& l : b.lower) {
-    for (const Affine& h : b.upper) {
+  for (int i = 0; i < b.lower_count; ++i) {
+    const Affine& l = b.lower[i];
+    for (int k = 0; k < b.upper_count; ++k) {
+      const Affine& h = b.upper[k];
       // l.c + l.d x ≤ h.c + h.d x  ⇔  (l.d − h.d) x ≤ h.c − l.c
-      const double k = l.d - h.d;
-      if (k > kTiny) hi = std::min(hi, (h.c - l.c) / k);
+      const double slope = l.d - h.d;
+      if (slope > kTiny) hi = std::min(hi, (h.c - l.c) / slope);
     }
   }
   return std::max(0.0, hi);
@@ -202,25 +210,23 @@ JointTrajectory time_parameterize(const BlendedPath& path, const TimingOptions& 
   // Rest points: the path start and end, and corners where the tangent jumps (no blend).
   std::vector<char> rest(N + 1, 0);
   rest[0] = rest[N] = 1;
+  Eigen::VectorXd tmp(n), tmp2(n), d1(n), d2(n);
   for (int i = 1; i < N; ++i) {
     const int a = piece_of[i - 1], b = piece_of[i];
     if (a == b) continue;
-    Eigen::VectorXd q(n), d1(n), d2(n), dd(n);
-    path.eval(a, s[i], q, d1, dd);
-    path.eval(b, s[i], q, d2, dd);
+    path.eval(a, s[i], tmp, d1, tmp2);
+    path.eval(b, s[i], tmp, d2, tmp2);
     if (d1.dot(d2) < 1.0 - 1e-6) rest[i] = 1;
   }
-  // Per stage: q', q'' at both ends (from the stage's own piece).
-  std::vector<Eigen::VectorXd> q(N + 1, Eigen::VectorXd(n)), dq(N + 1, Eigen::VectorXd(n));
-  std::vector<Eigen::VectorXd> dq0(N, Eigen::VectorXd(n)), ddq0(N, Eigen::VectorXd(n));
-  std::vector<Eigen::VectorXd> dq1(N, Eigen::VectorXd(n)), ddq1(N, Eigen::VectorXd(n));
-  Eigen::VectorXd tmp(n);
+  // Per grid point q and q' (at the last point, from the last stage's piece); per stage q', q''
+  // at both ends (from the stage's own piece). One column each.
+  Eigen::MatrixXd q(n, N + 1), dq(n, N + 1), dq0(n, N), ddq0(n, N), dq1(n, N), ddq1(n, N);
   for (int i = 0; i < N; ++i) {
-    path.eval(piece_of[i], s[i], q[i], dq0[i], ddq0[i]);
-    path.eval(piece_of[i], s[i + 1], tmp, dq1[i], ddq1[i]);
-    dq[i] = dq0[i];
+    path.eval(piece_of[i], s[i], q.col(i), dq0.col(i), ddq0.col(i));
+    path.eval(piece_of[i], s[i + 1], tmp, dq1.col(i), ddq1.col(i));
+    dq.col(i) = dq0.col(i);
   }
-  path.eval(piece_of[N - 1], s[N], q[N], dq[N], tmp);
+  path.eval(piece_of[N - 1], s[N], q.col(N), dq.col(N), tmp);
   // Velocity limits on x = ṡ² at each grid point.
   std::vector<double> x_vel(N + 1, kInf);
   for (int i = 0; i <= N; ++i) {
@@ -229,19 +235,30 @@ JointTrajectory time_parameterize(const BlendedPath& path, const TimingOptions& 
       continue;
     }
     for (int j = 0; j < n; ++j) {
-      const double d = std::abs(dq[i][j]);
+      const double d = std::abs(dq(j, i));
       if (d > kTiny) x_vel[i] = std::min(x_vel[i], (options.velocity[j] / d) * (options.velocity[j] / d));
     }
   }
-  auto stage_bounds = [&](int i, double next_hi) {
-    StageBounds b;
+  // Each stage's acceleration bounds, computed once for both passes (room for one more: the
+  // next controllable set, which the passes add).
+  const int room = 2 * n + 1;
+  std::vector<Affine> lower(static_cast<std::size_t>(N) * room), upper(lower.size());
+  std::vector<StageBounds> stages(static_cast<std::size_t>(N));
+  for (int i = 0; i < N; ++i) {
+    StageBounds& b = stages[i];
+    b.lower = lower.data() + static_cast<std::ptrdiff_t>(i) * room;
+    b.upper = upper.data() + static_cast<std::ptrdiff_t>(i) * room;
     const double delta = s[i + 1] - s[i];
-    add_acceleration(dq0[i], ddq0[i], options.acceleration, b);
+    add_acceleration(dq0.col(i), ddq0.col(i), options.acceleration, b);
     // At the stage's end: q'₁ u + q''₁ (x + 2Δu).
-    add_acceleration(dq1[i] + 2.0 * delta * ddq1[i], ddq1[i], options.acceleration, b);
-    // Reach the next controllable set [0, next_hi]: 0 ≤ x + 2Δu ≤ next_hi.
-    b.lower.push_back({0.0, -1.0 / (2.0 * delta)});
-    b.upper.push_back({next_hi / (2.0 * delta), -1.0 / (2.0 * delta)});
+    tmp = dq1.col(i) + 2.0 * delta * ddq1.col(i);
+    add_acceleration(tmp, ddq1.col(i), options.acceleration, b);
+  }
+  // The stage's bounds with the next controllable set [0, next_hi]: 0 ≤ x + 2Δu ≤ next_hi.
+  auto stage_bounds = [&](int i, double next_hi) {
+    StageBounds b = stages[i];
+    const double delta = s[i + 1] - s[i];
+    b.add({0.0, -1.0 / (2.0 * delta)}, {next_hi / (2.0 * delta), -1.0 / (2.0 * delta)});
     return b;
   };
   // Backward pass: the largest x at each grid point from which the end can still be reached.
@@ -253,8 +270,8 @@ JointTrajectory time_parameterize(const BlendedPath& path, const TimingOptions& 
   for (int i = 0; i < N; ++i) {
     const StageBounds b = stage_bounds(i, K[i + 1]);
     double lo = -kInf, hi = kInf;
-    for (const Affine& l : b.lower) lo = std::max(lo, l.at(x[i]));
-    for (const Affine& h : b.upper) hi = std::min(hi, h.at(x[i]));
+    for (int k = 0; k < b.lower_count; ++k) lo = std::max(lo, b.lower[k].at(x[i]));
+    for (int k = 0; k < b.upper_count; ++k) hi = std::min(hi, b.upper[k].at(x[i]));
     const double u = hi >= lo ? hi : lo;  // hi, unless rounding made the interval empty
     const double delta = s[i + 1] - s[i];
     x[i + 1] = std::clamp(x[i] + 2.0 * delta * u, 0.0, K[i + 1]);
@@ -268,8 +285,8 @@ JointTrajectory time_parameterize(const BlendedPath& path, const TimingOptions& 
       t += v > kTiny ? 2.0 * delta / v : 0.0;
     }
     traj.points[i].t = t;
-    traj.points[i].q = q[i];
-    traj.points[i].qd = dq[i] * std::sqrt(x[i]);
+    traj.points[i].q = q.col(i);
+    traj.points[i].qd = dq.col(i) * std::sqrt(x[i]);
   }
   return traj;
 }

@@ -91,9 +91,13 @@ using Kernel = SphereBatchChecker::Kernel;
       s += o.radius;
     }
   }
-  const double sl = s + lo, sh = s + hi;
+  // Below lo implies below hi (lo ≤ hi): most tests end at the first comparison.
+  const double sh = s + hi;
+  const M near = d2 < sh * sh;
+  if (!any(near)) return;
+  const double sl = s + lo;
+  below_hi |= near;
   below_lo |= d2 < sl * sl;
-  below_hi |= d2 < sh * sh;
 }
 
 // Signed distance from the points (x, y, z) to a primitive, minus r (the sphere's radius).
@@ -214,7 +218,8 @@ using Kernel = SphereBatchChecker::Kernel;
 // ball's centre and the primitive's bounding ball's, r: the sum of their radii), and then
 // `body_may_reach(primitive, x, y, z, r)` (the body's ball against the primitive itself),
 // `sphere(primitive, x, y, z, r)` for each of the body's spheres. Self: for each checked pair of bodies whose
-// bounding balls may come near, `pair(d2, r)` for each pair of their spheres. After each body, and each body
+// bounding balls may come near, each sphere of the first that may come near the second's bounding
+// ball, `pair(d2, r)` with each sphere of the second. After each body, and each body
 // pair, `done()` may end the visit (then it returns true).
 template <class Beyond, class MayReach, class BodyMayReach, class SphereTest, class PairTest, class Done>
 [[gnu::always_inline]] inline bool visit_pairs(const Kernel& k, Beyond&& beyond, MayReach&& may_reach,
@@ -255,9 +260,15 @@ template <class Beyond, class MayReach, class BodyMayReach, class SphereTest, cl
     }
     place_spheres(k, k.self_pairs[p].a);
     place_spheres(k, k.self_pairs[p].b);
+    const V bx = load(Gb), by = load(Gb + L), bz = load(Gb + 2 * L);
     for (int i = a.first; i < a.first + a.count; ++i) {
       const double* Pi = k.P + 3 * L * i;
       const V xi = load(Pi), yi = load(Pi + L), zi = load(Pi + 2 * L);
+      {
+        // Sphere i against b's bounding ball, which holds all of b's spheres.
+        const V dx = xi - bx, dy = yi - by, dz = zi - bz;
+        if (!may_reach(dx * dx + dy * dy + dz * dz, k.spheres[i].r + b.r)) continue;
+      }
       for (int j = b.first; j < b.first + b.count; ++j) {
         const double* Pj = k.P + 3 * L * j;
         const V dx = xi - load(Pj), dy = yi - load(Pj + L), dz = zi - load(Pj + 2 * L);
@@ -268,7 +279,6 @@ template <class Beyond, class MayReach, class BodyMayReach, class SphereTest, cl
   }
   return false;
 }
-
 
 // Bits 0..L−1: the lanes whose clearance is below hi; bits L..2L−1: below lo (as soon as one
 // lane is, it returns: the other lanes' bits are then incomplete).
@@ -285,8 +295,10 @@ int classify_group(const Kernel& k, double lo, double hi) {
       [&](const Checker::Primitive& prim, V x, V y, V z, double r)
           NULLSPACE_INLINE { test_point(prim, x, y, z, r, lo, hi, below_lo, below_hi); },
       [&](V d2, double r) NULLSPACE_INLINE {
+        const M near = d2 < (r + hi) * (r + hi);
+        if (!any(near)) return;
+        below_hi |= near;
         below_lo |= d2 < (r + lo) * (r + lo);
-        below_hi |= d2 < (r + hi) * (r + hi);
       },
       [&]() NULLSPACE_INLINE { return any(below_lo); });
   return lane_bits(below_hi | below_lo) | lane_bits(below_lo) << L;

@@ -13,6 +13,7 @@ MotionCertifier::MotionCertifier(StateChecker& checker, const MotionBound& bound
   batch_q_.reserve(static_cast<std::size_t>(256 * bound.dof()));
   batch_each_.reserve(256);
   gaps_.reserve(1024);
+  curve_tau_.reserve(256);
   wave_.reserve(512);
   wave_q_.reserve(static_cast<std::size_t>(512 * bound.dof()));
   wave_caps_.reserve(512);
@@ -149,6 +150,27 @@ MotionCertifier::Decision MotionCertifier::straight_batch(const Eigen::Ref<const
   ++stats_.batch_motions;
   stats_.lower_bound = std::min(stats_.lower_bound, lb);
   return Decision::Valid;
+}
+
+bool MotionCertifier::clearances_along(const double* Q, int n, double stop, double* out) {
+  const int dof = bound_.dof();
+  for (int first = 0; first < n; first += kAlongGroup) {
+    const int m = std::min(kAlongGroup, n - first);
+    for (int i = 0; i < m; ++i) {
+      double cap = kInf;
+      const Eigen::Map<const Eigen::VectorXd> qi(Q + static_cast<std::ptrdiff_t>(first + i) * dof, dof);
+      for (int j = std::max(0, first - kAlongGroup); j < first; ++j) {
+        const Eigen::Map<const Eigen::VectorXd> qj(Q + static_cast<std::ptrdiff_t>(j) * dof, dof);
+        cap = std::min(cap, lipschitz_cap(out[j], bound_.distance(qj, qi)));
+      }
+      along_caps_[i] = cap;
+    }
+    if (!clearances(Q + static_cast<std::ptrdiff_t>(first) * dof, m, along_caps_, stop, out + first)) {
+      return false;
+    }
+    for (int i = 0; i < m; ++i) out[first + i] = std::min(out[first + i], along_caps_[i]);
+  }
+  return true;
 }
 
 bool MotionCertifier::straight(const Eigen::Ref<const Eigen::VectorXd>& a,

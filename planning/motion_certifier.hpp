@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <utility>
@@ -86,7 +87,18 @@ class MotionCertifier {
   /// Certifies a curve q(u), u ∈ [0, length] (length in d-units: the curve's d-length, or a
   /// bound on it, so that d(q(u), q(u')) ≤ |u − u'|). eval(u, q) writes q(u).
   template <typename Eval>
-  bool curve(Eval&& eval, double length, double c_start, double c_end);
+  bool curve(Eval&& eval, double length, double c_start, double c_end) {
+    const double ends[2] = {c_start, c_end};
+    return curves(
+        1, [&](int, double u, Eigen::VectorXd& q) { eval(u, q); }, &length, ends);
+  }
+
+  /// curve() for count curves that follow one another: curve k runs from configuration k to
+  /// k + 1 of clearances c[k] and c[k + 1] (c has count + 1 entries), u ∈ [0, lengths[k]];
+  /// eval(k, u, q) writes q_k(u). The same certificate and checks as one curve() after
+  /// another, but every curve's gaps of a wave are measured together (full batches).
+  template <typename Eval>
+  bool curves(int count, Eval&& eval, const double* lengths, const double* c);
 
   /// Steps are this fraction (0, 1] of what the certificate allows: smaller steps check more
   /// often and tighten CertificateStats::lower_bound toward the true minimum clearance.
@@ -112,6 +124,17 @@ class MotionCertifier {
     }
     return ok;
   }
+
+  /// Exact clearances of n configurations of Q (dof values each) that follow one another
+  /// closely, such as the points of a sampled curve, into out; false if one is below stop.
+  /// Each group of kAlongGroup is asked with caps from the group before it: the clearance is
+  /// 1-Lipschitz in d (MotionBound), so c_j + d(q_j, q_i) bounds q_i's from above, an exact
+  /// checker returns the same values as without caps, and it can skip every pair farther
+  /// than that. Each result is at most its cap (a checker that is conservative rather than
+  /// exact may return less than it would uncapped: still a lower bound).
+  bool clearances_along(const double* Q, int n, double stop, double* out);
+  /// Configurations per query of clearances_along (a batch's lanes).
+  static constexpr int kAlongGroup = 4;
 
   /// Clearance query that updates the counters.
   double clearance(const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -146,8 +169,10 @@ class MotionCertifier {
   std::vector<std::pair<int, int>> intervals_, next_;
   struct Gap {
     double u0, c0, u1, c1;
+    int curve;
   };
   std::vector<Gap> gaps_;
+  std::vector<double> curve_tau_;  // curves(): each curve's τ
   // A wave of curve(): the gaps it measures (and where), their configurations, caps, clearances.
   struct WaveItem {
     std::size_t gap;
@@ -155,18 +180,18 @@ class MotionCertifier {
   };
   std::vector<WaveItem> wave_;
   std::vector<double> wave_q_, wave_caps_, wave_c_;
+  double along_caps_[kAlongGroup] = {};
   CertificateStats stats_;
+  // An upper bound on the clearance of a configuration d away from one whose clearance is
+  // (at most) c, with a margin for rounding.
+  static double lipschitz_cap(double c, double d) {
+    const double cap = c + d;
+    return cap + 1e-9 * (1.0 + std::abs(cap));
+  }
 };
 
 template <typename Eval>
-bool MotionCertifier::curve(Eval&& eval, double length, double c_start, double c_end) {
-  ++stats_.motions;
-  const double tau = tau_fraction_ * std::min({margin_, c_start, c_end});
-  if (!(tau > 0.0)) return false;
-  if (!(length > 0.0)) {
-    stats_.lower_bound = std::min(stats_.lower_bound, std::min(c_start, c_end));
-    return true;
-  }
+bool MotionCertifier::curves(int count, Eval&& eval, const double* lengths, const double* c) {
   // Gaps between checked positions, breadth first (a collision in the middle is found early).
   // A position u checked with clearance c covers [u − (c − τ), u + (c − τ)]; clearance is
   // 1-Lipschitz in u, so between checked u₁ < u₂ it is at least (c₁ + c₂ − (u₂ − u₁)) / 2.
@@ -174,15 +199,28 @@ bool MotionCertifier::curve(Eval&& eval, double length, double c_start, double c
   // together (StateChecker::clearances), in the order one at a time would take them.
   const int dof = bound_.dof();
   gaps_.clear();
-  gaps_.push_back({0.0, c_start, length, c_end});
+  curve_tau_.resize(static_cast<std::size_t>(count));
   double lb = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < count; ++k) {
+    ++stats_.motions;
+    const double tau = tau_fraction_ * std::min({margin_, c[k], c[k + 1]});
+    if (!(tau > 0.0)) return false;
+    curve_tau_[k] = tau;
+    if (lengths[k] > 0.0) {
+      gaps_.push_back({0.0, c[k], lengths[k], c[k + 1], k});
+    } else {
+      lb = std::min(lb, std::min(c[k], c[k + 1]));
+    }
+  }
   for (std::size_t head = 0; head < gaps_.size();) {
     const std::size_t end = gaps_.size();
     wave_.clear();
     wave_q_.clear();
     wave_caps_.clear();
+    double stop = std::numeric_limits<double>::infinity();
     for (; head < end; ++head) {
       const Gap& g = gaps_[head];
+      const double tau = curve_tau_[g.curve];
       const double reach = step_fraction_ * ((g.c0 - tau) + (g.c1 - tau));
       if (g.u1 - g.u0 <= reach) {
         lb = std::min(lb, 0.5 * (g.c0 + g.c1 - (g.u1 - g.u0)));
@@ -190,22 +228,27 @@ bool MotionCertifier::curve(Eval&& eval, double length, double c_start, double c
       }
       const double lo = g.u0 + step_fraction_ * (g.c0 - tau), hi = g.u1 - step_fraction_ * (g.c1 - tau);
       const double u = 0.5 * (lo + hi);
-      eval(u, q_);
+      eval(g.curve, u, q_);
       wave_q_.insert(wave_q_.end(), q_.data(), q_.data() + dof);
-      // Enough clearance to cover the whole gap ends it; beyond that nothing is needed.
-      wave_caps_.push_back(cap_queries_ ? std::max(2.0 * tau, 0.5 * (hi - lo) / step_fraction_ + tau)
-                                        : std::numeric_limits<double>::infinity());
+      // Enough clearance to cover the whole gap ends it; beyond that nothing is needed. Exact
+      // queries are capped by what the ends allow (1-Lipschitz), which changes no value.
+      wave_caps_.push_back(cap_queries_
+                               ? std::max(2.0 * tau, 0.5 * (hi - lo) / step_fraction_ + tau)
+                               : std::min(lipschitz_cap(g.c0, u - g.u0), lipschitz_cap(g.c1, g.u1 - u)));
       wave_.push_back({head, u});
+      stop = std::min(stop, 2.0 * tau);
     }
     if (wave_.empty()) break;
     const int m = static_cast<int>(wave_.size());
     wave_c_.resize(static_cast<std::size_t>(m));
-    if (!clearances(wave_q_.data(), m, wave_caps_.data(), 2.0 * tau, wave_c_.data())) return false;
+    // Each configuration needs 2τ of its own curve: the batch may stop below the smallest.
+    if (!clearances(wave_q_.data(), m, wave_caps_.data(), stop, wave_c_.data())) return false;
     for (int w = 0; w < m; ++w) {
       const Gap g = gaps_[wave_[w].gap];
-      const double u = wave_[w].u, c = wave_c_[w];
-      gaps_.push_back({g.u0, g.c0, u, c});
-      gaps_.push_back({u, c, g.u1, g.c1});
+      const double u = wave_[w].u, cw = std::min(wave_c_[w], wave_caps_[w]);
+      if (cw < 2.0 * curve_tau_[g.curve]) return false;
+      gaps_.push_back({g.u0, g.c0, u, cw, g.curve});
+      gaps_.push_back({u, cw, g.u1, g.c1, g.curve});
     }
   }
   stats_.lower_bound = std::min(stats_.lower_bound, lb);

@@ -8,7 +8,6 @@
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
 #include <ompl/base/objectives/StateCostIntegralObjective.h>
 #include <ompl/geometric/PathGeometric.h>
-#include <ompl/geometric/PathSimplifier.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
@@ -110,24 +109,24 @@ bool certify_timed(MotionCertifier& certifier, const MotionBound& bound, const J
                    double threshold) {
   const auto& points = trajectory.points;
   if (points.empty()) return false;
-  // Every point's exact clearance first, all in one batch.
+  // Every point's exact clearance first.
   const int n = bound.dof();
   std::vector<double> all(points.size() * static_cast<std::size_t>(n));
   for (std::size_t i = 0; i < points.size(); ++i) {
     Eigen::Map<Eigen::VectorXd>(all.data() + i * static_cast<std::size_t>(n), n) = points[i].q;
   }
-  std::vector<double> caps(points.size(), std::numeric_limits<double>::infinity()), c(points.size());
-  if (!certifier.clearances(all.data(), static_cast<int>(points.size()), caps.data(), threshold, c.data())) {
+  std::vector<double> c(points.size());
+  if (!certifier.clearances_along(all.data(), static_cast<int>(points.size()), threshold, c.data())) {
     return false;
   }
-  double c_a = c.front();
-  for (std::size_t i = 1; i < points.size(); ++i) {
-    const JointTrajectory::Point& a = points[i - 1];
-    const JointTrajectory::Point& b = points[i];
-    const double c_b = c[i];
+  // Each segment's d-length bound, then every segment's gaps together.
+  const int count = static_cast<int>(points.size()) - 1;
+  std::vector<double> rate(static_cast<std::size_t>(std::max(count, 0)), 0.0);
+  for (int i = 0; i < count; ++i) {
+    const JointTrajectory::Point& a = points[i];
+    const JointTrajectory::Point& b = points[i + 1];
     const double h = b.t - a.t;
-    double rate = 0.0;
-    for (int j = 0; j < static_cast<int>(a.q.size()); ++j) {
+    for (int j = 0; j < n; ++j) {
       const double dq = a.q[j] - b.q[j];
       const double A = 6.0 * dq + 3.0 * h * (a.qd[j] + b.qd[j]);
       const double B = -6.0 * dq - h * (4.0 * a.qd[j] + 2.0 * b.qd[j]);
@@ -137,20 +136,94 @@ bool certify_timed(MotionCertifier& certifier, const MotionBound& bound, const J
         const double s = -B / (2.0 * A);
         if (s > 0.0 && s < 1.0) peak = std::max(peak, std::abs((A * s + B) * s + C));
       }
-      rate += bound.radii()[j] * peak;
+      rate[i] += bound.radii()[j] * peak;
     }
-    if (rate > 0.0) {
-      const auto at = [&](double u, Eigen::VectorXd& q) {
-        const double s = std::clamp(u / rate, 0.0, 1.0);
-        const double h00 = (2 * s - 3) * s * s + 1, h10 = ((s - 2) * s + 1) * s, h01 = (3 - 2 * s) * s * s,
-                     h11 = (s - 1) * s * s;
-        q = h00 * a.q + (h10 * h) * a.qd + h01 * b.q + (h11 * h) * b.qd;
-      };
-      if (!certifier.curve(at, rate, c_a, c_b)) return false;
-    }
-    c_a = c_b;
   }
-  return true;
+  const auto at = [&](int i, double u, Eigen::VectorXd& q) {
+    const JointTrajectory::Point& a = points[i];
+    const JointTrajectory::Point& b = points[i + 1];
+    const double h = b.t - a.t;
+    const double s = std::clamp(u / rate[i], 0.0, 1.0);
+    const double h00 = (2 * s - 3) * s * s + 1, h10 = ((s - 2) * s + 1) * s, h01 = (3 - 2 * s) * s * s,
+                 h11 = (s - 1) * s * s;
+    q = h00 * a.q + (h10 * h) * a.qd + h01 * b.q + (h11 * h) * b.qd;
+  };
+  return certifier.curves(count, at, rate.data(), c.data());
+}
+
+/// Certifies each piece of the blended path; a failing arc gets a four times smaller blend at
+/// its corner, a failing line at the corners next to it. False if every piece passed.
+bool blend_less_where_uncertified(MotionCertifier& certifier, const BlendedPath& blended, double threshold,
+                                  std::vector<double>& deviation) {
+  const MotionBound& bound = certifier.bound();
+  const int n = bound.dof();
+  const auto& pieces = blended.pieces();
+  const int count = static_cast<int>(pieces.size());
+  // The exact clearances of the pieces' ends (each piece starts where the last one ended).
+  std::vector<double> ends(static_cast<std::size_t>(count + 1) * n);
+  for (int k = 0; k < count; ++k) {
+    blended.position(k, pieces[k].s0, Eigen::Map<Eigen::VectorXd>(ends.data() + k * n, n));
+  }
+  blended.position(count - 1, pieces[count - 1].s0 + pieces[count - 1].length,
+                   Eigen::Map<Eigen::VectorXd>(ends.data() + count * n, n));
+  std::vector<double> c(static_cast<std::size_t>(count + 1));
+  certifier.clearances_along(ends.data(), count + 1, -std::numeric_limits<double>::infinity(), c.data());
+  bool failed = false;
+  for (int k = 0; k < count; ++k) {
+    const auto& piece = pieces[k];
+    const Eigen::Map<const Eigen::VectorXd> qa(ends.data() + k * n, n), qb(ends.data() + (k + 1) * n, n);
+    bool piece_ok = c[k] >= threshold && c[k + 1] >= threshold;
+    if (piece_ok && !piece.arc) {
+      piece_ok = certifier.straight_unwrapped(qa, qb, c[k], c[k + 1]);
+    } else if (piece_ok) {
+      // d-length per unit arc length: Σ_j r_j |q'_j| ≤ Σ_j r_j √(u_j² + w_j²).
+      double rate = 0.0;
+      for (int j = 0; j < n; ++j) rate += bound.radii()[j] * std::hypot(piece.u[j], piece.w[j]);
+      piece_ok =
+          certifier.curve([&](double u, Eigen::VectorXd& q) { blended.position(k, piece.s0 + u / rate, q); },
+                          rate * piece.length, c[k], c[k + 1]);
+    }
+    if (piece_ok) continue;
+    failed = true;
+    for (int m : {k - 1, k, k + 1}) {
+      if (m < 0 || m >= count || !pieces[m].arc) continue;
+      if (m != k && piece.arc) continue;
+      deviation[blended.waypoint_source()[pieces[m].corner]] *= 0.25;
+    }
+  }
+  return failed;
+}
+
+void smooth_corners(std::vector<Eigen::VectorXd>& path, int passes, const MotionBound& bound,
+                    const std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>& certified) {
+  if (path.size() < 3) return;
+  const int n = bound.dof();
+  Eigen::VectorXd left(n), right(n), mid(n), d(n);
+  std::vector<Eigen::VectorXd> finer;
+  for (int pass = 0; pass < passes; ++pass) {
+    finer.clear();
+    finer.reserve(2 * path.size() - 1);
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      finer.push_back(path[i]);
+      bound.interpolate(path[i], path[i + 1], 0.5, mid);
+      finer.push_back(mid);
+    }
+    finer.push_back(path.back());
+    path.swap(finer);
+    int moved = 0;
+    for (std::size_t i = 2; i + 1 < path.size(); i += 2) {
+      bound.interpolate(path[i - 1], path[i], 0.5, left);
+      bound.interpolate(path[i], path[i + 1], 0.5, right);
+      bound.interpolate(left, right, 0.5, mid);
+      if (!certified(path[i - 1], mid) || !certified(mid, path[i + 1])) continue;
+      bound.difference(path[i], mid, d);
+      if (d.norm() > std::numeric_limits<double>::epsilon()) {
+        path[i] = mid;
+        ++moved;
+      }
+    }
+    if (moved == 0) break;
+  }
 }
 
 bool is_optimizing_planner(const std::string& name) {
@@ -216,6 +289,7 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   };
   const double threshold = valid_threshold();
   MotionCertifier certifier(checker_, bound_, std::max(options_.motion_margin, threshold));
+  if (getenv("NS_SPACING")) certifier.set_batch_spacing(atof(getenv("NS_SPACING")));
   std::int64_t checks_total = 0;
   auto drain_stats = [&] {
     const CertificateStats s = certifier.stats();
@@ -333,6 +407,8 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   }
 
   // Shortcuts (our own random draws, so that they repeat for a seed) and B-spline smoothing.
+  // Every segment of the result is certified by construction: the planner's edges, straight
+  // parts of them, and motions certified on the way (no re-check needed).
   const auto t_simplify = Clock::now();
   const double cpu_simplify = thread_cpu_seconds();
   auto certified = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
@@ -379,38 +455,7 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
       }
     }
   }
-  if (options_.smoothing_steps > 0 && path.size() > 2) {
-    og::PathGeometric geometric(si);
-    ob::ScopedState<> s(space);
-    for (const auto& q : path) {
-      ompl_adapter::values(s.get(), n) = q;
-      geometric.append(s.get());
-    }
-    og::PathSimplifier simplifier(si);
-    simplifier.smoothBSpline(geometric, options_.smoothing_steps);
-    std::vector<Eigen::VectorXd> smooth;
-    for (std::size_t i = 0; i < geometric.getStateCount(); ++i) {
-      smooth.emplace_back(ompl_adapter::values(geometric.getState(i), n));
-    }
-    path = std::move(smooth);
-  }
-  // Re-check every segment; fall back to the planner's own path if anything fails.
-  auto all_certified = [&](const std::vector<Eigen::VectorXd>& p) {
-    for (std::size_t i = 1; i < p.size(); ++i) {
-      if (!certified(p[i - 1], p[i])) return false;
-    }
-    return true;
-  };
-  if (!all_certified(path)) {
-    path = result.raw_path;
-    if (!all_certified(path)) {
-      result.status = PlanStatus::NotFound;
-      result.message = "the planner's path failed the motion re-check";
-      drain_stats();
-      result.clearance_checks = checks_total;
-      return finish();
-    }
-  }
+  if (options_.smoothing_steps > 0) smooth_corners(path, options_.smoothing_steps, bound_, certified);
   result.simplify_time_s = seconds_since(t_simplify);
   result.simplify_cpu_s = thread_cpu_seconds() - cpu_simplify;
   drain_stats();
@@ -446,52 +491,14 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
     certifier.set_capped_queries(false);
     certifier.set_step_fraction(0.5);
     certifier.set_tau_fraction(0.25);
-    ok = true;
-    Eigen::VectorXd qa(n), qb(n);
-    const auto& pieces = blended.pieces();
-    // The exact clearances of the pieces' ends, all in one batch.
-    std::vector<double> ends(2 * pieces.size() * static_cast<std::size_t>(n));
-    for (std::size_t k = 0; k < pieces.size(); ++k) {
-      blended.position(static_cast<int>(k), pieces[k].s0, qa);
-      blended.position(static_cast<int>(k), pieces[k].s0 + pieces[k].length, qb);
-      Eigen::Map<Eigen::VectorXd>(ends.data() + 2 * k * n, n) = qa;
-      Eigen::Map<Eigen::VectorXd>(ends.data() + (2 * k + 1) * n, n) = qb;
-    }
-    std::vector<double> end_caps(2 * pieces.size(), std::numeric_limits<double>::infinity());
-    std::vector<double> end_c(2 * pieces.size());
-    certifier.clearances(ends.data(), static_cast<int>(end_c.size()), end_caps.data(),
-                         -std::numeric_limits<double>::infinity(), end_c.data());
-    for (int k = 0; k < static_cast<int>(pieces.size()); ++k) {
-      const auto& piece = pieces[k];
-      qa = Eigen::Map<const Eigen::VectorXd>(ends.data() + 2 * k * n, n);
-      qb = Eigen::Map<const Eigen::VectorXd>(ends.data() + (2 * k + 1) * n, n);
-      const double ca = end_c[2 * k], cb = end_c[2 * k + 1];
-      bool piece_ok = ca >= threshold && cb >= threshold;
-      if (piece_ok && !piece.arc) {
-        piece_ok = certifier.straight_unwrapped(qa, qb, ca, cb);
-      } else if (piece_ok) {
-        // d-length per unit arc length: Σ_j r_j |q'_j| ≤ Σ_j r_j √(u_j² + w_j²).
-        double rate = 0.0;
-        for (int j = 0; j < n; ++j) rate += bound_.radii()[j] * std::hypot(piece.u[j], piece.w[j]);
-        piece_ok = certifier.curve(
-            [&](double u, Eigen::VectorXd& q) { blended.position(k, piece.s0 + u / rate, q); },
-            rate * piece.length, ca, cb);
-      }
-      if (piece_ok) continue;
-      ok = false;
-      // Blend less at the corner of a failing arc, or at the corners next to a failing line.
-      for (int m : {k - 1, k, k + 1}) {
-        if (m < 0 || m >= static_cast<int>(pieces.size()) || !pieces[m].arc) continue;
-        if (m != k && piece.arc) continue;
-        deviation[blended.waypoint_source()[pieces[m].corner]] *= 0.25;
-      }
-    }
-    if (ok) {
-      // The timed trajectory too, as a tracker interpolates it, so that min_clearance bounds
-      // what is executed (not only the blended curve it samples); else blend less everywhere.
-      result.trajectory = time_parameterize(blended, options_.timing, names);
-      ok = certify_timed(certifier, bound_, result.trajectory, threshold);
-      if (!ok) {
+    // The timed trajectory as a tracker interpolates it, so that min_clearance bounds what is
+    // executed (not only the blended curve it samples).
+    result.trajectory = time_parameterize(blended, options_.timing, names);
+    ok = certify_timed(certifier, bound_, result.trajectory, threshold);
+    if (!ok) {
+      // Where it failed: blend less at the corner of a failing arc, or at the corners next to
+      // a failing line; if the blended curve passes everywhere, blend less everywhere.
+      if (!blend_less_where_uncertified(certifier, blended, threshold, deviation)) {
         for (double& d : deviation) d *= 0.25;
       }
     }

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -28,6 +29,16 @@ bool is_optimizing_planner(const std::string& name);
 /// only before its first random number; later calls change nothing and return false. The
 /// planner seeds its own samplers per plan, so RRTConnect's plans repeat within a process too.
 bool seed_ompl(std::uint32_t seed);
+
+/// B-spline smoothing by corner cutting, the rule of OMPL's PathSimplifier::smoothBSpline
+/// (which the tests compare it with): each pass halves every segment, then moves every second
+/// waypoint to the midpoint of its neighbours' midpoints, q_i ← ((q_{i−1} + q_i)/2 +
+/// (q_i + q_{i+1})/2)/2 (along the joints' shorter ways, MotionBound::interpolate), where
+/// certified(a, b) accepts both new motions; passes stop after `passes` or when nothing moved.
+/// Every segment stays certified if the path's were: a half of a certified straight motion is
+/// made of its configurations, and a moved waypoint's two motions are certified before it moves.
+void smooth_corners(std::vector<Eigen::VectorXd>& path, int passes, const MotionBound& bound,
+                    const std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>& certified);
 
 /// Smallest clearance (m) the planner accepts for a state, whatever the checker's margin: a
 /// state in contact cannot start a certified motion.

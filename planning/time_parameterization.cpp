@@ -7,30 +7,12 @@
 #include <stdexcept>
 
 namespace nullspace {
+using detail::Affine;
+using detail::StageBounds;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kTiny = 1e-12;
-
-// Affine bound c + d·x on u, for a given x = ṡ².
-struct Affine {
-  double c, d;
-  double at(double x) const { return c + d * x; }
-};
-
-// The constraints of one stage on (x, u), x = ṡ² at its start and u = s̈ over it: lower(x) ≤
-// u ≤ upper(x), views into the timing's flat arrays; x_max: constraints on x alone (velocity,
-// accelerations with q' = 0).
-struct StageBounds {
-  Affine* lower;
-  Affine* upper;
-  int lower_count = 0, upper_count = 0;
-  double x_max = kInf;
-  void add(Affine lo, Affine hi) {
-    lower[lower_count++] = lo;
-    upper[upper_count++] = hi;
-  }
-};
 
 // −A ≤ alpha·u + beta·x ≤ A for every joint.
 template <typename Alpha, typename Beta>
@@ -52,9 +34,11 @@ void add_acceleration(const Alpha& alpha, const Beta& beta, const Eigen::VectorX
   }
 }
 
-// The largest x in [0, x_cap] for which some u satisfies every bound of the stage (0 is
-// always feasible: u = 0 keeps x at 0, which every next set contains).
-double feasible_max(const StageBounds& b, double x_cap) {
+}  // namespace
+
+namespace detail {
+
+double feasible_max_pairwise(const StageBounds& b, double x_cap) {
   double hi = std::min(x_cap, b.x_max);
   for (int i = 0; i < b.lower_count; ++i) {
     const Affine& l = b.lower[i];
@@ -68,7 +52,40 @@ double feasible_max(const StageBounds& b, double x_cap) {
   return std::max(0.0, hi);
 }
 
-}  // namespace
+// f(x) = max lower(x) − min upper(x) is convex and f(0) ≤ 0, so a Newton step on the pair
+// active at x (taken with f's left slope) lands at or above f's largest root, on the crossing
+// of that pair; each step changes the pair, and the one where f no longer exceeds 0 is the pair
+// whose crossing the pairwise minimum takes. Typically one pass over the bounds without a
+// division (the cap itself is feasible); the pairwise search where rounding leaves it undecided.
+double feasible_max(const StageBounds& b, double x_cap) {
+  double x = std::min(x_cap, b.x_max);
+  if (!std::isfinite(x) || b.lower_count == 0 || b.upper_count == 0) return feasible_max_pairwise(b, x_cap);
+  for (int step = 0; step <= b.lower_count + b.upper_count; ++step) {
+    int li = 0, hi = 0;
+    double lv = b.lower[0].at(x), hv = b.upper[0].at(x);
+    for (int i = 1; i < b.lower_count; ++i) {
+      const double v = b.lower[i].at(x);
+      if (v > lv || (v == lv && b.lower[i].d < b.lower[li].d)) lv = v, li = i;
+    }
+    for (int k = 1; k < b.upper_count; ++k) {
+      const double v = b.upper[k].at(x);
+      if (v < hv || (v == hv && b.upper[k].d > b.upper[hi].d)) hv = v, hi = k;
+    }
+    if (lv <= hv) return std::max(0.0, x);
+    if (!(lv > hv)) break;  // NaN
+    const Affine& l = b.lower[li];
+    const Affine& h = b.upper[hi];
+    const double slope = l.d - h.d;
+    if (!(slope > kTiny)) break;
+    const double next = (h.c - l.c) / slope;
+    if (!(next < x)) break;
+    x = next;
+    if (x <= 0.0) return 0.0;
+  }
+  return feasible_max_pairwise(b, x_cap);
+}
+
+}  // namespace detail
 
 TimingOptions default_timing(const RobotModel& model, double velocity_scale) {
   TimingOptions o;
@@ -264,7 +281,7 @@ JointTrajectory time_parameterize(const BlendedPath& path, const TimingOptions& 
   // Backward pass: the largest x at each grid point from which the end can still be reached.
   std::vector<double> K(N + 1, 0.0);
   K[N] = 0.0;
-  for (int i = N - 1; i >= 0; --i) K[i] = feasible_max(stage_bounds(i, K[i + 1]), x_vel[i]);
+  for (int i = N - 1; i >= 0; --i) K[i] = detail::feasible_max(stage_bounds(i, K[i + 1]), x_vel[i]);
   // Forward pass: the largest admissible acceleration that stays controllable.
   std::vector<double> x(N + 1, 0.0);
   for (int i = 0; i < N; ++i) {

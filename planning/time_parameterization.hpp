@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <vector>
 
 #include "nullspace/models/robot_model.hpp"
@@ -73,6 +74,32 @@ class BlendedPath {
   std::vector<int> source_;
   std::vector<Piece> pieces_;
 };
+
+namespace detail {
+// One stage of the reachability analysis (internal; here for the tests): with x = ṡ² at its
+// start and u = s̈ over it, lower[i](x) ≤ u ≤ upper[k](x) for every bound, each affine in x,
+// and x ≤ x_max. Views into the caller's arrays.
+struct Affine {
+  double c, d;  // c + d·x
+  double at(double x) const { return c + d * x; }
+};
+struct StageBounds {
+  Affine* lower = nullptr;
+  Affine* upper = nullptr;
+  int lower_count = 0, upper_count = 0;
+  double x_max = std::numeric_limits<double>::infinity();
+  void add(Affine lo, Affine hi) {
+    lower[lower_count++] = lo;
+    upper[upper_count++] = hi;
+  }
+};
+/// The largest x in [0, min(x_cap, x_max)] for which some u satisfies every bound (0 always
+/// does), by Newton steps from the right on the active pair of bounds.
+double feasible_max(const StageBounds& b, double x_cap);
+/// The same, pair by pair: each pair of a lower and an upper bound whose gap closes as x grows
+/// caps x where they cross (the reference the tests compare feasible_max with).
+double feasible_max_pairwise(const StageBounds& b, double x_cap);
+}  // namespace detail
 
 /// The fastest rest-to-rest timing of the path within the limits, sampled on a grid of at
 /// most options.step in arc length (every piece boundary is a grid point). Corners without a

@@ -10,6 +10,12 @@ nullspace_add_test(planning_planner_test
   SOURCES planner_test.cpp motion_certifier_test.cpp
   LIBS nullspace::planning nullspace::world fcl fmt::fmt
   COST 100)
+# smooth_corners is compared with OMPL's own B-spline smoothing.
+find_package(ompl REQUIRED)
+if(TARGET planning_planner_test)
+  target_include_directories(planning_planner_test SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(planning_planner_test PRIVATE ${OMPL_LIBRARIES})
+endif()
 
 # MotionBenchMaker: a subset in the default suite, all 300 problems under the "long" label.
 nullspace_add_test(planning_mbm_test

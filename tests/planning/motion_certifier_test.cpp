@@ -5,9 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
 #include <random>
 
 #include "nullspace/planning/collision_space_checker.hpp"
+#include "nullspace/planning/planner.hpp"
 #include "nullspace/world/collision_space.hpp"
 #include "nullspace/world/scene.hpp"
 #include "sphere_checker.hpp"
@@ -168,6 +171,99 @@ TEST(MotionCertifier, BatchedCurveEqualsOneConfigurationAtATime) {
   }
   EXPECT_GT(accepted, 3);
   EXPECT_GT(refused, 3);
+}
+
+// clearances_along caps each query by a neighbour's clearance plus the bound's distance (the
+// clearance is 1-Lipschitz in it): the values are the uncapped ones, on the batch path and on
+// the scalar one, for configurations close together (a sampled motion through the shelf, in
+// and out of contact) and for configurations far apart.
+TEST(MotionCertifier, ClearancesAlongEqualUncappedClearances) {
+  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
+  const CollisionSpace space = CollisionSpace::build(scene);
+  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
+  CollisionSpaceChecker batch(collision), scalar(collision);
+  scalar.set_batch(false);
+  ASSERT_TRUE(batch.has_batch());
+  const MotionBound bound(scene.model);
+  const std::vector<Eigen::VectorXd> states = shelf_states(scene, scalar, 6, 3);
+  std::vector<double> Q;
+  Eigen::VectorXd q(scene.model.dof());
+  for (std::size_t i = 0; i + 1 < states.size(); ++i) {
+    for (int k = 0; k < 23; ++k) {
+      bound.interpolate(states[i], states[i + 1], k / 23.0, q);
+      Q.insert(Q.end(), q.data(), q.data() + q.size());
+    }
+  }
+  for (const Eigen::VectorXd& s : states) Q.insert(Q.end(), s.data(), s.data() + s.size());  // far apart
+  const int n = static_cast<int>(Q.size()) / scene.model.dof();
+  const std::vector<double> uncapped_caps(n, std::numeric_limits<double>::infinity());
+  int touching = 0;
+  for (CollisionSpaceChecker* checker : {&batch, &scalar}) {
+    MotionCertifier certifier(*checker, bound, 0.002);
+    std::vector<double> along(n), uncapped(n);
+    ASSERT_TRUE(
+        certifier.clearances_along(Q.data(), n, -std::numeric_limits<double>::infinity(), along.data()));
+    ASSERT_TRUE(checker->clearances(Q.data(), n, uncapped_caps.data(),
+                                    -std::numeric_limits<double>::infinity(), uncapped.data()));
+    for (int i = 0; i < n; ++i) {
+      EXPECT_NEAR(along[i], uncapped[i], 1e-12) << "configuration " << i;
+      touching += uncapped[i] < 0.0;
+    }
+    // Stopping below a threshold: false once one is below it.
+    EXPECT_EQ(certifier.clearances_along(Q.data(), n, 0.0, along.data()),
+              *std::min_element(uncapped.begin(), uncapped.end()) >= 0.0);
+  }
+  EXPECT_GT(touching, 0) << "the sampled motions never enter an obstacle: the test would not see a wrong cap";
+}
+
+// curves() certifies a chain of curves with every curve's gaps of a wave in one batch: the same
+// verdict, checks and lower bound as curve() after curve(), with the timing stage's settings
+// (exact queries, half steps, a quarter τ), on the segments of a planned path (certified) and on
+// chains of random shelf states (mostly through the boards).
+TEST(MotionCertifier, CurvesEqualOneCurveAfterAnother) {
+  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
+  const CollisionSpace space = CollisionSpace::build(scene);
+  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
+  CollisionSpaceChecker checker(collision);
+  const MotionBound bound(scene.model);
+  Planner planner(scene.model, checker);
+  const PlanResult plan = planner.plan(scene.robot.start, {scene.goal.joints});
+  ASSERT_EQ(plan.status, PlanStatus::Solved) << plan.message;
+  std::vector<std::vector<Eigen::VectorXd>> chains{plan.path};
+  for (unsigned seed : {1u, 2u, 3u}) chains.push_back(shelf_states(scene, checker, 5, seed));
+  int valid = 0, invalid = 0;
+  for (const auto& chain : chains) {
+    const int count = static_cast<int>(chain.size()) - 1;
+    std::vector<double> c(chain.size()), lengths(static_cast<std::size_t>(count));
+    for (std::size_t i = 0; i < chain.size(); ++i) c[i] = checker.clearance(chain[i]);
+    for (int k = 0; k < count; ++k) lengths[k] = bound.weighted_norm(chain[k + 1] - chain[k]);
+    MotionCertifier together(checker, bound, 0.002), apart(checker, bound, 0.002);
+    for (MotionCertifier* m : {&together, &apart}) {
+      m->set_capped_queries(false);
+      m->set_step_fraction(0.5);
+      m->set_tau_fraction(0.25);
+    }
+    const auto eval = [&](int k, double u, Eigen::VectorXd& q) {
+      q = chain[k] + (u / lengths[k]) * (chain[k + 1] - chain[k]);
+    };
+    const bool x = together.curves(count, eval, lengths.data(), c.data());
+    bool y = true;
+    for (int k = 0; k < count && y; ++k) {
+      y = apart.curve([&](double u, Eigen::VectorXd& q) { eval(k, u, q); }, lengths[k], c[k], c[k + 1]);
+    }
+    ASSERT_EQ(x, y);
+    if (!x) {
+      ++invalid;
+      continue;
+    }
+    ++valid;
+    EXPECT_EQ(together.stats().checks, apart.stats().checks);
+    EXPECT_EQ(together.stats().motions, apart.stats().motions);
+    EXPECT_NEAR(together.stats().lower_bound, apart.stats().lower_bound, 1e-12);
+    EXPECT_NEAR(together.stats().min_checked, apart.stats().min_checked, 1e-12);
+  }
+  EXPECT_GE(valid, 1);
+  EXPECT_GE(invalid, 1);
 }
 
 TEST(MotionCertifier, EndpointsWithoutClearanceAreRefused) {

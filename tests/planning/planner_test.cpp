@@ -7,7 +7,15 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <ompl/base/MotionValidator.h>
+#include <ompl/base/ScopedState.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/PathSimplifier.h>
 #include <chrono>
+#include <functional>
+#include <random>
 
 #include "fcl_checker.hpp"
 #include "nullspace/models/kinematics.hpp"
@@ -153,6 +161,86 @@ TEST(Planner, StartOrGoalInCollisionNamesTheLinkAndTheObstacle) {
   Eigen::VectorXd outside = scene.robot.start;
   outside[0] = 3.0;
   EXPECT_EQ(planner.plan(outside, {scene.robot.start}).status, PlanStatus::InvalidStart);
+}
+
+// smooth_corners against OMPL's PathSimplifier::smoothBSpline, the rule it follows: the same
+// waypoints bit for bit on random Panda paths, with a motion predicate that refuses some of the
+// moves (a motion whose midpoint has sin(7 q₀ + 3 q₃) > 0.4), through one to four passes.
+TEST(Planner, SmoothCornersFollowsOmplsBSplineSmoothing) {
+  const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/panda.urdf"));
+  const int n = model.dof();
+  const MotionBound bound(model);
+  auto space = std::make_shared<ompl::base::RealVectorStateSpace>(n);
+  ompl::base::RealVectorBounds limits(n);
+  for (int j = 0; j < n; ++j) {
+    limits.setLow(j, model.lower_limits()[j]);
+    limits.setHigh(j, model.upper_limits()[j]);
+  }
+  space->setBounds(limits);
+  auto si = std::make_shared<ompl::base::SpaceInformation>(space);
+  si->setStateValidityChecker([](const ompl::base::State*) { return true; });
+  auto refused = [&](const double* a, const double* b) {
+    const double q0 = 0.5 * (a[0] + b[0]), q3 = 0.5 * (a[3] + b[3]);
+    return std::sin(7.0 * q0 + 3.0 * q3) > 0.4;
+  };
+  class Predicate : public ompl::base::MotionValidator {
+   public:
+    Predicate(const ompl::base::SpaceInformationPtr& si, std::function<bool(const double*, const double*)> f)
+        : ompl::base::MotionValidator(si), refused_(std::move(f)) {}
+    bool checkMotion(const ompl::base::State* a, const ompl::base::State* b) const override {
+      return !refused_(a->as<ompl::base::RealVectorStateSpace::StateType>()->values,
+                       b->as<ompl::base::RealVectorStateSpace::StateType>()->values);
+    }
+    bool checkMotion(const ompl::base::State*, const ompl::base::State*,
+                     std::pair<ompl::base::State*, double>&) const override {
+      return false;
+    }
+
+   private:
+    std::function<bool(const double*, const double*)> refused_;
+  };
+  si->setMotionValidator(std::make_shared<Predicate>(si, refused));
+  si->setup();
+  std::mt19937 rng(5);
+  int moved = 0, kept = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    std::vector<Eigen::VectorXd> path;
+    const int waypoints = 3 + trial % 6;
+    for (int i = 0; i < waypoints; ++i) {
+      Eigen::VectorXd q(n);
+      for (int j = 0; j < n; ++j) {
+        q[j] = std::uniform_real_distribution<double>(model.lower_limits()[j], model.upper_limits()[j])(rng);
+      }
+      path.push_back(q);
+    }
+    ompl::geometric::PathGeometric geometric(si);
+    ompl::base::ScopedState<> s(space);
+    for (const Eigen::VectorXd& q : path) {
+      for (int j = 0; j < n; ++j) s[j] = q[j];
+      geometric.append(s.get());
+    }
+    const int passes = 1 + trial % 4;
+    ompl::geometric::PathSimplifier(si).smoothBSpline(geometric, passes);
+    std::vector<Eigen::VectorXd> ours = path;
+    smooth_corners(ours, passes, bound, [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+      return !refused(a.data(), b.data());
+    });
+    ASSERT_EQ(ours.size(), geometric.getStateCount()) << "trial " << trial;
+    for (std::size_t i = 0; i < ours.size(); ++i) {
+      const double* v = geometric.getState(i)->as<ompl::base::RealVectorStateSpace::StateType>()->values;
+      for (int j = 0; j < n; ++j) ASSERT_EQ(ours[i][j], v[j]) << "trial " << trial << ", waypoint " << i;
+      if (i % 2 == 0 && i > 0 && i + 1 < ours.size()) {
+        // An even inner waypoint of the last pass moved unless a motion was refused.
+        bool on_chord = true;
+        for (int j = 0; j < n; ++j)
+          on_chord = on_chord && ours[i][j] == 0.5 * (ours[i - 1][j] + ours[i + 1][j]);
+        moved += !on_chord;
+        kept += on_chord;
+      }
+    }
+  }
+  EXPECT_GT(moved, 20);
+  EXPECT_GT(kept, 5);
 }
 
 TEST(Planner, SameSeedSamePath) {

@@ -117,5 +117,42 @@ TEST(TimeParameterization, MatchesBangBangOnAStraightLine) {
   }
 }
 
+// The Newton search of a stage's largest feasible ṡ² finds what the pair-by-pair minimum
+// finds, on random stages shaped like the timing's: two acceleration bounds per joint at each
+// end of the stage (−A ≤ α u + β x ≤ A), the next controllable set, repeated bounds (ties),
+// caps that bind and caps that do not.
+TEST(TimeParameterization, FeasibleMaxEqualsThePairwiseSearch) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  std::vector<detail::Affine> lower(64), upper(64);
+  int at_cap = 0, inside = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    detail::StageBounds b;
+    b.lower = lower.data();
+    b.upper = upper.data();
+    const int n = 1 + trial % 7;
+    for (int j = 0; j < 2 * n; ++j) {
+      const double alpha = uniform(rng), beta = 3.0 * uniform(rng), A = 0.5 + 4.0 * std::abs(uniform(rng));
+      if (std::abs(alpha) < 1e-3) continue;
+      const detail::Affine lo{-A / alpha, -beta / alpha}, hi{A / alpha, -beta / alpha};
+      alpha > 0 ? b.add(lo, hi) : b.add(hi, lo);
+      if (trial % 11 == 0) alpha > 0 ? b.add(lo, hi) : b.add(hi, lo);  // the same bound twice
+    }
+    const double delta = 0.001 + 0.02 * std::abs(uniform(rng)), next = 4.0 * std::abs(uniform(rng));
+    b.add({0.0, -1.0 / (2.0 * delta)}, {next / (2.0 * delta), -1.0 / (2.0 * delta)});
+    if (trial % 13 == 0) b.x_max = std::abs(uniform(rng));
+    const double cap = trial % 3 == 0 ? 1e6 : 10.0 * std::abs(uniform(rng));
+    const double newton = detail::feasible_max(b, cap), pairwise = detail::feasible_max_pairwise(b, cap);
+    ASSERT_NEAR(newton, pairwise, 1e-12 * (1.0 + pairwise)) << "trial " << trial;
+    if (pairwise == std::min(cap, b.x_max)) {
+      ++at_cap;
+    } else {
+      ++inside;
+    }
+  }
+  EXPECT_GT(at_cap, 1000);
+  EXPECT_GT(inside, 5000);
+}
+
 }  // namespace
 }  // namespace nullspace

@@ -159,6 +159,7 @@ bool blend_less_where_uncertified(MotionCertifier& certifier, const BlendedPath&
   const int n = bound.dof();
   const auto& pieces = blended.pieces();
   const int count = static_cast<int>(pieces.size());
+  if (count == 0) return false;
   // The exact clearances of the pieces' ends (each piece starts where the last one ended).
   std::vector<double> ends(static_cast<std::size_t>(count + 1) * n);
   for (int k = 0; k < count; ++k) {

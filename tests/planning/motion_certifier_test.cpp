@@ -53,6 +53,16 @@ std::vector<Eigen::VectorXd> shelf_states(const Scene& scene, StateChecker& chec
   return states;
 }
 
+// The shelf problem's collision space with both of its checkers: the batch path and the scalar one.
+struct Shelf {
+  Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
+  CollisionSpace space = CollisionSpace::build(scene);
+  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
+  CollisionSpaceChecker batch{collision}, scalar{collision};
+  MotionBound bound{scene.model};
+  Shelf() { scalar.set_batch(false); }
+};
+
 TEST(MotionCertifier, NeverAcceptsAMotionThroughAnObstacle) {
   const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
   test::SphereChecker checker(scene.model, scene.world.obstacles, 0.0, &scene.robot.start);
@@ -138,13 +148,11 @@ TEST(MotionCertifier, BatchPathNeverAcceptsAMotionThroughAnObstacle) {
 // curve() measures a wave of gaps at a time: the same certificate, the same checks and the same
 // lower bound as one configuration at a time (the batch path switched off).
 TEST(MotionCertifier, BatchedCurveEqualsOneConfigurationAtATime) {
-  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
-  const CollisionSpace space = CollisionSpace::build(scene);
-  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
-  CollisionSpaceChecker batch(collision), scalar(collision);
-  scalar.set_batch(false);
+  Shelf shelf;
+  const Scene& scene = shelf.scene;
+  CollisionSpaceChecker &batch = shelf.batch, &scalar = shelf.scalar;
   ASSERT_TRUE(batch.has_batch());
-  const MotionBound bound(scene.model);
+  const MotionBound& bound = shelf.bound;
   MotionCertifier with_batch(batch, bound, 0.002), without(scalar, bound, 0.002);
   for (MotionCertifier* c : {&with_batch, &without}) {
     c->set_capped_queries(false);
@@ -178,28 +186,24 @@ TEST(MotionCertifier, BatchedCurveEqualsOneConfigurationAtATime) {
 // the scalar one, for configurations close together (a sampled motion through the shelf, in
 // and out of contact) and for configurations far apart.
 TEST(MotionCertifier, ClearancesAlongEqualUncappedClearances) {
-  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
-  const CollisionSpace space = CollisionSpace::build(scene);
-  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
-  CollisionSpaceChecker batch(collision), scalar(collision);
-  scalar.set_batch(false);
-  ASSERT_TRUE(batch.has_batch());
-  const MotionBound bound(scene.model);
-  const std::vector<Eigen::VectorXd> states = shelf_states(scene, scalar, 6, 3);
+  Shelf shelf;
+  ASSERT_TRUE(shelf.batch.has_batch());
+  const int dof = shelf.scene.model.dof();
+  const std::vector<Eigen::VectorXd> states = shelf_states(shelf.scene, shelf.scalar, 6, 3);
   std::vector<double> Q;
-  Eigen::VectorXd q(scene.model.dof());
+  Eigen::VectorXd q(dof);
   for (std::size_t i = 0; i + 1 < states.size(); ++i) {
     for (int k = 0; k < 23; ++k) {
-      bound.interpolate(states[i], states[i + 1], k / 23.0, q);
+      shelf.bound.interpolate(states[i], states[i + 1], k / 23.0, q);
       Q.insert(Q.end(), q.data(), q.data() + q.size());
     }
   }
   for (const Eigen::VectorXd& s : states) Q.insert(Q.end(), s.data(), s.data() + s.size());  // far apart
-  const int n = static_cast<int>(Q.size()) / scene.model.dof();
+  const int n = static_cast<int>(Q.size()) / dof;
   const std::vector<double> uncapped_caps(n, std::numeric_limits<double>::infinity());
   int touching = 0;
-  for (CollisionSpaceChecker* checker : {&batch, &scalar}) {
-    MotionCertifier certifier(*checker, bound, 0.002);
+  for (CollisionSpaceChecker* checker : {&shelf.batch, &shelf.scalar}) {
+    MotionCertifier certifier(*checker, shelf.bound, 0.002);
     std::vector<double> along(n), uncapped(n);
     ASSERT_TRUE(
         certifier.clearances_along(Q.data(), n, -std::numeric_limits<double>::infinity(), along.data()));
@@ -221,11 +225,10 @@ TEST(MotionCertifier, ClearancesAlongEqualUncappedClearances) {
 // (exact queries, half steps, a quarter τ), on the segments of a planned path (certified) and on
 // chains of random shelf states (mostly through the boards).
 TEST(MotionCertifier, CurvesEqualOneCurveAfterAnother) {
-  const Scene scene = load_scene(test::mbm_path("bookshelf_small/mbm-bookshelf_small_panda-0001.yaml"));
-  const CollisionSpace space = CollisionSpace::build(scene);
-  CollisionChecker collision = CollisionChecker::for_scene(scene, space);
-  CollisionSpaceChecker checker(collision);
-  const MotionBound bound(scene.model);
+  Shelf shelf;
+  const Scene& scene = shelf.scene;
+  CollisionSpaceChecker& checker = shelf.batch;
+  const MotionBound& bound = shelf.bound;
   Planner planner(scene.model, checker);
   const PlanResult plan = planner.plan(scene.robot.start, {scene.goal.joints});
   ASSERT_EQ(plan.status, PlanStatus::Solved) << plan.message;

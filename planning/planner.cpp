@@ -101,6 +101,8 @@ const std::vector<std::string>& planner_names() {
   return names;
 }
 
+namespace {
+
 /// Certifies the timed trajectory as a tracker follows it: the cubic Hermite curve through each
 /// pair of consecutive points (t, q, q̇), which leaves the blended path by a little. Per joint
 /// q'(s) = A s² + B s + C on s ∈ [0, 1], so max |q'_j| is at an end or at the vertex, and
@@ -194,6 +196,8 @@ bool blend_less_where_uncertified(MotionCertifier& certifier, const BlendedPath&
   }
   return failed;
 }
+
+}  // namespace
 
 void smooth_corners(std::vector<Eigen::VectorXd>& path, int passes, const MotionBound& bound,
                     const std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>& certified) {
@@ -290,7 +294,6 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   };
   const double threshold = valid_threshold();
   MotionCertifier certifier(checker_, bound_, std::max(options_.motion_margin, threshold));
-  if (getenv("NS_SPACING")) certifier.set_batch_spacing(atof(getenv("NS_SPACING")));
   std::int64_t checks_total = 0;
   auto drain_stats = [&] {
     const CertificateStats s = certifier.stats();

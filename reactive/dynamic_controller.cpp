@@ -128,6 +128,9 @@ DynamicController::DynamicController(const RobotModel& model, const DynamicContr
   amax_ = a.size() ? a : Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
   qdd_lo_ = Eigen::VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
   qdd_wanted_ = Eigen::VectorXd::Zero(n);
+  qdd_torque_ = Eigen::VectorXd::Zero(n);
+  task_wanted_ = Eigen::VectorXd::Zero(m);
+  task_restore_ = RowRestoreScratch(m, n);
   qdd_hi_ = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
   null_acceleration_ = zero;
 }
@@ -191,45 +194,33 @@ bool DynamicController::keep_joint_limits(const RobotState& state) {
     ahi = std::clamp(ahi, -amax_[i], amax_[i]);
     qdd_lo_[i] = alo;
     qdd_hi_[i] = ahi;
-    const double a = out_.qdd[i];
-    if (a < alo || a > ahi) {
-      out_.qdd[i] = std::clamp(a, alo, ahi);
-      ++out_.limited_joints;
-    }
+    if (out_.qdd[i] < alo || out_.qdd[i] > ahi) ++out_.limited_joints;
   }
   if (out_.limited_joints == 0) return false;
+  // Each joint outside its interval is clipped into it; the joints still inside take up what
+  // the clipping took from the task's acceleration J q̈ (restore_rows: saturation in the null
+  // space, Flacco, De Luca & Khatib, IEEE T-RO 31(3) 2015), so that a self-motion driven into a
+  // velocity or position bound gives way instead of pulling the operational point off its path.
+  for (int i = 0; i < n; ++i) out_.qdd[i] = std::clamp(out_.qdd[i], qdd_lo_[i], qdd_hi_[i]);
+  const Eigen::MatrixXd& J = pose_.jacobian();
+  task_wanted_.noalias() = J * qdd_wanted_;
+  restore_rows(J, task_wanted_, qdd_lo_, qdd_hi_, 1e-9, task_restore_, out_.qdd);
   recover_avoidance(state);
-  // τ = H q̈ + b within the torque limits; where a clipped torque moves another joint's q̈ out of
-  // its interval again, clip that one and repeat (a few passes settle it where both can hold).
-  constexpr int kPasses = 4;
-  for (int pass = 0; pass < kPasses; ++pass) {
-    out_.tau = base_;
-    out_.tau.noalias() += H_ * out_.qdd;
-    int clipped = 0;
-    for (int i = 0; i < n; ++i) {
-      const double lim = tau_max_[i];
-      if (std::abs(out_.tau[i]) > lim * (1.0 + 1e-12)) ++clipped;
-      out_.tau[i] = std::clamp(out_.tau[i], -lim, lim);
-    }
-    out_.qdd = out_.tau - base_;
-    llt_.solveInPlace(out_.qdd);
-    if (clipped == 0) break;
-    if (pass + 1 == kPasses) {
-      out_.saturated_joints += clipped;
-      break;
-    }
-    bool inside = true;
-    for (int i = 0; i < n; ++i) {
-      if (out_.qdd[i] < qdd_lo_[i] || out_.qdd[i] > qdd_hi_[i]) {
-        out_.qdd[i] = std::clamp(out_.qdd[i], qdd_lo_[i], qdd_hi_[i]);
-        inside = false;
-      }
-    }
-    if (inside) {
-      out_.saturated_joints += clipped;
-      break;
-    }
+  // τ = b + γ H q̈ with the largest γ ∈ [0, 1] that keeps the torque limits (fit): q̈ keeps its
+  // direction, and stays within the intervals wherever they hold 0. Clipping τ instead would
+  // move a light distal joint's q̈ = H⁻¹(τ − b) by a coupling's share of another joint's cut,
+  // hundreds of rad/s² out of its interval. Only where the bias alone exceeds a limit is τ
+  // clipped (Saturated).
+  qdd_torque_.noalias() = H_ * out_.qdd;
+  const double gamma = fit(base_, qdd_torque_);
+  out_.tau = base_ + gamma * qdd_torque_;
+  for (int i = 0; i < n; ++i) {
+    const double lim = tau_max_[i];
+    if (std::abs(out_.tau[i]) > lim * (1.0 + 1e-12)) ++out_.saturated_joints;
+    out_.tau[i] = std::clamp(out_.tau[i], -lim, lim);
   }
+  out_.qdd = out_.tau - base_;
+  llt_.solveInPlace(out_.qdd);
   return true;
 }
 

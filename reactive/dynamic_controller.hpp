@@ -56,13 +56,17 @@
 //     a_b = min(max_deceleration, a_max, ½(τ_max − |b|)/H_ii) — no more than half of what the
 //     drive has beyond the bias, the rest left to the coupling of the other joints — and never
 //     planned below a tenth of min(max_deceleration, a_max)) no faster than
-//     (v_bound − q̇)/T, T = 10 ms (so that it eases off instead of stopping its q̈ at once); a joint
-//     outside that interval gets its q̈ clipped into it and τ = H q̈ + b (Limited), then clipped
-//     to the torque limits (Saturated). Where the interval is empty (a velocity already beyond
-//     what a_max can bring back in one period) the bound nearest to it is taken; what the
-//     clipping took from the normal acceleration of the most threatened critical point is given
-//     back through the joints with room left (recover_avoidance: saturation in the null space
-//     for that row), before the torque limits;
+//     (v_bound − q̇)/T, T = 10 ms (so that it eases off instead of stopping its q̈ at once). A
+//     joint outside that interval gets its q̈ clipped into it (Limited), and the joints still
+//     inside take up what the clipping took from the task's acceleration J q̈ (restore_rows of
+//     reactive/velocity_limits.hpp: saturation in the null space, Flacco, De Luca & Khatib,
+//     IEEE T-RO 31(3) 2015), so that a self-motion driven into a bound gives way instead of
+//     pulling the operational point off its path. Where the interval is empty (a velocity
+//     already beyond what a_max can bring back in one period) the bound nearest to it is taken.
+//     What all this took from the normal acceleration of the most threatened critical point is given back
+//     through the joints with room left (recover_avoidance). Then τ = b + γ H q̈ with the largest γ ∈ [0, 1]
+//     within the torque limits (q̈ scaled, not τ clipped: it stays within every interval that holds 0),
+//     clipped only where the bias alone exceeds a limit (Saturated);
 //  6. safety: if a critical point is closer than the safety distance, or the command would bring
 //     it there within one period and half a stop (d + dt ḋ + ½dt² d̈ under the model, plus
 //     ½ t_stop min(0, J_d q̇) with t_stop = ‖q̇‖∞ / max_deceleration: the robot's own approach, as the
@@ -88,6 +92,7 @@
 #include "nullspace/reactive/generalized_inverse.hpp"
 #include "nullspace/reactive/objective.hpp"
 #include "nullspace/reactive/tasks.hpp"
+#include "nullspace/reactive/velocity_limits.hpp"
 #include "nullspace/reactive/virtual_forces.hpp"
 
 namespace nullspace::reactive {
@@ -275,7 +280,8 @@ class DynamicController {
   Eigen::LLT<Eigen::MatrixXd> llt_;
   DynamicOutput out_;
   Eigen::MatrixXd H_, gram_;
-  Eigen::VectorXd amax_, vmax_, qdd_lo_, qdd_hi_, qdd_wanted_;
+  Eigen::VectorXd amax_, vmax_, qdd_lo_, qdd_hi_, qdd_wanted_, qdd_torque_, task_wanted_;
+  RowRestoreScratch task_restore_;  // keep_joint_limits: the task taken up by the joints with room
   Eigen::VectorXd tau_max_, qdd_, qdd_n_, x_, zero_, base_, q_hold_, q_last_, qd_last_;
   Eigen::VectorXd rhs_, kp_, kv_, ki_, integral_, phi_, delta_;
   Eigen::VectorXd correction_;         // v_c (rows with K_v > 0), then ν v_c

@@ -1,5 +1,6 @@
 #include "nullspace/reactive/velocity_limits.hpp"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -172,6 +173,70 @@ double raise_along_row(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::Inne
     lost = wanted - row.dot(x);
   }
   return std::max(0.0, lost);
+}
+
+double restore_rows(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                    const Eigen::Ref<const Eigen::VectorXd>& wanted, const Eigen::VectorXd& lo,
+                    const Eigen::VectorXd& hi, double tolerance, RowRestoreScratch& scratch,
+                    Eigen::VectorXd& x) {
+  const int m = static_cast<int>(A.rows()), n = static_cast<int>(x.size());
+  auto r = scratch.residual.head(m);
+  auto c = scratch.multipliers.head(m);
+  auto AF = scratch.A_free.topLeftCorner(m, n);
+  auto G = scratch.gram.topLeftCorner(m, m);
+  auto dx = scratch.step.head(n);
+  auto fixed = scratch.fixed.head(n);
+  for (int i = 0; i < n; ++i) fixed[i] = lo[i] <= hi[i] ? 0.0 : 1.0;  // an empty interval: no room
+  r.noalias() = wanted - A * x;
+  for (int pass = 0; pass < 4 * n + 1 && r.norm() > tolerance; ++pass) {
+    int free = 0;
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i] == 0.0) {
+        AF.col(i) = A.col(i);
+        ++free;
+      } else {
+        AF.col(i).setZero();
+      }
+    }
+    if (free == 0) break;
+    G.noalias() = AF * AF.transpose();
+    G.diagonal().array() += 1e-9 * std::max(G.trace() / m, 1e-12);
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(G);
+    if (llt.info() != Eigen::Success) break;
+    c = r;
+    llt.solveInPlace(c);
+    dx.noalias() = AF.transpose() * c;
+    // An entry at a bound that the step would push out of it is fixed, and the step solved again.
+    bool blocked = false;
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i] == 0.0 && ((x[i] >= hi[i] && dx[i] > 0.0) || (x[i] <= lo[i] && dx[i] < 0.0))) {
+        fixed[i] = 1.0;
+        blocked = true;
+      }
+    }
+    if (blocked) continue;
+    // Along the step as far as the first bound (so that the residual only shrinks).
+    double t = 1.0;
+    int first = -1;
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i] != 0.0 || dx[i] == 0.0) continue;
+      const double ti = dx[i] > 0.0 ? (hi[i] - x[i]) / dx[i] : (lo[i] - x[i]) / dx[i];
+      if (ti < t) t = ti, first = i;
+    }
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i] == 0.0) x[i] = std::clamp(x[i] + t * dx[i], lo[i], hi[i]);
+    }
+    if (first >= 0) x[first] = dx[first] > 0.0 ? hi[first] : lo[first];
+    r.noalias() = wanted - A * x;
+    // A fixed entry whose bound the residual now pulls it away from has room again (the
+    // release of an active-set least-squares solver).
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i] == 0.0 || !(lo[i] <= hi[i])) continue;
+      const double g = A.col(i).dot(r);
+      if ((x[i] >= hi[i] && g < 0.0) || (x[i] <= lo[i] && g > 0.0)) fixed[i] = 0.0;
+    }
+  }
+  return r.norm();
 }
 
 double JointVelocityLimits::raise_along(

@@ -67,6 +67,31 @@ double raise_along_row(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::Inne
                        double wanted, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double tolerance,
                        Eigen::VectorXd& x);
 
+/// Scratch of restore_rows for up to `rows` rows over `dim` entries; sized once.
+struct RowRestoreScratch {
+  RowRestoreScratch() = default;
+  RowRestoreScratch(int rows, int dim)
+      : A_free(rows, dim), gram(rows, rows), residual(rows), multipliers(rows), step(dim), fixed(dim) {}
+  Eigen::MatrixXd A_free, gram;
+  Eigen::VectorXd residual, multipliers, step, fixed;
+};
+
+/// Brings A·x towards `wanted` (m rows) within the bounds [lo_i, hi_i], by the least-norm change
+/// of the entries with room: Δx_F = A_Fᵀ (A_F A_Fᵀ + ε I)⁻¹ r, r = wanted − A x, ε = 1e-9 of
+/// the mean diagonal (against a singular A_F). An entry at a bound that the change would push
+/// out of it is fixed and the change solved again without it; otherwise x moves along the change
+/// as far as the first bound it meets (so that ‖r‖ never grows), a fixed entry that r now pulls
+/// back into its interval is freed, and the next pass solves again, for at most 4 dim + 1
+/// passes, until ‖r‖ ≤ tolerance. An entry whose interval is empty is
+/// fixed. For a task of m rows this is the saturation in the null space of Flacco, De Luca &
+/// Khatib (IEEE T-RO 31(3) 2015): joints clipped at their bounds, the task taken up by the
+/// others (raise_along_row is the one-sided, one-row case). Returns ‖r‖ left. Never allocates
+/// (scratch sized for at least A's rows and x's size).
+double restore_rows(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                    const Eigen::Ref<const Eigen::VectorXd>& wanted, const Eigen::VectorXd& lo,
+                    const Eigen::VectorXd& hi, double tolerance, RowRestoreScratch& scratch,
+                    Eigen::VectorXd& x);
+
 /// The yield's blend weight μ ∈ [0, 1] (both controllers): rising from 0 as the predicted distance
 /// `ahead` falls below safety_distance + margin to 1 at safety_distance (at once when margin is 0),
 /// and released from `previous` by at most dt / release per tick.

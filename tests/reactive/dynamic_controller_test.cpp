@@ -560,6 +560,95 @@ TEST_P(DynamicArm, ANullSpaceAccelerationIsLimitedWithTheRestOfTheCommand) {
   EXPECT_GE(checked, 5);
 }
 
+// Step 5, saturation in the null space: where a self-motion is driven past a joint's velocity or
+// acceleration bound, that joint is clipped and the joints with room take up the task, so the
+// task's acceleration J q̈ stays what it is without that self-motion. On the reference (ė = 0,
+// e = 0), where the task's own q̈ is small and fits; a large set_null_acceleration then pushes
+// joints beyond their bounds. Clipping those joints alone moved the operational point (the
+// generated planar 4R scene where an arm at its velocity limits left its path by 0.3 m and ran
+// into a ball: tests/apps/property_test.cpp, planar 4R crossing the middle at 2–10 cm/s, seed 8).
+TEST_P(DynamicArm, AJointBoundSlowsTheSelfMotionNotTheTask) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  options_.torque_scale = 1e6;  // the joint limits alone shape q̈
+  options_.avoidance = DynamicAvoidance::None;
+  options_.yield = false;
+  options_.max_acceleration = Eigen::VectorXd::Constant(n, 10.0);
+  options_.velocity_scale = 0.8;
+  const Eigen::VectorXd vmax = 0.8 * model.velocity_limits();
+  RobotData data(model);
+  Matrix6Xd J(6, n);
+  std::mt19937 rng(47);
+  int limited = 0;
+  for (int trial = 0; trial < 80; ++trial) {
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.7);
+    state.qd = test::random_vector(n, rng, 0.3);
+    forward_kinematics(model, data, state.q);
+    PoseReference ref;
+    ref.X_WD = frame_pose(model, data, options_.pose.frame);
+    frame_jacobian(model, data, options_.pose.frame, J);
+    ref.V_WD = J * state.qd;
+    DynamicController plain(model, options_), pushed(model, options_);
+    const Eigen::VectorXd a_plain = plain.update(state, ref).qdd;
+    if (plain.output().limited_joints > 0) continue;  // the task's own q̈ must fit
+    pushed.set_null_acceleration(test::random_vector(n, rng, 200.0));
+    const DynamicOutput& out = pushed.update(state, ref);
+    ASSERT_TRUE(out.qdd.allFinite());
+    if (out.limited_joints == 0) continue;
+    ++limited;
+    const Eigen::MatrixXd& Jt = pushed.pose_task().jacobian();
+    const Eigen::VectorXd task_plain = Jt * a_plain, task_pushed = Jt * out.qdd;
+    EXPECT_LE((task_pushed - task_plain).norm(), 1e-8 * (1.0 + task_plain.norm())) << "trial " << trial;
+    for (int i = 0; i < n; ++i) {
+      EXPECT_LE(std::abs(out.qdd[i]), options_.max_acceleration[i] * (1 + 1e-9)) << "joint " << i;
+      const double v_next = state.qd[i] + options_.dt * out.qdd[i];
+      EXPECT_LE(std::abs(v_next), vmax[i] * (1 + 1e-9) + 1e-12) << "joint " << i;
+    }
+  }
+  EXPECT_GE(limited, 20) << "the pushed self-motion must meet the bounds";
+}
+
+// Step 5 with little torque: where the acceleration the joint bounds leave needs more torque
+// than the drives have, the acceleration torque H q̈ is scaled (τ = b + γ H q̈), so q̈ keeps
+// within a_max and the velocity limit. Clipping τ instead moved a light distal joint's
+// q̈ = H⁻¹(τ − b) to hundreds of rad/s² (planar 4R crossing near the tip, seed 16, of the
+// property suite). Only the bias alone beyond a limit may saturate.
+TEST_P(DynamicArm, TheTorqueLimitsScaleTheJointBoundedAcceleration) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  options_.torque_scale = 0.15;
+  options_.max_acceleration = Eigen::VectorXd::Constant(n, 10.0);
+  options_.velocity_scale = 0.8;
+  const Eigen::VectorXd vmax = 0.8 * model.velocity_limits();
+  std::mt19937 rng(53);
+  int scaled = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.8);
+    state.qd = test::random_vector(n, rng, 1.0).cwiseMin(0.95 * vmax).cwiseMax(-0.95 * vmax);
+    PoseReference ref = reference_near(model, state.q, options_.pose.frame, rng);
+    ref.X_WD.p += test::random_vector(3, rng, 0.3);
+    const auto pairs = random_pairs(model, state.q, 3, rng);
+    DynamicController c(model, options_);
+    c.set_null_acceleration(test::random_vector(n, rng, 50.0));
+    const DynamicOutput& out = c.update(state, ref, pairs);
+    ASSERT_TRUE(out.tau.allFinite());
+    if (out.saturated_joints > 0 || out.limited_joints == 0) continue;
+    bool at_torque_limit = false;
+    for (int i = 0; i < n; ++i) at_torque_limit |= std::abs(out.tau[i]) > c.torque_limits()[i] * (1 - 1e-9);
+    scaled += at_torque_limit;
+    for (int i = 0; i < n; ++i) {
+      EXPECT_LE(std::abs(out.tau[i]), c.torque_limits()[i] * (1 + 1e-9)) << "joint " << i;
+      EXPECT_LE(std::abs(out.qdd[i]), options_.max_acceleration[i] * (1 + 1e-9))
+          << "trial " << trial << " joint " << i;
+      const double v_next = state.qd[i] + options_.dt * out.qdd[i];
+      EXPECT_LE(std::abs(v_next), vmax[i] * (1 + 1e-9) + 1e-12) << "trial " << trial << " joint " << i;
+    }
+  }
+  EXPECT_GE(scaled, 10) << "the torque limits must bind on joint-bounded ticks";
+}
+
 // The protective stop looks one period and half a stop ahead (t_stop = ‖q̇‖∞ / max_deceleration):
 // a critical point approaching its obstacle head-on latches the stop while it is still farther
 // than one period's travel from the safety distance, and not while the whole look-ahead is clear.

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -213,6 +214,51 @@ TEST(JointVelocityLimits, RaiseAlongReachesTheWantedRateOrTheMostTheRoomAllows) 
   }
   EXPECT_GT(reached, 50);
   EXPECT_GT(capped, 20);
+}
+
+// restore_rows (the dynamic controller's saturation in the null space for the task): x never
+// leaves its bounds; the residual never grows; from inside the bounds with a small shortfall, A x
+// reaches `wanted` by the least-norm change (the pseudo-inverse's); larger shortfalls, some
+// entries starting at a bound, are taken up too where the room allows. Random 2–6 rows over 7
+// entries.
+TEST(RestoreRows, KeepsTheBoundsAndTakesUpTheRowsByTheLeastNormChange) {
+  std::mt19937 rng(29);
+  const int n = 7;
+  RowRestoreScratch scratch(6, n);
+  int exact = 0, solved = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const int m = 2 + static_cast<int>(rng() % 5u);
+    const Eigen::MatrixXd A = Eigen::MatrixXd::Random(m, n);
+    const Eigen::VectorXd lo =
+        -Eigen::VectorXd::Constant(n, 1.0) - test::random_vector(n, rng, 0.5).cwiseAbs();
+    const Eigen::VectorXd hi =
+        Eigen::VectorXd::Constant(n, 1.0) + test::random_vector(n, rng, 0.5).cwiseAbs();
+    Eigen::VectorXd x = test::random_vector(n, rng, 1.0).cwiseMax(lo).cwiseMin(hi);
+    const bool small = trial % 2 == 0;  // a small shortfall from inside: taken up unclipped
+    const int pinned = small ? 0 : static_cast<int>(rng() % 3u);  // entries that start at a bound
+    for (int k = 0; k < pinned; ++k) x[k] = rng() % 2u ? hi[k] : lo[k];
+    const Eigen::VectorXd wanted = A * x + test::random_vector(m, rng, small ? 1e-3 : 2.0);
+    const Eigen::VectorXd given = x;
+    const double before = (wanted - A * x).norm();
+    const double left = restore_rows(A, wanted, lo, hi, 1e-12, scratch, x);
+    for (int i = 0; i < n; ++i) {
+      ASSERT_GE(x[i], lo[i]) << "trial " << trial;
+      ASSERT_LE(x[i], hi[i]) << "trial " << trial;
+    }
+    EXPECT_NEAR(left, (wanted - A * x).norm(), 1e-12);
+    EXPECT_LE(left, before + 1e-12) << "trial " << trial;
+    if (small) {
+      // The least-norm change, as the pseudo-inverse gives it.
+      const Eigen::VectorXd dx = A.completeOrthogonalDecomposition().solve(wanted - A * given);
+      EXPECT_LT((x - given - dx).norm(), 1e-6 * (1.0 + dx.norm())) << "trial " << trial;
+      EXPECT_LT(left, 1e-9) << "trial " << trial;
+      ++exact;
+    } else if (left < 1e-9) {
+      ++solved;
+    }
+  }
+  EXPECT_GT(exact, 150);
+  EXPECT_GT(solved, 20) << "larger shortfalls are taken up too, clipping some entries";
 }
 
 TEST(JointVelocityLimits, AFirstPartKeepsItsScaleBeforeTheRestOfTheTask) {

@@ -60,6 +60,18 @@ PoseReference reference_near(const RobotModel& model, const Eigen::VectorXd& q, 
   return ref;
 }
 
+/// q̈ within a_max and the velocity one period ahead within vmax, on every joint.
+void expect_within_joint_limits(const DynamicOutput& out, const RobotState& state,
+                                const DynamicControllerOptions& options, const Eigen::VectorXd& vmax,
+                                int trial) {
+  for (int i = 0; i < static_cast<int>(out.qdd.size()); ++i) {
+    EXPECT_LE(std::abs(out.qdd[i]), options.max_acceleration[i] * (1 + 1e-9))
+        << "trial " << trial << " joint " << i;
+    const double v_next = state.qd[i] + options.dt * out.qdd[i];
+    EXPECT_LE(std::abs(v_next), vmax[i] * (1 + 1e-9) + 1e-12) << "trial " << trial << " joint " << i;
+  }
+}
+
 /// Proximity pairs at random points of the robot's bodies, with random normals and distances
 /// within the influence distance.
 std::vector<ProximityPair> random_pairs(const RobotModel& model, const Eigen::VectorXd& q, int count,
@@ -511,11 +523,7 @@ TEST_P(DynamicArm, JointAccelerationAndVelocityLimitsAreKept) {
     const DynamicOutput& out = controller.update(state, ref, pairs);
     ASSERT_TRUE(out.tau.allFinite());
     ASSERT_EQ(out.saturated_joints, 0);
-    for (int i = 0; i < n; ++i) {
-      EXPECT_LE(std::abs(out.qdd[i]), options_.max_acceleration[i] * (1 + 1e-9)) << "joint " << i;
-      const double v_next = state.qd[i] + options_.dt * out.qdd[i];
-      EXPECT_LE(std::abs(v_next), vmax[i] * (1 + 1e-9) + 1e-12) << "joint " << i;
-    }
+    expect_within_joint_limits(out, state, options_, vmax, trial);
   }
   EXPECT_GT(beyond_without, 10) << "without a_max the same ticks must need more";
 }
@@ -600,11 +608,7 @@ TEST_P(DynamicArm, AJointBoundSlowsTheSelfMotionNotTheTask) {
     const Eigen::MatrixXd& Jt = pushed.pose_task().jacobian();
     const Eigen::VectorXd task_plain = Jt * a_plain, task_pushed = Jt * out.qdd;
     EXPECT_LE((task_pushed - task_plain).norm(), 1e-8 * (1.0 + task_plain.norm())) << "trial " << trial;
-    for (int i = 0; i < n; ++i) {
-      EXPECT_LE(std::abs(out.qdd[i]), options_.max_acceleration[i] * (1 + 1e-9)) << "joint " << i;
-      const double v_next = state.qd[i] + options_.dt * out.qdd[i];
-      EXPECT_LE(std::abs(v_next), vmax[i] * (1 + 1e-9) + 1e-12) << "joint " << i;
-    }
+    expect_within_joint_limits(out, state, options_, vmax, trial);
   }
   EXPECT_GE(limited, 20) << "the pushed self-motion must meet the bounds";
 }
@@ -638,13 +642,9 @@ TEST_P(DynamicArm, TheTorqueLimitsScaleTheJointBoundedAcceleration) {
     bool at_torque_limit = false;
     for (int i = 0; i < n; ++i) at_torque_limit |= std::abs(out.tau[i]) > c.torque_limits()[i] * (1 - 1e-9);
     scaled += at_torque_limit;
-    for (int i = 0; i < n; ++i) {
+    for (int i = 0; i < n; ++i)
       EXPECT_LE(std::abs(out.tau[i]), c.torque_limits()[i] * (1 + 1e-9)) << "joint " << i;
-      EXPECT_LE(std::abs(out.qdd[i]), options_.max_acceleration[i] * (1 + 1e-9))
-          << "trial " << trial << " joint " << i;
-      const double v_next = state.qd[i] + options_.dt * out.qdd[i];
-      EXPECT_LE(std::abs(v_next), vmax[i] * (1 + 1e-9) + 1e-12) << "trial " << trial << " joint " << i;
-    }
+    expect_within_joint_limits(out, state, options_, vmax, trial);
   }
   EXPECT_GE(scaled, 10) << "the torque limits must bind on joint-bounded ticks";
 }

@@ -399,8 +399,8 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
     return out_;
   }
   // A stop a critical point latched may evade (step 2), decided once the pairs are evaluated.
-  const bool evading =
-      latched_ && options_.evade && stop_pair_ >= 0 && options_.avoidance != DynamicAvoidance::None;
+  const bool evading = latched_ && options_.evade && !evade_blocked_ && stop_pair_ >= 0 &&
+                       options_.avoidance != DynamicAvoidance::None;
   if (latched_ && !evading) {
     brake(state, true, true);
     out_.status = DynamicStatus::ProtectiveStop;
@@ -548,22 +548,39 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
   out_.qdd = tau - base_;
   llt_.solveInPlace(out_.qdd);
   const bool joint_limited = options_.max_acceleration.size() != 0 && keep_joint_limits(state);
-  if (evading) {  // still latched: no look-ahead, no integral, the stop is what is reported
+  const double dt = options_.dt;
+  const double half_stop = 0.5 * stop_time(qd);
+  const auto ahead_of = [&](int i) {
+    const auto Jd = obstacles_.normal_jacobian(i);
+    const double approach = Jd.dot(qd);
+    return obstacles_.point(i).distance + dt * (approach - obstacles_.point(i).obstacle_rate) +
+           0.5 * dt * dt * Jd.dot(out_.qdd) + half_stop * std::min(0.0, approach);
+  };
+  if (evading) {  // still latched: no integral, the stop is what is reported
+    // The evasion gives way to an obstacle that approaches; it must not run the arm into one
+    // that does not. A critical point whose obstacle is not approaching and that the evasive
+    // command would bring closer, within the safety distance, ends the evasion: the stop brakes
+    // from here on.
+    for (int i = 0; i < obstacles_.size(); ++i) {
+      if (obstacles_.point(i).obstacle_rate > ObstacleTasks::kEvadeApproachRate) continue;
+      const double ahead = ahead_of(i);
+      if (ahead < options_.safety_distance && ahead < obstacles_.point(i).distance) {
+        evade_blocked_ = true;
+        brake(state, true, true);
+        out_.status = DynamicStatus::ProtectiveStop;
+        return out_;
+      }
+    }
     have_hold_ = false;
     have_phi_ = false;
     out_.status = DynamicStatus::ProtectiveStop;
     return out_;
   }
-  const double dt = options_.dt;
-  const double half_stop = 0.5 * stop_time(qd);
   int breach = -1;  // the critical point that breaches worst
   double worst = options_.safety_distance;
   for (int i = 0; i < obstacles_.size(); ++i) {
     const double d = obstacles_.point(i).distance;
-    const auto Jd = obstacles_.normal_jacobian(i);
-    const double approach = Jd.dot(qd);
-    const double ahead = d + dt * (approach - obstacles_.point(i).obstacle_rate) +
-                         0.5 * dt * dt * Jd.dot(out_.qdd) + half_stop * std::min(0.0, approach);
+    const double ahead = ahead_of(i);
     if (std::min(d, ahead) < worst) {
       breach = i;
       worst = std::min(d, ahead);

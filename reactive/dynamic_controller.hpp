@@ -39,8 +39,11 @@
 //     does: the tick runs as a yield with μ = 1 towards the operational point where the stop
 //     latched (the task brakes that point, the avoidance forces act on the whole arm, the
 //     self-motion is only damped, K_n (0 − q̇)), through the torque and joint limits of steps 4
-//     and 5, without the look-ahead of step 6, still ProtectiveStop — braking to rest in front
-//     of a moving obstacle is no escape from it. Once nothing approaches it brakes to rest;
+//     and 5, still ProtectiveStop — braking to rest in front of a moving obstacle is no escape
+//     from it. The look-ahead of step 6 then applies only to obstacles that do not approach: a
+//     critical point the evasion would bring closer to one, within the safety distance, ends
+//     the evasion (the stop brakes from then on, until reset()). Once nothing approaches it
+//     brakes to rest;
 //  3. H (CRBA), h + g (RNEA at q̈ = 0), the critical points, the yield μ (options.yield: the
 //     task brakes the operational point and the virtual forces act on the whole arm by μ), J,
 //     J̇q̇, the tasks and the avoidance forces;
@@ -223,7 +226,7 @@ class DynamicController {
   void set_null_acceleration(const Eigen::Ref<const Eigen::VectorXd>& a) { null_acceleration_ = a; }
 
   /// Clears a latched protective stop.
-  void reset() { latched_ = false, stop_pair_ = -1, yield_ = 0.0; }
+  void reset() { latched_ = false, evade_blocked_ = false, stop_pair_ = -1, yield_ = 0.0; }
   /// Latches the protective stop from outside (a reflex of the loop: a sensor timeout, say):
   /// the controller brakes to rest from its next update(); protective_stop_pair() is −1.
   void latch_protective_stop() { latched_ = true, stop_pair_ = -1; }
@@ -292,6 +295,8 @@ class DynamicController {
   bool correct_bias_ = false;
   bool have_hold_ = false, have_last_ = false, solved_ = false, have_phi_ = false;
   bool latched_ = false;
+  bool evade_blocked_ =
+      false;  // the latched stop only brakes: its evasion met an obstacle that does not approach
   int stop_pair_ = -1;
   double yield_ = 0.0;  // μ of the last tick
   PoseReference hold_;  // the evasive stop's: the operational point where the stop latched

@@ -768,6 +768,66 @@ TEST_P(DynamicArm, AStopLatchedByAnApproachingObstacleEvadesItThenComesToRest) {
   }
 }
 
+// The evasive stop gives way to the obstacle that approaches, not into one that does not: where
+// the evasive command would bring a critical point within the safety distance of a still
+// obstacle (a floor under a link the impedance forces push down), the stop brakes instead, and
+// keeps braking (no evasion) until reset(). On a generated Panda crossing problem the evasion ran
+// link 7 into the floor at 0.45 m/s.
+TEST_P(DynamicArm, AnEvasionThatWouldRunIntoAStillObstacleBrakesInstead) {
+  const RobotModel& model = *model_;
+  const int n = model.dof();
+  options_.safety_distance = 0.02;
+  RobotData data(model);
+  Matrix6Xd J(6, n);
+  std::mt19937 rng(59);
+  int checked = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    RobotState state;
+    state.q = test::random_configuration(model, rng, 0.6);
+    state.qd = test::random_vector(n, rng, 0.5);
+    forward_kinematics(model, data, state.q);
+    const PoseReference ref = reference_near(model, state.q, options_.pose.frame, rng);
+    // The ball, at a middle body, 5 mm away and approaching at 0.1 m/s: it latches the stop.
+    const int mid = model.num_bodies() / 2, tip = model.num_bodies() - 1;
+    ProximityPair ball;
+    ball.body = mid;
+    ball.obstacle = 0;
+    ball.p_robot = data.X_WB[mid].p;
+    ball.normal = test::random_vector(3, rng, 1.0).normalized();
+    ball.distance = 0.005;
+    ball.p_obstacle = ball.p_robot - ball.distance * ball.normal;
+    ball.v_obstacle = 0.1 * ball.normal;
+    // A still obstacle straight ahead of the last body's point, within the look-ahead.
+    point_jacobian(model, data, tip, data.X_WB[tip].p, J);
+    const Eigen::Vector3d v = J.topRows<3>() * state.qd;
+    if (v.norm() < 0.1) continue;
+    ProximityPair wall;
+    wall.body = tip;
+    wall.obstacle = 1;
+    wall.p_robot = data.X_WB[tip].p;
+    wall.normal = -v.normalized();
+    wall.distance = options_.safety_distance +
+                    0.2 * v.norm() * (0.5 * state.qd.cwiseAbs().maxCoeff() / options_.max_deceleration);
+    wall.p_obstacle = wall.p_robot - wall.distance * wall.normal;
+    const std::vector<ProximityPair> ball_only{ball}, both{ball, wall};
+    DynamicController alone(model, options_), walled(model, options_);
+    ASSERT_EQ(alone.update(state, ref, ball_only).status, DynamicStatus::ProtectiveStop);
+    ASSERT_EQ(walled.update(state, ref, ball_only).status, DynamicStatus::ProtectiveStop);
+    const DynamicOutput& evading = alone.update(state, ref, ball_only);
+    if (!(evading.tau_avoid.squaredNorm() > 0.0)) continue;  // the ball alone is evaded
+    const DynamicOutput& out = walled.update(state, ref, both);
+    EXPECT_EQ(out.status, DynamicStatus::ProtectiveStop);
+    EXPECT_EQ(out.tau_avoid.squaredNorm(), 0.0) << "trial " << trial << ": braking, not evading";
+    EXPECT_EQ(walled.update(state, ref, ball_only).tau_avoid.squaredNorm(), 0.0)
+        << "trial " << trial << ": it keeps braking";
+    walled.reset();
+    walled.update(state, ref, ball_only);
+    EXPECT_GT(walled.update(state, ref, ball_only).tau_avoid.squaredNorm(), 0.0) << "reset: it evades again";
+    ++checked;
+  }
+  EXPECT_GE(checked, 8);
+}
+
 TEST_P(DynamicArm, MalformedInputIsRejectedWithAStatus) {
   const RobotModel& model = *model_;
   const int n = model.dof();

@@ -66,10 +66,10 @@
 //     IEEE T-RO 31(3) 2015), so that a self-motion driven into a bound gives way instead of
 //     pulling the operational point off its path. Where the interval is empty (a velocity
 //     already beyond what a_max can bring back in one period) the bound nearest to it is taken.
-//     What all this took from the normal acceleration of the most threatened critical point is given back
-//     through the joints with room left (recover_avoidance). Then τ = b + γ H q̈ with the largest γ ∈ [0, 1]
-//     within the torque limits (q̈ scaled, not τ clipped: it stays within every interval that holds 0),
-//     clipped only where the bias alone exceeds a limit (Saturated);
+//     What all this took from the normal acceleration of the most threatened critical point is
+//     given back through the joints with room left (recover_avoidance). Then τ = b + γ H q̈ with
+//     the largest γ ∈ [0, 1] within the torque limits (q̈ scaled, not τ clipped: it stays within
+//     every interval that holds 0), clipped only where the bias alone exceeds a limit (Saturated);
 //  6. safety: if a critical point is closer than the safety distance, or the command would bring
 //     it there within one period and half a stop (d + dt ḋ + ½dt² d̈ under the model, plus
 //     ½ t_stop min(0, J_d q̇) with t_stop = ‖q̇‖∞ / max_deceleration: the robot's own approach, as the
@@ -295,8 +295,8 @@ class DynamicController {
   bool correct_bias_ = false;
   bool have_hold_ = false, have_last_ = false, solved_ = false, have_phi_ = false;
   bool latched_ = false;
-  bool evade_blocked_ =
-      false;  // the latched stop only brakes: its evasion met an obstacle that does not approach
+  // The latched stop only brakes: its evasion met an obstacle that does not approach.
+  bool evade_blocked_ = false;
   int stop_pair_ = -1;
   double yield_ = 0.0;  // μ of the last tick
   PoseReference hold_;  // the evasive stop's: the operational point where the stop latched

@@ -896,6 +896,7 @@ TEST_P(DynamicArm, NoHeapAllocationInsideATick) {
     o.null_space.posture = 1.0;
     o.safety_distance = 0.01;
     o.torque_scale = 0.5;
+    o.max_acceleration = Eigen::VectorXd::Constant(n, 5.0);  // the joint limits' path (restore_rows)
     DynamicController controller(model, o);
     std::vector<RobotState> states;
     std::vector<PoseReference> refs;
@@ -914,16 +915,18 @@ TEST_P(DynamicArm, NoHeapAllocationInsideATick) {
     const Vector6d A = Vector6d::Constant(0.1);
     controller.update(states[0], refs[0], A, pairs[0]);  // warm-up outside the count
     const long before = test::allocation_count();
-    int stops = 0, evasive = 0;
+    int stops = 0, evasive = 0, limited = 0;
     for (int k = 0; k < 20; ++k) {
       const DynamicOutput& out = controller.update(states[k], refs[k], A, pairs[k]);
       stops += out.status == DynamicStatus::ProtectiveStop;
+      limited += out.limited_joints > 0;
       evasive += out.status == DynamicStatus::ProtectiveStop && out.tau_avoid.squaredNorm() > 0.0;
       if (k % 5 == 4) controller.reset();
     }
     const long after = test::allocation_count();
     EXPECT_EQ(after - before, 0) << to_string(avoidance);
     EXPECT_GT(stops, 0) << "the braking path must be exercised too";
+    EXPECT_GT(limited, 0) << "and the joint limits";
     if (avoidance != DynamicAvoidance::None) {
       EXPECT_GT(evasive, 0) << "and the evasive stop";
     }

@@ -404,7 +404,7 @@ int run_compare(const CompareArgs& a) {
   }
   {
     std::ofstream f(a.out + "/compare.json");
-    f << all.dump(2) << "\n";
+    f << episode::json_text(all, 2) << "\n";
     std::ofstream r(a.out + "/report.md");
     r << report;
   }

@@ -13,6 +13,7 @@
 
 #include "apps/cli_util.hpp"
 #include "apps/commands.hpp"
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/dynamics.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/kinematics.hpp"
@@ -208,7 +209,7 @@ int run_inspect(const InspectOptions& opt) {
     out["collision"] = geometry;
     if (matrix) out["self_collisions"] = matrix_json(*matrix);
     out["warnings"] = model.warnings();
-    std::cout << out.dump(2) << "\n";
+    std::cout << episode::json_text(out, 2) << "\n";
     return kExitOk;
   }
 

@@ -66,7 +66,7 @@ void write_path(const std::string& file, const Scene& scene, const PlanResult& r
   nlohmann::json waypoints = nlohmann::json::array();
   for (const auto& q : r.path) waypoints.push_back(vector_json(q));
   j["waypoints"] = waypoints;
-  write_file_atomically(file, "-o", j.dump(1) + "\n");
+  write_file_atomically(file, "-o", episode::json_text(j, 1) + "\n");
 }
 
 int run_plan(const PlanCommandOptions& given) {

@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "apps/cli_util.hpp"
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/srdf.hpp"
 #include "viewer/bundle.hpp"
@@ -327,7 +328,7 @@ json replay_document(const Scene& scene, std::span<const ReplayRun> runs, const 
 std::string replay_page_html(const json& doc) {
   json page = doc;
   if (page.contains("robot")) page["robot"].erase("mesh_sources");
-  std::string data = page.dump();
+  std::string data = episode::json_text(page);
   // Inside <script>, "</" could end the element: JSON allows the escape "<\/" in strings (the
   // only place a '<' can be).
   for (std::size_t at = data.find("</"); at != std::string::npos; at = data.find("</", at + 3))

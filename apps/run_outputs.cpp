@@ -10,6 +10,7 @@
 #include "apps/cli_util.hpp"
 #include "apps/path_json.hpp"
 #include "apps/svg_plot.hpp"
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/kinematics.hpp"
 
 namespace nullspace::apps {
@@ -384,7 +385,7 @@ void write_timing_csv(const std::string& path, const RunRecord& r) {
 
 void write_run_outputs(const std::string& dir, const Scene& scene, const episode::Episode& e,
                        const RunOutputOptions& options) {
-  write_file_atomically(dir + "/metrics.json", "-o", e.metrics.dump(2) + "\n");
+  write_file_atomically(dir + "/metrics.json", "-o", episode::json_text(e.metrics, 2) + "\n");
   write_time_series_csv(dir + "/timeseries.csv", e.record, scene);
   write_timing_csv(dir + "/timing.csv", e.record);
   write_run_plots(dir, e.record, scene);

@@ -37,6 +37,7 @@
 #include "apps/svg_plot.hpp"
 #include "nullspace/episode/episode.hpp"
 #include "nullspace/episode/faults.hpp"
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/episode/study.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/planning/problem_generator.hpp"
@@ -308,7 +309,7 @@ std::string csv_cell(const nlohmann::json& v) {
   if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
   if (v.is_number_integer()) return std::to_string(v.get<long long>());
   if (v.is_number()) return fmt::format("{:.9g}", v.get<double>());
-  std::string s = v.is_string() ? v.get<std::string>() : v.dump();
+  std::string s = v.is_string() ? v.get<std::string>() : episode::json_text(v);
   if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
   std::string out = "\"";
   for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
@@ -340,7 +341,8 @@ std::pair<std::string, std::string> failure_cause(const nlohmann::json& run) {
     return {stalled ? "stalled" : "time limit", stalled ? "no progress in the last second" : "still moving"};
   }
   if (reason == "limit exceeded")
-    return {"limit exceeded", run.contains("limits_exceeded") ? run["limits_exceeded"].dump() : ""};
+    return {"limit exceeded",
+            run.contains("limits_exceeded") ? episode::json_text(run["limits_exceeded"]) : ""};
   if (reason == "no plan" || reason == "invalid") return {reason, d.is_string() ? d.get<std::string>() : ""};
   if (reason == "goal reached") return {"other", "goal reached but not a success"};
   return {reason, ""};
@@ -390,7 +392,7 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
                           {"rejections", rejections},
                           {"runs", runs},
                           {"aggregates", aggregates}};
-  write_file_atomically((dir / "study.json").string(), "-o", study.dump(2) + "\n");
+  write_file_atomically((dir / "study.json").string(), "-o", episode::json_text(study, 2) + "\n");
 
   // timing.json: the wall-clock figures, apart (they differ from one run of the study to the next).
   std::map<std::string, std::vector<double>> plan_times;
@@ -416,7 +418,7 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
                            {"runs", timing_runs},
                            {"aggregates", timing_agg}};
   if (wall_s > 0.0 && runs_run > 0) timing["runs_per_second"] = static_cast<double>(runs_run) / wall_s;
-  write_file_atomically((dir / "timing.json").string(), "-o", timing.dump(2) + "\n");
+  write_file_atomically((dir / "timing.json").string(), "-o", episode::json_text(timing, 2) + "\n");
 
   // study.csv: one row per run; the columns every run has, then the wall-clock ones.
   {
@@ -621,7 +623,8 @@ void write_outputs(const fs::path& dir, const StudySpec& spec, const std::vector
   }
   md += fmt::format(
       "Replay any run: `nullspace run DIR/problems/ID.yaml --strategy S --controller C --avoidance M`{}.\n\n",
-      spec.faults.empty() ? "" : ", with a `--fault` for each fault of its set that its run lists in `faults`");
+      spec.faults.empty() ? ""
+                          : ", with a `--fault` for each fault of its set that its run lists in `faults`");
   if (wall_s > 0.0 && runs_run > 0)
     md += fmt::format(
         "Wall time: {:.1f} s for {} runs with {} jobs ({:.1f} runs/s); timing.json has each run's.\n", wall_s,
@@ -649,7 +652,7 @@ int run_study(const StudyArgs& args) {
   }
   fs::create_directories(dir / "problems");
   fs::create_directories(dir / "results");
-  write_file_atomically(spec_file.string(), "-o", spec_json(spec).dump(2) + "\n");
+  write_file_atomically(spec_file.string(), "-o", episode::json_text(spec_json(spec), 2) + "\n");
 
   const std::vector<StudyProblem> problems = episode::study_problems(spec);
   const std::vector<StudyMethod> methods = episode::study_methods(spec);
@@ -683,7 +686,8 @@ int run_study(const StudyArgs& args) {
     for (std::size_t i = next++; i < todo.size(); i = next++) {
       try {
         const nlohmann::json r = run_problem(spec, todo[i], methods, dir, args.keep);
-        write_file_atomically((dir / "results" / (todo[i].id + ".json")).string(), "-o", r.dump(1) + "\n");
+        write_file_atomically((dir / "results" / (todo[i].id + ".json")).string(), "-o",
+                              episode::json_text(r, 1) + "\n");
         runs_run += r["runs"].size();
       } catch (...) {
         // The first error ends the study: no new problem is started, and it is rethrown as it
@@ -804,7 +808,8 @@ int run_merge(const MergeArgs& args) {
       }
     }
   }
-  write_file_atomically((out / "study_spec.json").string(), "-o", spec_json(spec).dump(2) + "\n");
+  write_file_atomically((out / "study_spec.json").string(), "-o",
+                        episode::json_text(spec_json(spec), 2) + "\n");
   const std::vector<StudyProblem> problems = episode::study_problems(spec);
   write_outputs(out, spec, problems, 0.0, 0, 0);
   const nlohmann::json study = read_json(out / "study.json");

@@ -386,9 +386,13 @@ nlohmann::json to_json(const SensingSettings& s) {
       {"bounds_max", {s.bounds_max.x(), s.bounds_max.y(), s.bounds_max.z()}}};
 }
 
+std::string json_text(const nlohmann::json& j, int indent) {
+  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 std::string settings_digest(const nlohmann::json& settings) {
   std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a 64: offset basis and prime
-  for (const unsigned char c : settings.dump()) {
+  for (const unsigned char c : json_text(settings)) {
     h ^= c;
     h *= 0x100000001b3ull;
   }

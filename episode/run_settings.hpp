@@ -162,6 +162,11 @@ PlanSection plan_section_from_scene(const Scene& scene);
 nlohmann::json to_json(const RunSettings& settings);
 nlohmann::json to_json(const SensingSettings& sensing);
 
+/// The JSON text of j, indented as nlohmann::json::dump(indent). A string that is not UTF-8 (a
+/// file name as the file system gave it) is written with U+FFFD in place of its bad bytes, where
+/// dump() would throw. Every JSON file and digest we write goes through it.
+std::string json_text(const nlohmann::json& j, int indent = -1);
+
 /// FNV-1a 64 of the JSON's compact text (keys sorted, numbers in shortest round-trip form), as
 /// 16 lowercase hex digits: equal settings give equal digests on every platform.
 std::string settings_digest(const nlohmann::json& settings);

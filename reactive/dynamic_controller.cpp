@@ -562,7 +562,7 @@ const DynamicOutput& DynamicController::update(const RobotState& state, const Po
     // command would bring closer, within the safety distance, ends the evasion: the stop brakes
     // from here on.
     for (int i = 0; i < obstacles_.size(); ++i) {
-      if (obstacles_.point(i).obstacle_rate > ObstacleTasks::kEvadeApproachRate) continue;
+      if (obstacles_.approaches(i)) continue;
       const double ahead = ahead_of(i);
       if (ahead < options_.safety_distance && ahead < obstacles_.point(i).distance) {
         evade_blocked_ = true;

@@ -121,7 +121,7 @@ ObstacleTasks::ObstacleTasks(const RobotModel& model, int max_pairs)
 
 bool ObstacleTasks::obstacle_approaches() const {
   for (int i = 0; i < count_; ++i) {
-    if (points_[i].activation > 0.0 && points_[i].obstacle_rate > kEvadeApproachRate) return true;
+    if (points_[i].activation > 0.0 && approaches(i)) return true;
   }
   return false;
 }

@@ -152,8 +152,11 @@ class ObstacleTasks {
   int active() const { return active_; }
   int dropped() const { return dropped_; }
   double min_distance() const { return min_distance_; }
-  /// True when an active pair's obstacle approaches it faster than kEvadeApproachRate along its
-  /// normal (n_oᵀ v_obstacle): what keeps an evasive stop evading (the controllers' step 2).
+  /// True when point i's obstacle approaches it faster than kEvadeApproachRate along its normal
+  /// (n_oᵀ v_obstacle).
+  bool approaches(int i) const { return points_[i].obstacle_rate > kEvadeApproachRate; }
+  /// True when an active pair's obstacle approaches(): what keeps an evasive stop evading (the
+  /// controllers' step 2).
   bool obstacle_approaches() const;
   static constexpr double kEvadeApproachRate = 1e-3;  // m/s
   const ObstaclePoint& point(int i) const { return points_[i]; }

@@ -10,6 +10,7 @@
 
 #include "nullspace/models/error.hpp"
 #include "nullspace/models/file_bytes.hpp"
+#include "nullspace/models/utf8.hpp"
 
 namespace nullspace {
 
@@ -25,6 +26,23 @@ YAML::Node YamlReader::load_file() const {
 }
 
 YAML::Node YamlReader::load_string(const std::string& text) const {
+  // YAML is Unicode text, and every name it gives us may end up in a JSON output, which must be
+  // UTF-8: a byte that is not is refused here, where its line and column are known, rather than
+  // by the JSON writer at the end of a run. (yaml-cpp would also read UTF-16 and UTF-32 files; we
+  // take UTF-8 only.)
+  if (const std::size_t bad = invalid_utf8(text); bad != std::string::npos) {
+    int line = 1;
+    std::size_t line_start = 0;
+    for (std::size_t i = 0; i < bad; ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        line_start = i + 1;
+      }
+    }
+    const auto byte = static_cast<unsigned char>(text[bad]);
+    throw InputError(fmt::format("{}:{}:{}: byte 0x{:02x} is not UTF-8 text (expected a UTF-8 YAML file)",
+                                 file_, line, bad - line_start + 1, byte));
+  }
   try {
     return YAML::Load(text);
   } catch (const YAML::ParserException& e) {

@@ -77,6 +77,7 @@ const Case kCases[] = {
   {"radius_not_a_number", "    - {name: board", "    - {name: ball, shape: sphere, radius: big}\n    - {name: board", "big", "obstacle 'ball': radius: expected a number, got 'big'"},
   {"known_not_bool", "    - {name: board", "    - {name: ball, shape: sphere, radius: 0.1, known: maybe}\n    - {name: board", "maybe", "obstacle 'ball': known: expected true or false"},
   {"duplicate_name", "    - {name: board", "    - {name: board, shape: sphere, radius: 0.1, pose: {xyz: [-0.8, -0.8, 0.2]}}\n    - {name: board", "board, shape: box", "obstacle 'board': duplicate obstacle name"},
+  {"name_not_utf8", "    - {name: board", "    - {name: b\xff" "ard", "\xff", "byte 0xff is not UTF-8 text (expected a UTF-8 YAML file)"},
   {"missing_name", "    - {name: board", "    - {shape: sphere, radius: 0.1}\n    - {name: board", "{shape: sphere", "world.obstacles[0]: missing required key 'name'"},
   {"missing_shape", "    - {name: board", "    - {name: ball, radius: 0.1}\n    - {name: board", "{name: ball", "obstacle 'ball': missing required key 'shape'"},
   {"unknown_shape", "    - {name: board", "    - {name: ball, shape: cube, size: [1, 1, 1]}\n    - {name: board", "cube", "obstacle 'ball': unknown shape 'cube'"},

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +13,7 @@
 #include <set>
 #include <string>
 
+#include "nullspace/episode/run_settings.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/planning/problem_generator.hpp"
 #include "nullspace/world/scene.hpp"
@@ -164,6 +167,11 @@ TEST(StudySpec, BadInputIsOnePositionedError) {
       {"name: t\nrobot: {urdf: " + kPanda + ", tip: hand}\nfamilies: {surprise: 1}\n", "no link 'hand'"},
       {minimal("time_limit: 0\n"), ":4:13: time_limit"},
       {"name: t\nfamilies: {surprise: 1}\n", "robot"},
+      // The fuzzer's finding: a name that is not UTF-8 reached the JSON writer of the spec's digest.
+      {"name: pa\xff"
+       "nda\nrobot: {urdf: " +
+           kPanda + "}\nfamilies: {surprise: 1}\n",
+       ":1:9: byte 0xff is not UTF-8 text"},
   };
   for (const Case& c : cases) {
     const std::string e = error_of(c.text);
@@ -171,6 +179,20 @@ TEST(StudySpec, BadInputIsOnePositionedError) {
     EXPECT_NE(e.find(c.expected), std::string::npos) << c.text << "\n→ " << e;
     EXPECT_EQ(e.find('\n'), std::string::npos) << e;
   }
+}
+
+TEST(JsonText, WritesABadByteAsTheReplacementCharacterInsteadOfThrowing) {
+  const nlohmann::json j = {{"file", std::string("a\xff"
+                                                 "b")},
+                            {"n", 1}};
+  EXPECT_THROW((void)j.dump(), nlohmann::json::type_error);
+  EXPECT_EQ(episode::json_text(j),
+            "{\"file\":\"a\xef\xbf\xbd"
+            "b\",\"n\":1}");
+  EXPECT_EQ(episode::json_text(j, 1),
+            "{\n \"file\": \"a\xef\xbf\xbd"
+            "b\",\n \"n\": 1\n}");
+  EXPECT_EQ(episode::settings_digest(j).size(), 16u);
 }
 
 TEST(StudyProblems, EachFamilyHasItsCountAndProblemKSharesItsSeedAcrossFamilies) {

@@ -684,6 +684,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
   // disagreed), gets the sensor's reading, and its command goes through the drives. Without
   // faults each is the identity and the rate r stays 1.
   FaultLayer fault_layer(faults, model, sim.max_pairs(), s.dt, s.seed);
+  if (replanner) replanner->set_faults(&fault_layer);  // it perceives what the sensor reports
   FaultMonitor monitor(model, s.dt, max_acceleration, s.velocity_scale);
   StaleReadingPredictor predictor(model, s.dt, FaultMonitor::kSensorTimeout);
   Eigen::VectorXd applied = Eigen::VectorXd::Zero(n);

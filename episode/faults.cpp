@@ -286,11 +286,9 @@ double FaultLayer::sense(double t, std::vector<ProximityPair>& pairs) {
       for (ProximityPair& p : pairs) p.distance += f.value * normal();
     }
   }
-  for (const Fault& f : faults_) {
-    if (f.kind == FaultKind::SensorDropout && f.active(t)) {
-      pairs = held_;  // nothing arrived: the last reading, with its stamp
-      return held_t_;
-    }
+  if (blind(t)) {
+    pairs = held_;  // nothing arrived: the last reading, with its stamp
+    return held_t_;
   }
   held_ = pairs;
   held_t_ = stamp;
@@ -325,6 +323,17 @@ const RobotState& FaultLayer::read(const RobotState& truth) {
     read_.qd[j] = 0.0;
   }
   return read_;
+}
+
+bool FaultLayer::hides(int obstacle, double t) const {
+  return std::any_of(faults_.begin(), faults_.end(), [&](const Fault& f) {
+    return f.kind == FaultKind::MissedObstacle && f.index == obstacle && f.active(t);
+  });
+}
+
+bool FaultLayer::blind(double t) const {
+  return std::any_of(faults_.begin(), faults_.end(),
+                     [&](const Fault& f) { return f.kind == FaultKind::SensorDropout && f.active(t); });
 }
 
 bool FaultLayer::misses(long k, double t) const {

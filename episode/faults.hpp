@@ -105,6 +105,11 @@ class FaultLayer {
   bool actuate(double t, const Eigen::VectorXd* command, CommandMode mode, Eigen::VectorXd& applied);
   /// Whether the controller misses the period of tick k (from 0) at time t (overrun).
   bool misses(long k, double t) const;
+  /// Whether the sensor does not report obstacle i at time t (missed-obstacle): what the
+  /// replanner must not perceive either.
+  bool hides(int obstacle, double t) const;
+  /// Whether no reading arrives at time t (sensor-dropout).
+  bool blind(double t) const;
 
  private:
   double normal();

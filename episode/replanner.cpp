@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <optional>
 
+#include "nullspace/episode/faults.hpp"
 #include "nullspace/episode/goal_states.hpp"
 #include "nullspace/models/error.hpp"
 #include "nullspace/planning/planning_world.hpp"
@@ -39,8 +40,13 @@ void Replanner::note_pairs(std::span<const ProximityPair> pairs) {
   }
 }
 
+bool Replanner::hidden(int owner, double t) const {
+  return faults_ && faults_->hides(owner, t);
+}
+
 bool Replanner::perception_changed(const Simulation& sim) {
   if (sim.perceived_grid()) {
+    if (faults_ && faults_->blind(sim.time())) return false;  // no reading arrived
     const long voxels = unexplained_voxels(sim);
     const bool changed = voxels != voxels_;
     voxels_ = voxels;
@@ -76,7 +82,7 @@ long Replanner::unexplained_voxels(const Simulation& sim) const {
     // Neither the known static obstacles' voxels nor those of one in motion (they cannot block
     // the plan: plan_blocked leaves them out, and counting them would rebuild its world each check).
     const Obstacle& o = scene_.world.obstacles[k];
-    n += !planned_around(o) && !(o.moving() && o.velocity_at(t).squaredNorm() > 0.0);
+    n += !planned_around(o) && !(o.moving() && o.velocity_at(t).squaredNorm() > 0.0) && !hidden(k, t);
   }
   return n;
 }
@@ -117,7 +123,7 @@ std::unique_ptr<Scene> Replanner::perceived_scene(const Simulation& sim, const E
       if (owner < num) {
         const Obstacle& o = scene_.world.obstacles[owner];
         const bool in_motion = o.moving() && o.velocity_at(t).squaredNorm() > 0.0;
-        if (planned_around(o) || (in_motion && !with_moving)) continue;
+        if (planned_around(o) || (in_motion && !with_moving) || hidden(owner, t)) continue;
         if (around && !o.moving() && std::find(around->begin(), around->end(), owner) == around->end())
           around->push_back(owner);
       }

@@ -11,6 +11,11 @@
 // - octomap: the voxels of the online map that the known static obstacles do not explain (the
 //   map's owner of each voxel tells which obstacle's surface the sensor saw in it), as a point
 //   obstacle at the voxels' centres.
+// Either way it perceives through the run's sensing faults (set_faults): in exact mode it is given
+// the faulted readings; in octomap mode the voxels of an obstacle a missed-obstacle fault hides
+// are left out while it does, and nothing new is perceived during a sensor dropout. (The online
+// map itself is built from every scan: a dropout or a delay withholds the controller's readings,
+// and a replan during one plans over the map as it is.)
 // Planning and checking happen outside the control tick: they allocate and take milliseconds, which is
 // why the loop brings the robot to rest first (a real system runs them beside the controller).
 #pragma once
@@ -41,6 +46,8 @@ inline constexpr double kReplanBackoff = 1.0;         // s after the first repla
 inline constexpr double kMapCheckPeriod = 0.25;       // s: octomap, how often the map is compared
 inline constexpr double kReplanTimeSafetyNet = 30.0;  // s of wall clock a replan's solve may take at most
 
+class FaultLayer;
+
 class Replanner {
  public:
   /// `plan_clearance`: the margin the first plan kept (the replans keep the same, capped below
@@ -49,6 +56,10 @@ class Replanner {
   ~Replanner();
   Replanner(const Replanner&) = delete;
   Replanner& operator=(const Replanner&) = delete;
+
+  /// The run's faults (the episode's FaultLayer, which outlives this): what it hides, this does
+  /// not perceive (file comment). Null: none.
+  void set_faults(const FaultLayer* faults) { faults_ = faults; }
 
   /// Exact sensing: notes the obstacles these pairs name (a tick's sensed pairs). Allocation-free.
   void note_pairs(std::span<const ProximityPair> pairs);
@@ -85,9 +96,13 @@ class Replanner {
                                          bool with_moving, int& perceived,
                                          std::vector<int>* around = nullptr) const;
 
+  /// Octomap: whether a voxel owned by obstacle `owner` (a scene index) is hidden at t.
+  bool hidden(int owner, double t) const;
+
   const Scene& scene_;
   const RunSettings& settings_;
   double plan_clearance_;
+  const FaultLayer* faults_ = nullptr;
   std::vector<char> seen_;     // exact: per obstacle, perceived
   std::vector<char> resting_;  // exact: per perceived moving obstacle, at rest at the last check
   bool fresh_ = false;         // exact: an obstacle perceived since the last check

@@ -52,9 +52,8 @@
 //     self-motion torque by β, each keeping its direction: τ = b + α τ_avoid + s τ_task + β τ_null
 //     (Limited). Only if the bias alone exceeds a limit is τ clipped there (Saturated, with the
 //     count of clipped joints): nothing is clipped silently;
-//  5. joint limits (when max_acceleration is set): the acceleration the model expects, q̈ = H⁻¹(τ − b), must
-//  keep every joint
-//     within a_max, and close on its velocity limit and on the fastest speed that can still brake
+//  5. joint limits (when max_acceleration is set): the acceleration the model expects,
+//     q̈ = H⁻¹(τ − b), must keep every joint within a_max, and close on its velocity limit and on the fastest speed that can still brake
 //     before a position limit (braking_speed of reactive/velocity_limits.hpp, braking at
 //     a_b = min(max_deceleration, a_max, ½(τ_max − |b|)/H_ii) — no more than half of what the
 //     drive has beyond the bias, the rest left to the coupling of the other joints — and never

@@ -29,6 +29,11 @@ std::string blocked_wall_text() {
   return text.str();
 }
 
+// The depth camera of the octomap cases: it sees the whole wall from the start.
+const char* kCamera =
+    "sensing:\n  mode: octomap\n  sensor: {xyz: [0.6, 1.8, 0.9], rpy: [0, 0.46, -1.5708]}\n"
+    "  fov_deg: [60, 56]\n  range_m: 3.0\n";
+
 Scene scene_from(const std::string& text) {
   return load_scene_from_string(text, test::source_path("world/scenes/blocked_wall_test.yaml"));
 }
@@ -89,9 +94,7 @@ TEST(Replan, HybridIsStuckAtAnUnknownWallAndReplanReachesTheGoalWithoutContact) 
 TEST(Replan, EveryReplannedPathClearsEveryObstacleWhenReCheckedDensely) {
   // Kinematic and dynamic, exact sensing and the depth camera's online map.
   const std::string base = blocked_wall_text();
-  const std::string camera =
-      "sensing:\n  mode: octomap\n  sensor: {xyz: [0.6, 1.8, 0.9], rpy: [0, 0.46, -1.5708]}\n"
-      "  fov_deg: [60, 56]\n  range_m: 3.0\n";
+  const std::string camera = kCamera;
   struct Case {
     std::string text, controller;
   };
@@ -187,6 +190,31 @@ TEST(Replan, AnObstacleSeenDuringTheBackOffStillBlocksThePlanAfterIt) {
   EXPECT_EQ(events[0]["trigger"], "plan blocked");
   EXPECT_EQ(events[1]["trigger"], "plan blocked") << events.dump(1);
   EXPECT_TRUE(e.success()) << e.metrics.dump(1);
+}
+
+// The planner perceives what the sensor reports (docs/replanning.md): in octomap mode the voxels of
+// a wall that a missed-obstacle fault hides do not block the plan until the fault ends.
+TEST(Replan, InOctomapModeAMissedObstacleBlocksThePlanOnlyOnceTheFaultEnds) {
+  const Scene scene = scene_from(blocked_wall_text() + kCamera);
+  const auto first_blocked = [](const Episode& e) {
+    for (const nlohmann::json& event : e.metrics["replan_events"]) {
+      if (event["trigger"] == "plan blocked") return event["t"].get<double>();
+    }
+    return -1.0;
+  };
+  const Episode seen = run(scene, "replan");
+  const double t_seen = first_blocked(seen);
+  ASSERT_GE(t_seen, 0.0) << seen.metrics.dump(1);
+  constexpr double kMissedFor = 0.5;
+  ASSERT_LT(t_seen, kMissedFor);  // without the fault, the camera's first map blocks the plan
+
+  RunOverrides o;
+  o.faults = {fmt::format("missed-obstacle:obstacle=wall,for={}", kMissedFor)};
+  const Episode missed = run(scene, "replan", o);
+  const double t_missed = first_blocked(missed);
+  EXPECT_GE(t_missed, kMissedFor - 1e-9) << missed.metrics["replan_events"].dump(1);
+  // Once the fault ends the map's wall counts again, at the next comparison of the map.
+  EXPECT_LE(t_missed, kMissedFor + kMapCheckPeriod + 1e-3) << missed.metrics["replan_events"].dump(1);
 }
 
 // Braking brings the arm to rest where it is: it does not go back to where the trigger fired.

@@ -83,6 +83,9 @@ class LoopController {
   virtual const reactive::ActivationParams* activation() const { return nullptr; }
   /// What the drives applied of the last command (their report), after update().
   virtual void applied(const Eigen::VectorXd& /*command*/) {}
+  /// The drives' report of which joints they limited (then `applied` is that joint's limit),
+  /// after applied(): a controller that plans with torques takes it as the drive's true limit.
+  virtual void drives_limited(const std::vector<char>& /*clipped*/, const Eigen::VectorXd& /*applied*/) {}
   /// The joint readings the controller gets are another sensor's from now on (the motor side,
   /// after the encoders disagreed): what was estimated from the old ones is dropped.
   virtual void readings_replaced() {}
@@ -259,6 +262,13 @@ class DynamicLoop final : public LoopController {
     if (observer_alpha_ > 0.0) tau_prev_ = command, have_prev_ = updated_;
     updated_ = false;
   }
+  void drives_limited(const std::vector<char>& clipped, const Eigen::VectorXd& applied) override {
+    // A drive that limited a torque delivers no more than what it applied: the controller plans
+    // (its torque budget, its braking, the hold below) with that from now on (docs/faults.md).
+    for (int i = 0; i < applied.size(); ++i) {
+      if (clipped[static_cast<std::size_t>(i)]) controller_.lower_torque_limit(i, std::abs(applied[i]));
+    }
+  }
   const Eigen::VectorXd& update(const TickInput& in, TickReport& report) override {
     using reactive::DynamicStatus;
     if (observer_alpha_ > 0.0) observe(*in.state);
@@ -322,7 +332,7 @@ class DynamicLoop final : public LoopController {
     cmd_ += bias_torque(model_, data_, q, qd);
     cmd_ += gravity_torque(model_, data_, q);
     if (observer_alpha_ > 0.0) cmd_ += delta_;
-    const Eigen::VectorXd& effort = controller_.torque_limits();  // URDF effort × torque_scale
+    const Eigen::VectorXd& effort = controller_.torque_limits();  // as low as a drive reported
     for (int i = 0; i < q.size(); ++i) {
       if (std::isfinite(effort[i])) cmd_[i] = std::clamp(cmd_[i], -effort[i], effort[i]);
     }
@@ -813,6 +823,7 @@ Episode run_episode(const Scene& scene, const RunSettings& s, const JointTraject
     const double tick_us = std::chrono::duration<double, std::micro>(Clock::now() - tick_start).count();
     drive_limited = fault_layer.actuate(t_tick, cmd, controller->mode(), applied);
     controller->applied(applied);
+    if (drive_limited) controller->drives_limited(fault_layer.clipped(), applied);
     // The ratios are of what the drives applied.
     double torque_ratio = 0.0;
     if (torque_mode) {

@@ -250,6 +250,7 @@ FaultLayer::FaultLayer(std::vector<Fault> faults, const RobotModel& model, int m
   frozen_q_ = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
   commands_.assign(static_cast<std::size_t>(latency) + 1, Eigen::VectorXd::Zero(n));
   last_command_ = Eigen::VectorXd::Zero(n);
+  clipped_.assign(static_cast<std::size_t>(n), 0);
   frozen_active_.assign(static_cast<std::size_t>(n), 0);
   limit_ = Eigen::VectorXd::Zero(n);
 }
@@ -360,6 +361,7 @@ bool FaultLayer::actuate(double t, const Eigen::VectorXd* command, CommandMode m
   k = std::min<long>(k, commands_n_ - 1);
   applied = commands_[ring_slot(commands_n_, k, size)];
   bool limited = false;
+  std::fill(clipped_.begin(), clipped_.end(), 0);
   for (const Fault& f : faults_) {
     if (!f.active(t)) continue;
     const bool velocity = f.kind == FaultKind::VelocityLimit && mode == CommandMode::Velocity;
@@ -369,7 +371,7 @@ bool FaultLayer::actuate(double t, const Eigen::VectorXd* command, CommandMode m
     for (int i = 0; i < applied.size(); ++i) {
       if (!std::isfinite(limit_[i])) continue;
       const double a = std::clamp(applied[i], -limit_[i], limit_[i]);
-      if (a != applied[i]) limited = true;
+      if (a != applied[i]) limited = true, clipped_[static_cast<std::size_t>(i)] = 1;
       applied[i] = a;
     }
   }

@@ -103,6 +103,9 @@ class FaultLayer {
   /// period (overrun) and the drives take its last command again. A latency of K delays by K
   /// periods, missed ones included.
   bool actuate(double t, const Eigen::VectorXd* command, CommandMode mode, Eigen::VectorXd& applied);
+  /// Per joint, whether its drive limited the last actuate()'s command (then it applied its
+  /// limit, ±|applied|): the drives' report, joint by joint.
+  const std::vector<char>& clipped() const { return clipped_; }
   /// Whether the controller misses the period of tick k (from 0) at time t (overrun).
   bool misses(long k, double t) const;
   /// Whether the sensor does not report obstacle i at time t (missed-obstacle): what the
@@ -130,6 +133,7 @@ class FaultLayer {
   std::vector<Eigen::VectorXd> commands_;  // latency: the last periods' commands
   long commands_n_ = 0;
   Eigen::VectorXd last_command_, limit_;
+  std::vector<char> clipped_;  // per joint, the last actuate()
 };
 
 /// A sensor reading of time `stamp` carried to now, to first order: each pair's robot point

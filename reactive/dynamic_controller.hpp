@@ -53,9 +53,9 @@
 //     (Limited). Only if the bias alone exceeds a limit is τ clipped there (Saturated, with the
 //     count of clipped joints): nothing is clipped silently;
 //  5. joint limits (when max_acceleration is set): the acceleration the model expects,
-//     q̈ = H⁻¹(τ − b), must keep every joint within a_max, and close on its velocity limit and on the fastest speed that can still brake
-//     before a position limit (braking_speed of reactive/velocity_limits.hpp, braking at
-//     a_b = min(max_deceleration, a_max, ½(τ_max − |b|)/H_ii) — no more than half of what the
+//     q̈ = H⁻¹(τ − b), must keep every joint within a_max, and close on its velocity limit and on the fastest
+//     speed that can still brake before a position limit (braking_speed of reactive/velocity_limits.hpp,
+//     braking at a_b = min(max_deceleration, a_max, ½(τ_max − |b|)/H_ii) — no more than half of what the
 //     drive has beyond the bias, the rest left to the coupling of the other joints — and never
 //     planned below a tenth of min(max_deceleration, a_max)) no faster than
 //     (v_bound − q̇)/T, T = 10 ms (so that it eases off instead of stopping its q̈ at once). A
@@ -235,6 +235,13 @@ class DynamicController {
   /// Size dof. Never allocates.
   void set_bias_correction(const Eigen::Ref<const Eigen::VectorXd>& delta) {
     bias_correction_ = delta, correct_bias_ = true;
+  }
+  /// Joint i's drive delivers at most `limit` (N·m or N), below the URDF effort × torque_scale the
+  /// controller was made with: from the next update() on, every limit kept on the torques (steps
+  /// 4 and 5, braking) is kept on this one. Limits only fall; a non-finite or negative limit is
+  /// ignored. Never allocates.
+  void lower_torque_limit(int i, double limit) {
+    if (i >= 0 && i < tau_max_.size() && limit >= 0.0 && limit < tau_max_[i]) tau_max_[i] = limit;
   }
   /// Obstacle `obstacle`'s pairs take `params` from now on (obstacle_activation; the others keep
   /// theirs). Outside the tick: it may allocate.

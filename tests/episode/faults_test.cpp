@@ -309,6 +309,30 @@ TEST(Faults, TheDisturbanceObserverCarriesAnUnknownPayload) {
   EXPECT_TRUE(run(without, {}, o).success());
 }
 
+// Torque drives at half their URDF effort: the drives report the joints they limit, and the
+// dynamic controller plans with what they applied from then on, so that each drive limits at
+// most once (one period). Before, on this scene, the drives clipped for 954 periods while the
+// controller planned its accelerations and its braking with torques it did not get. (The run
+// does not reach the goal either way: with half the effort, even known from the start through
+// control.dynamic.torque_scale, the controller leaves the path; docs/faults.md.)
+TEST(Faults, WeakerTorqueDrivesAreTakenAtTheirWord) {
+  const Scene sc = scene("surprise.yaml");
+  RunOverrides o;
+  o.controller = "dynamic";
+  const Episode e = run(sc, {"effort-limit:factor=0.5"}, o);
+  ASSERT_TRUE(has_event(e, "drive limiting")) << "the drives must limit for the test to mean anything";
+  double limiting = 0.0, since = -1.0;
+  for (const auto& x : e.metrics["fault_events"]) {
+    if (x["event"] == "drive limiting") since = x["time_s"].get<double>();
+    if (x["event"] == "drive clear" && since >= 0.0)
+      limiting += x["time_s"].get<double>() - since, since = -1.0;
+  }
+  EXPECT_LT(since, 0.0) << "a drive still limits at the end";
+  EXPECT_LE(limiting, sc.model.dof() * 1e-3 + 1e-9) << e.metrics["fault_events"].dump(1);
+  EXPECT_EQ(e.metrics["contact_steps"], 0);
+  for (const RunSample& x : e.record.samples) ASSERT_TRUE(x.q.allFinite() && x.qd.allFinite()) << x.t;
+}
+
 // A sensor that misses the obstacle for the whole run cannot be answered by the reflexes: the
 // collision that follows is reported as one (never a silent collision, never a success).
 TEST(Faults, AMissedObstaclesCollisionIsReported) {

@@ -31,10 +31,10 @@ function(nullspace_add_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE nullspace_test_support ${ARG_LIBS})
-  # The test programs' own code at -O1 (the libraries they test keep the build type's -O3): a
-  # third less compile time for the Eigen- and gtest-heavy test files, and the same results (no
-  # fast-math, no FMA contraction on the x86-64 baseline). The sanitizer tree keeps its -O2.
-  if(NOT NULLSPACE_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Release")
+  # The test programs' own code at -O1 (the libraries they test keep the build type's -O3, or
+  # the sanitizer tree's -O2): a third less compile time for the Eigen- and gtest-heavy test
+  # files, and the same results (no fast-math, no FMA contraction on the x86-64 baseline).
+  if(CMAKE_BUILD_TYPE STREQUAL "Release" OR NULLSPACE_SANITIZE)
     target_compile_options(${name} PRIVATE -O1)
   endif()
   if(ARG_DEFINES)

@@ -278,6 +278,181 @@ double Planner::valid_threshold() const {
   return std::max(checker_.margin(), kMinStateClearance);
 }
 
+namespace {
+
+using Certified = std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>;
+
+// The certifier's counters, added to the plan's totals at the end of each stage.
+class CheckTally {
+ public:
+  CheckTally(MotionCertifier& certifier, PlanResult& result) : certifier_(certifier), result_(result) {}
+  /// The counters since the last drain (then reset), added to the totals.
+  CertificateStats drain() {
+    const CertificateStats s = certifier_.stats();
+    checks_ += s.checks;
+    result_.batch_states += s.batch_states;
+    result_.batch_motions += s.batch_motions;
+    result_.batch_undecided += s.batch_undecided;
+    certifier_.reset_stats();
+    return s;
+  }
+  std::int64_t checks() const { return checks_; }
+
+ private:
+  MotionCertifier& certifier_;
+  PlanResult& result_;
+  std::int64_t checks_ = 0;
+};
+
+// The indices of the valid goals; none, with the result's status and message set, when the
+// start is invalid or no goal is valid.
+std::vector<int> valid_goals(const RobotModel& model, StateChecker& checker, double threshold,
+                             const Eigen::VectorXd& start, const std::vector<Eigen::VectorXd>& goals,
+                             PlanResult& result) {
+  const int n = model.dof();
+  if (start.size() != n || !within_limits(model, start)) {
+    result.status = PlanStatus::InvalidStart;
+    result.message = "the start is outside the joint limits";
+    return {};
+  }
+  if (checker.clearance(start) < threshold) {
+    result.status = PlanStatus::InvalidStart;
+    result.collision = checker.closest_pair(start);
+    result.message = fmt::format("the start is in collision: {}", describe(result.collision));
+    return {};
+  }
+  std::vector<int> valid;
+  for (std::size_t i = 0; i < goals.size(); ++i) {
+    if (goals[i].size() != n || !within_limits(model, goals[i])) continue;
+    if (checker.clearance(goals[i]) >= threshold) valid.push_back(static_cast<int>(i));
+  }
+  if (!valid.empty()) return valid;
+  result.status = PlanStatus::InvalidGoal;
+  if (goals.empty()) {
+    result.message = "no goal configuration";
+  } else if (goals.front().size() != n || !within_limits(model, goals.front())) {
+    result.message = "the goal is outside the joint limits";
+  } else {
+    result.collision = checker.closest_pair(goals.front());
+    result.message = fmt::format("the goal is in collision: {}", describe(result.collision));
+  }
+  return {};
+}
+
+// Path length, or with the optimizing planners and the clearance objective, length plus a
+// tenth of the inverse clearance. Feasibility planners stop at their first solution;
+// optimizing ones use the budget.
+ob::OptimizationObjectivePtr make_objective(const ob::SpaceInformationPtr& si,
+                                            const PlannerOptions& options) {
+  ob::OptimizationObjectivePtr objective;
+  const bool optimizing = is_optimizing_planner(options.planner);
+  if (optimizing && options.objective == PlanObjective::Clearance) {
+    auto multi = std::make_shared<ob::MultiOptimizationObjective>(si);
+    multi->addObjective(std::make_shared<ob::PathLengthOptimizationObjective>(si), 1.0);
+    multi->addObjective(std::make_shared<InverseClearanceObjective>(si), 0.1);
+    objective = multi;
+  } else {
+    objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
+  }
+  objective->setCostThreshold(optimizing ? ob::Cost(0.0) : objective->infiniteCost());
+  return objective;
+}
+
+// Random shortcuts (our own draws, so that they repeat for a seed), then every waypoint whose
+// neighbours see each other dropped. Every new segment is a motion certified(a, b) accepted.
+void shortcut(std::vector<Eigen::VectorXd>& path, const MotionBound& bound, std::uint32_t seed, int attempts,
+              const Certified& certified) {
+  const int n = bound.dof();
+  std::mt19937 rng(seed);
+  Eigen::VectorXd d(n), q1(n), q2(n);
+  std::vector<double> cumulative;
+  for (int attempt = 0; attempt < attempts && path.size() > 2; ++attempt) {
+    cumulative.assign(path.size(), 0.0);
+    for (std::size_t i = 1; i < path.size(); ++i) {
+      bound.difference(path[i - 1], path[i], d);
+      cumulative[i] = cumulative[i - 1] + d.norm();
+    }
+    std::uniform_real_distribution<double> pick(0.0, cumulative.back());
+    double t1 = pick(rng), t2 = pick(rng);
+    if (t1 > t2) std::swap(t1, t2);
+    auto locate = [&](double t, Eigen::VectorXd& q) {
+      const std::size_t k = std::min<std::size_t>(
+          std::upper_bound(cumulative.begin(), cumulative.end(), t) - cumulative.begin(), path.size() - 1);
+      const double len = cumulative[k] - cumulative[k - 1];
+      bound.interpolate(path[k - 1], path[k], len > 0 ? (t - cumulative[k - 1]) / len : 0.0, q);
+      return k;  // q lies on segment k − 1 → k
+    };
+    const std::size_t k1 = locate(t1, q1), k2 = locate(t2, q2);
+    if (k1 == k2) continue;
+    bound.difference(q1, q2, d);
+    if (d.norm() >= t2 - t1 - 1e-9) continue;
+    if (!certified(q1, q2)) continue;
+    std::vector<Eigen::VectorXd> shorter(path.begin(), path.begin() + k1);
+    shorter.push_back(q1);
+    shorter.push_back(q2);
+    shorter.insert(shorter.end(), path.begin() + k2, path.end());
+    path = std::move(shorter);
+  }
+  for (std::size_t i = 1; i + 1 < path.size();) {
+    if (certified(path[i - 1], path[i + 1])) {
+      path.erase(path.begin() + i);
+    } else {
+      ++i;
+    }
+  }
+}
+
+// The path with its continuous joints unwrapped: each waypoint is the last one plus the
+// shorter way to it.
+std::vector<Eigen::VectorXd> unwrap(const std::vector<Eigen::VectorXd>& path, const MotionBound& bound) {
+  std::vector<Eigen::VectorXd> unwrapped{path.front()};
+  Eigen::VectorXd d(bound.dof());
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    bound.difference(path[i - 1], path[i], d);
+    unwrapped.push_back(unwrapped.back() + d);
+  }
+  return unwrapped;
+}
+
+// Blends the unwrapped path, times it and certifies the timed trajectory as a tracker
+// interpolates it (so that min_clearance bounds what is executed, not only the blended curve it
+// samples). Up to four attempts, each blending less where the last one failed; the last is the
+// certified polyline itself. True when `trajectory` is certified; `final_stats` are the last
+// attempt's counters.
+bool time_certified(MotionCertifier& certifier, CheckTally& tally,
+                    const std::vector<Eigen::VectorXd>& unwrapped, const TimingOptions& timing,
+                    const std::vector<std::string>& names, double threshold, JointTrajectory& trajectory,
+                    CertificateStats& final_stats) {
+  std::vector<double> deviation(unwrapped.size(), timing.blend_deviation);
+  deviation.front() = deviation.back() = 0.0;
+  constexpr int kAttempts = 4;
+  bool ok = false;
+  for (int attempt = 0; attempt < kAttempts && !ok; ++attempt) {
+    if (attempt == kAttempts - 1) std::fill(deviation.begin(), deviation.end(), 0.0);
+    const BlendedPath blended(unwrapped, deviation);
+    // Exact clearances, half the steps and a quarter of the τ of the planner's checks: the
+    // straight pieces lie on motions certified already and always pass; the lower bound is tight.
+    tally.drain();
+    certifier.set_capped_queries(false);
+    certifier.set_step_fraction(0.5);
+    certifier.set_tau_fraction(0.25);
+    trajectory = time_parameterize(blended, timing, names);
+    ok = certify_timed(certifier, certifier.bound(), trajectory, threshold);
+    // Where it failed: blend less at the corner of a failing arc, or at the corners next to a
+    // failing line; if the blended curve passes everywhere, blend less everywhere.
+    if (!ok && !blend_less_where_uncertified(certifier, blended, threshold, deviation)) {
+      for (double& d : deviation) d *= 0.25;
+    }
+    final_stats = tally.drain();
+    certifier.set_capped_queries(true);
+    certifier.set_step_fraction(1.0);
+    certifier.set_tau_fraction(0.5);
+  }
+  return ok;
+}
+
+}  // namespace
+
 PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::VectorXd>& goals) {
   const auto t_total = Clock::now();
   const double cpu_total = thread_cpu_seconds();
@@ -293,48 +468,10 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
     return result;
   };
   const double threshold = valid_threshold();
+  const std::vector<int> goal_indices = valid_goals(model_, checker_, threshold, start, goals, result);
+  if (goal_indices.empty()) return result;
   MotionCertifier certifier(checker_, bound_, std::max(options_.motion_margin, threshold));
-  std::int64_t checks_total = 0;
-  auto drain_stats = [&] {
-    const CertificateStats s = certifier.stats();
-    checks_total += s.checks;
-    result.batch_states += s.batch_states;
-    result.batch_motions += s.batch_motions;
-    result.batch_undecided += s.batch_undecided;
-    certifier.reset_stats();
-    return s;
-  };
-
-  // Start and goals.
-  if (start.size() != n || !within_limits(model_, start)) {
-    result.status = PlanStatus::InvalidStart;
-    result.message = "the start is outside the joint limits";
-    return result;
-  }
-  const double c_start = checker_.clearance(start);
-  if (c_start < threshold) {
-    result.status = PlanStatus::InvalidStart;
-    result.collision = checker_.closest_pair(start);
-    result.message = fmt::format("the start is in collision: {}", describe(result.collision));
-    return result;
-  }
-  std::vector<int> valid_goals;
-  for (std::size_t i = 0; i < goals.size(); ++i) {
-    if (goals[i].size() != n || !within_limits(model_, goals[i])) continue;
-    if (checker_.clearance(goals[i]) >= threshold) valid_goals.push_back(static_cast<int>(i));
-  }
-  if (valid_goals.empty()) {
-    result.status = PlanStatus::InvalidGoal;
-    if (goals.empty()) {
-      result.message = "no goal configuration";
-    } else if (goals.front().size() != n || !within_limits(model_, goals.front())) {
-      result.message = "the goal is outside the joint limits";
-    } else {
-      result.collision = checker_.closest_pair(goals.front());
-      result.message = fmt::format("the goal is in collision: {}", describe(result.collision));
-    }
-    return result;
-  }
+  CheckTally tally(certifier, result);
 
   // The OMPL problem.
   auto space = std::make_shared<ompl_adapter::JointStateSpace>(model_, options_.seed);
@@ -349,30 +486,19 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
     ompl_adapter::values(s.get(), n) = start;
     pdef->addStartState(s);
     auto goal_states = std::make_shared<ob::GoalStates>(si);
-    for (int i : valid_goals) {
+    for (int i : goal_indices) {
       ob::ScopedState<> g(space);
       ompl_adapter::values(g.get(), n) = goals[i];
       goal_states->addState(g);
     }
     pdef->setGoal(goal_states);
   }
-  ob::OptimizationObjectivePtr objective;
-  if (is_optimizing_planner(options_.planner) && options_.objective == PlanObjective::Clearance) {
-    auto multi = std::make_shared<ob::MultiOptimizationObjective>(si);
-    multi->addObjective(std::make_shared<ob::PathLengthOptimizationObjective>(si), 1.0);
-    multi->addObjective(std::make_shared<InverseClearanceObjective>(si), 0.1);
-    objective = multi;
-  } else {
-    objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
-  }
-  // Feasibility planners stop at their first solution; optimizing ones use the budget.
-  objective->setCostThreshold(is_optimizing_planner(options_.planner) ? ob::Cost(0.0)
-                                                                      : objective->infiniteCost());
-  pdef->setOptimizationObjective(objective);
+  pdef->setOptimizationObjective(make_objective(si, options_));
   ob::PlannerPtr planner = ompl_adapter::make_planner(options_.planner, si, options_.range);
   planner->setProblemDefinition(pdef);
   planner->setup();
 
+  // The solve.
   const auto t_plan = Clock::now();
   const double cpu_plan = thread_cpu_seconds();
   ob::PlannerTerminationCondition ptc = ob::timedPlannerTerminationCondition(options_.time);
@@ -384,8 +510,8 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   const ob::PlannerStatus status = planner->solve(ptc);
   result.plan_time_s = seconds_since(t_plan);
   result.plan_cpu_s = thread_cpu_seconds() - cpu_plan;
-  drain_stats();
-  result.plan_checks = checks_total;
+  tally.drain();
+  result.plan_checks = tally.checks();
   result.plan_batch_states = result.batch_states;
   if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
     result.status = PlanStatus::NotFound;
@@ -397,121 +523,43 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
     } else {
       result.message = fmt::format("no plan found in {:.3g} s ({})", options_.time, status.asString());
     }
-    drain_stats();
-    result.clearance_checks = checks_total;
+    tally.drain();
+    result.clearance_checks = tally.checks();
     return finish();
   }
   auto* solution = pdef->getSolutionPath()->as<og::PathGeometric>();
   for (std::size_t i = 0; i < solution->getStateCount(); ++i) {
     result.raw_path.emplace_back(ompl_adapter::values(solution->getState(i), n));
   }
-  // Which goal was reached.
-  for (int i : valid_goals) {
+  for (int i : goal_indices) {
     if ((goals[i] - result.raw_path.back()).norm() < 1e-9) result.goal = i;
   }
 
-  // Shortcuts (our own random draws, so that they repeat for a seed) and B-spline smoothing.
-  // Every segment of the result is certified by construction: the planner's edges, straight
-  // parts of them, and motions certified on the way (no re-check needed).
+  // Shortcuts and B-spline smoothing. Every segment of the result is certified by construction:
+  // the planner's edges, straight parts of them, and motions certified on the way.
   const auto t_simplify = Clock::now();
   const double cpu_simplify = thread_cpu_seconds();
-  auto certified = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const Certified certified = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
     return context.motion(a.data(), b.data());
   };
-  std::vector<Eigen::VectorXd> path = result.raw_path;
-  {
-    std::mt19937 rng(options_.seed);
-    Eigen::VectorXd d(n);
-    for (int attempt = 0; attempt < options_.shortcut_attempts && path.size() > 2; ++attempt) {
-      std::vector<double> cumulative(path.size(), 0.0);
-      for (std::size_t i = 1; i < path.size(); ++i) {
-        bound_.difference(path[i - 1], path[i], d);
-        cumulative[i] = cumulative[i - 1] + d.norm();
-      }
-      std::uniform_real_distribution<double> pick(0.0, cumulative.back());
-      double t1 = pick(rng), t2 = pick(rng);
-      if (t1 > t2) std::swap(t1, t2);
-      auto locate = [&](double t, Eigen::VectorXd& q) {
-        const std::size_t k = std::min<std::size_t>(
-            std::upper_bound(cumulative.begin(), cumulative.end(), t) - cumulative.begin(), path.size() - 1);
-        const double len = cumulative[k] - cumulative[k - 1];
-        bound_.interpolate(path[k - 1], path[k], len > 0 ? (t - cumulative[k - 1]) / len : 0.0, q);
-        return k;  // q lies on segment k − 1 → k
-      };
-      Eigen::VectorXd q1(n), q2(n);
-      const std::size_t k1 = locate(t1, q1), k2 = locate(t2, q2);
-      if (k1 == k2) continue;
-      bound_.difference(q1, q2, d);
-      if (d.norm() >= t2 - t1 - 1e-9) continue;
-      if (!certified(q1, q2)) continue;
-      std::vector<Eigen::VectorXd> shorter(path.begin(), path.begin() + k1);
-      shorter.push_back(q1);
-      shorter.push_back(q2);
-      shorter.insert(shorter.end(), path.begin() + k2, path.end());
-      path = std::move(shorter);
-    }
-    // Drop waypoints whose neighbours see each other.
-    for (std::size_t i = 1; i + 1 < path.size();) {
-      if (certified(path[i - 1], path[i + 1])) {
-        path.erase(path.begin() + i);
-      } else {
-        ++i;
-      }
-    }
-  }
-  if (options_.smoothing_steps > 0) smooth_corners(path, options_.smoothing_steps, bound_, certified);
+  result.path = result.raw_path;
+  shortcut(result.path, bound_, options_.seed, options_.shortcut_attempts, certified);
+  if (options_.smoothing_steps > 0) smooth_corners(result.path, options_.smoothing_steps, bound_, certified);
+  result.path_length = path_length(result.path, bound_);
   result.simplify_time_s = seconds_since(t_simplify);
   result.simplify_cpu_s = thread_cpu_seconds() - cpu_simplify;
-  drain_stats();
-  result.simplify_checks = checks_total - result.plan_checks;
+  tally.drain();
+  result.simplify_checks = tally.checks() - result.plan_checks;
 
-  // Unwrap continuous joints, then blend, re-check and time.
+  // Continuous joints unwrapped, then blended, timed and certified.
   const auto t_param = Clock::now();
   const double cpu_param = thread_cpu_seconds();
-  std::vector<Eigen::VectorXd> unwrapped{path.front()};
-  {
-    Eigen::VectorXd d(n);
-    for (std::size_t i = 1; i < path.size(); ++i) {
-      bound_.difference(path[i - 1], path[i], d);
-      unwrapped.push_back(unwrapped.back() + d);
-    }
-  }
-  result.path = path;
-  result.path_length = path_length(path, bound_);
-  std::vector<double> deviation(unwrapped.size(), options_.timing.blend_deviation);
-  deviation.front() = deviation.back() = 0.0;
   std::vector<std::string> names;
   for (const Joint& j : model_.joints()) names.push_back(j.name);
-  bool ok = false;
   CertificateStats final_stats;
-  constexpr int kAttempts = 4;
-  for (int attempt = 0; attempt < kAttempts && !ok; ++attempt) {
-    if (attempt == kAttempts - 1)
-      std::fill(deviation.begin(), deviation.end(), 0.0);  // the certified polyline
-    const BlendedPath blended(unwrapped, deviation);
-    // Exact clearances, half the steps and half the τ of the planner's checks: the straight
-    // pieces lie on motions certified already and always pass; the lower bound is tight.
-    drain_stats();
-    certifier.set_capped_queries(false);
-    certifier.set_step_fraction(0.5);
-    certifier.set_tau_fraction(0.25);
-    // The timed trajectory as a tracker interpolates it, so that min_clearance bounds what is
-    // executed (not only the blended curve it samples).
-    result.trajectory = time_parameterize(blended, options_.timing, names);
-    ok = certify_timed(certifier, bound_, result.trajectory, threshold);
-    if (!ok) {
-      // Where it failed: blend less at the corner of a failing arc, or at the corners next to
-      // a failing line; if the blended curve passes everywhere, blend less everywhere.
-      if (!blend_less_where_uncertified(certifier, blended, threshold, deviation)) {
-        for (double& d : deviation) d *= 0.25;
-      }
-    }
-    final_stats = drain_stats();
-    certifier.set_capped_queries(true);
-    certifier.set_step_fraction(1.0);
-    certifier.set_tau_fraction(0.5);
-  }
-  result.clearance_checks = checks_total;
+  const bool ok = time_certified(certifier, tally, unwrap(result.path, bound_), options_.timing, names,
+                                 threshold, result.trajectory, final_stats);
+  result.clearance_checks = tally.checks();
   result.parameterize_time_s = seconds_since(t_param);
   result.parameterize_cpu_s = thread_cpu_seconds() - cpu_param;
   if (!ok) {

@@ -177,16 +177,21 @@ CollisionChecker::CollisionChecker(const RobotModel& model, const CollisionSpace
       }
     }
   }
-  // The root body never moves: its distance to the (static) world is computed once.
+  // The root body never moves: its distance to the (static) world is computed once; in octomap
+  // mode exactly, to the primitives the map was made of, where those are all it holds
+  // (CollisionSpace::rasterized_primitives).
   forward(reference_configuration(model));
   if (bodies_[0].count > 0) {
     Pair best;
+    const bool root_exact = !space.rasterized_primitives().empty();
     for (int e = bodies_[0].first; e < bodies_[0].first + bodies_[0].count; ++e) {
-      for (const PrimitiveObstacle& p : space.primitives()) {
-        const double d = shape_distance(world_shape(e), p.shape).distance;
-        if (d < best.d) best = Pair{d, e, -1, p.obstacle};
+      for (const auto* list : {&space.primitives(), &space.rasterized_primitives()}) {
+        for (const PrimitiveObstacle& p : *list) {
+          const double d = shape_distance(world_shape(e), p.shape).distance;
+          if (d < best.d) best = Pair{d, e, -1, p.obstacle};
+        }
       }
-      if (space.field()) {
+      if (space.field() && !root_exact) {
         VoxelHit hit;
         element_voxels(e, kInf, false, hit);
         if (hit.d < best.d) best = Pair{hit.d, e, -1, hit.obstacle};

@@ -129,7 +129,7 @@ CollisionSpace::CollisionSpace(const SceneWorld& world, const Options& options,
     const Transform X = o.pose_at(options_.time);
     if (o.primitive()) {
       const ConvexShape s = primitive_shape(o, X);
-      if (!octomap_mode) primitives_.push_back(PrimitiveObstacle{i, s});
+      (octomap_mode ? rasterized_ : primitives_).push_back(PrimitiveObstacle{i, s});
       if (map_) {
         map_->add_shape(s, i);
         if (!inside_bounds(s, world)) {
@@ -144,6 +144,7 @@ CollisionSpace::CollisionSpace(const SceneWorld& world, const Options& options,
       if (sources) rasterize(o, i, *sources, !map_);
     }
   }
+  if (has_voxel_sources) rasterized_.clear();
   const VoxelGrid* field_grid = octomap_mode ? map_.get() : sources.get();
   if (field_grid && field_grid->count() > 0) {
     const auto t0 = std::chrono::steady_clock::now();

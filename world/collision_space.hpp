@@ -5,7 +5,8 @@
 //   rasterized and go through a distance field.
 // - Octomap mode: every known obstacle is rasterized into one voxel map at the scene's
 //   resolution and every query goes through its distance field (as MoveIt does with an
-//   octomap); primitives lose the precision of their exact shape.
+//   octomap); primitives lose the precision of their exact shape. The one exception is the
+//   robot's root body, which cannot move (rasterized_primitives).
 //
 // The voxel map of every known obstacle (what `nullspace map` writes) is built on request in
 // exact mode and always in octomap mode. Rasterization marks every voxel whose cube shares
@@ -77,6 +78,12 @@ class CollisionSpace {
 
   /// Primitives checked exactly (exact mode); empty in octomap mode.
   const std::vector<PrimitiveObstacle>& primitives() const { return primitives_; }
+  /// Octomap mode, when every known obstacle is a primitive: those primitives with their exact
+  /// shapes (else empty). The collision checker measures the robot's root body against them
+  /// instead of the map: the root cannot move, so its distance is no property of a motion, and
+  /// the map reaches past the surfaces it is made of (a table top under a base would read as a
+  /// collision). With voxel sources in the map the root goes through the map like every body.
+  const std::vector<PrimitiveObstacle>& rasterized_primitives() const { return rasterized_; }
   /// Distance field of the voxel obstacles (exact mode: voxel sources; octomap mode:
   /// everything); null when there are none.
   const DistanceField* field() const { return field_.get(); }
@@ -97,7 +104,7 @@ class CollisionSpace {
 
   Options options_;
   std::shared_ptr<const SceneWorld> world_;
-  std::vector<PrimitiveObstacle> primitives_;
+  std::vector<PrimitiveObstacle> primitives_, rasterized_;
   std::unique_ptr<VoxelGrid> map_;
   std::unique_ptr<DistanceField> field_;
   std::vector<std::string> warnings_;

@@ -297,6 +297,43 @@ INSTANTIATE_TEST_SUITE_P(Robots, CheckerHotPath,
                                            test::source_path("robots/real/panda_arm.urdf")),
                          [](const auto& p) { return test::robot_test_name(p); });
 
+// The LWR's base rests 5 mm above the shelf scene's table. In octomap mode the map of the table
+// reaches past its top; the root body, which cannot move, is measured against the primitives the
+// map was made of, so the start is valid and the root's pair is the exact one. With a voxel
+// source in the map the root goes through the map like every body (conservative).
+TEST(Checker, OctomapModeMeasuresTheRootAgainstThePrimitivesTheMapIsMadeOf) {
+  Scene scene = load_scene(test::source_path("world/scenes/lwr4_shelf.yaml"));
+  CollisionSpace::Options exact_options, octo_options;
+  octo_options.mode = CollisionMode::Octomap;
+  const CollisionSpace exact_space = CollisionSpace::build(scene, exact_options);
+  const CollisionSpace octo_space = CollisionSpace::build(scene, octo_options);
+  ASSERT_FALSE(octo_space.rasterized_primitives().empty());
+  CollisionChecker exact = CollisionChecker::for_scene(scene, exact_space);
+  CollisionChecker octo = CollisionChecker::for_scene(scene, octo_space);
+  const Eigen::VectorXd& q = scene.robot.start;
+  const StateCheck e = exact.check(q);
+  const StateCheck o = octo.check(q);
+  ASSERT_TRUE(e.valid()) << exact.describe(e);
+  EXPECT_EQ(e.body, 0) << "the base decides the exact clearance";
+  EXPECT_NEAR(e.world_clearance, 0.005, 1e-9);
+  EXPECT_TRUE(o.valid()) << octo.describe(o);
+  EXPECT_TRUE(octo.is_valid(q));
+  EXPECT_LE(o.world_clearance, e.world_clearance + 1e-9) << "never above the exact clearance";
+  EXPECT_NEAR(o.world_clearance, e.world_clearance, 1e-9) << "the root's exact pair decides here too";
+
+  // A point cloud far from the robot: the map holds a voxel source, the root is read in it.
+  Obstacle cloud;
+  cloud.name = "cloud";
+  cloud.shape = ObstacleShape::Points;
+  cloud.known = true;
+  cloud.points = std::make_shared<std::vector<Eigen::Vector3d>>(1, Eigen::Vector3d(-0.8, -0.8, 1.2));
+  scene.world.obstacles.push_back(cloud);
+  const CollisionSpace mixed_space = CollisionSpace::build(scene, octo_options);
+  EXPECT_TRUE(mixed_space.rasterized_primitives().empty());
+  CollisionChecker mixed = CollisionChecker::for_scene(scene, mixed_space);
+  EXPECT_FALSE(mixed.is_valid(q)) << "the table's voxels reach the base";
+}
+
 TEST(Checker, CopiesAreIndependent) {
   const RobotModel model = RobotModel::from_urdf_file(test::source_path("models/urdf/lwr4.urdf"));
   std::mt19937 rng(5);

@@ -200,7 +200,7 @@ bool blend_less_where_uncertified(MotionCertifier& certifier, const BlendedPath&
 }  // namespace
 
 void smooth_corners(std::vector<Eigen::VectorXd>& path, int passes, const MotionBound& bound,
-                    const std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>& certified) {
+                    const MotionCheck& certified) {
   if (path.size() < 3) return;
   const int n = bound.dof();
   Eigen::VectorXd left(n), right(n), mid(n), d(n);
@@ -279,8 +279,6 @@ double Planner::valid_threshold() const {
 }
 
 namespace {
-
-using Certified = std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>;
 
 // The certifier's counters, added to the plan's totals at the end of each stage.
 class CheckTally {
@@ -361,7 +359,7 @@ ob::OptimizationObjectivePtr make_objective(const ob::SpaceInformationPtr& si,
 // Random shortcuts (our own draws, so that they repeat for a seed), then every waypoint whose
 // neighbours see each other dropped. Every new segment is a motion certified(a, b) accepted.
 void shortcut(std::vector<Eigen::VectorXd>& path, const MotionBound& bound, std::uint32_t seed, int attempts,
-              const Certified& certified) {
+              const MotionCheck& certified) {
   const int n = bound.dof();
   std::mt19937 rng(seed);
   Eigen::VectorXd d(n), q1(n), q2(n);
@@ -539,7 +537,7 @@ PlanResult Planner::plan(const Eigen::VectorXd& start, const std::vector<Eigen::
   // the planner's edges, straight parts of them, and motions certified on the way.
   const auto t_simplify = Clock::now();
   const double cpu_simplify = thread_cpu_seconds();
-  const Certified certified = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const MotionCheck certified = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
     return context.motion(a.data(), b.data());
   };
   result.path = result.raw_path;

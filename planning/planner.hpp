@@ -30,6 +30,9 @@ bool is_optimizing_planner(const std::string& name);
 /// planner seeds its own samplers per plan, so RRTConnect's plans repeat within a process too.
 bool seed_ompl(std::uint32_t seed);
 
+/// Whether the straight motion from a to b is certified free (the planner's motion check).
+using MotionCheck = std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>;
+
 /// B-spline smoothing by corner cutting, the rule of OMPL's PathSimplifier::smoothBSpline
 /// (which the tests compare it with): each pass halves every segment, then moves every second
 /// waypoint to the midpoint of its neighbours' midpoints, q_i ← ((q_{i−1} + q_i)/2 +
@@ -38,7 +41,7 @@ bool seed_ompl(std::uint32_t seed);
 /// Every segment stays certified if the path's were: a half of a certified straight motion is
 /// made of its configurations, and a moved waypoint's two motions are certified before it moves.
 void smooth_corners(std::vector<Eigen::VectorXd>& path, int passes, const MotionBound& bound,
-                    const std::function<bool(const Eigen::VectorXd&, const Eigen::VectorXd&)>& certified);
+                    const MotionCheck& certified);
 
 /// Smallest clearance (m) the planner accepts for a state, whatever the checker's margin: a
 /// state in contact cannot start a certified motion.

@@ -177,21 +177,20 @@ CollisionChecker::CollisionChecker(const RobotModel& model, const CollisionSpace
       }
     }
   }
-  // The root body never moves: its distance to the (static) world is computed once; in octomap
-  // mode exactly, to the primitives the map was made of, where those are all it holds
-  // (CollisionSpace::rasterized_primitives).
+  // The root body never moves: its distance to the (static) world is computed once, against
+  // what world_lists says it is measured against.
   forward(reference_configuration(model));
   if (bodies_[0].count > 0) {
     Pair best;
-    const bool root_exact = !space.rasterized_primitives().empty();
+    const WorldLists root = world_lists(0);
     for (int e = bodies_[0].first; e < bodies_[0].first + bodies_[0].count; ++e) {
-      for (const auto* list : {&space.primitives(), &space.rasterized_primitives()}) {
-        for (const PrimitiveObstacle& p : *list) {
+      for (int l = 0; l < root.count; ++l) {
+        for (const PrimitiveObstacle& p : *root.lists[l]) {
           const double d = shape_distance(world_shape(e), p.shape).distance;
           if (d < best.d) best = Pair{d, e, -1, p.obstacle};
         }
       }
-      if (space.field() && !root_exact) {
+      if (root.field) {
         VoxelHit hit;
         element_voxels(e, kInf, false, hit);
         if (hit.d < best.d) best = Pair{hit.d, e, -1, hit.obstacle};
@@ -200,6 +199,13 @@ CollisionChecker::CollisionChecker(const RobotModel& model, const CollisionSpace
     root_world_ = best;
     root_cached_ = true;
   }
+}
+
+CollisionChecker::WorldLists CollisionChecker::world_lists(int body) const {
+  if (body == 0 && !space_->rasterized_primitives().empty()) {
+    return WorldLists{{&space_->primitives(), &space_->rasterized_primitives()}, 2, false};
+  }
+  return WorldLists{{&space_->primitives(), nullptr}, 1, space_->field() != nullptr};
 }
 
 CollisionChecker::CollisionChecker(const CollisionChecker& other)
@@ -474,15 +480,15 @@ bool CollisionChecker::hull_beyond(int e, const ConvexShape& obstacle, double t)
   return el.num_samples > 0;
 }
 
-void CollisionChecker::world_query(double cap, double stop, Pair& best, bool include_root_cache) {
+void CollisionChecker::world_query(double cap, double stop, Pair& best) {
   best = Pair{};
   best.d = cap;
-  const bool use_cache = include_root_cache && root_cached_;
-  if (use_cache && root_world_.d < best.d) {
+  // The root body's distance was computed once, at construction (it never moves).
+  if (root_cached_ && root_world_.d < best.d) {
     best = root_world_;
     if (best.d < stop) return;
   }
-  const int first_body = use_cache ? 1 : 0;
+  const int first_body = root_cached_ ? 1 : 0;
   const int nb = static_cast<int>(bodies_.size());
   const std::vector<PrimitiveObstacle>& primitives = space_->primitives();
   for (std::size_t k = 0; k < primitives.size(); ++k) {
@@ -557,7 +563,7 @@ bool CollisionChecker::is_valid(const Eigen::Ref<const Eigen::VectorXd>& q) {
   forward(q);
   const double limit = options_.margin - kTouch;
   Pair p;
-  world_query(limit, limit, p, true);
+  world_query(limit, limit, p);
   if (p.d < limit) return false;
   self_query(limit, limit, p);
   return !(p.d < limit);
@@ -566,14 +572,14 @@ bool CollisionChecker::is_valid(const Eigen::Ref<const Eigen::VectorXd>& q) {
 double CollisionChecker::clearance(const Eigen::Ref<const Eigen::VectorXd>& q, double cap) {
   forward(q);
   Pair w, s;
-  world_query(cap, -kInf, w, true);
+  world_query(cap, -kInf, w);
   self_query(w.d, -kInf, s);
   return std::min(w.d, s.d);
 }
 
 double CollisionChecker::world_clearance(double cap) {
   Pair w;
-  world_query(cap, -kInf, w, true);
+  world_query(cap, -kInf, w);
   return w.d;
 }
 
@@ -619,7 +625,7 @@ StateCheck CollisionChecker::check(const Eigen::Ref<const Eigen::VectorXd>& q) {
   }
   forward(q);
   Pair w, s;
-  world_query(kInf, -kInf, w, true);
+  world_query(kInf, -kInf, w);
   self_query(kInf, -kInf, s);
   fill_check(w, s, out);
   return out;
@@ -632,7 +638,9 @@ void CollisionChecker::proximity(const RobotData& data, const ProximityOptions& 
 }
 
 void CollisionChecker::proximity(const ProximityOptions& options, std::vector<ProximityPair>& out) {
-  const std::size_t most = bodies_.size() * (space_->primitives().size() + 1) + self_pairs_.size();
+  const std::size_t most =
+      bodies_.size() * (space_->primitives().size() + space_->rasterized_primitives().size() + 1) +
+      self_pairs_.size();
   if (out.capacity() < most) out.reserve(most);
   out.clear();
   const double limit = options.max_distance;
@@ -641,35 +649,38 @@ void CollisionChecker::proximity(const ProximityOptions& options, std::vector<Pr
     const BodyBound& bb = bodies_[b];
     if (bb.count == 0) continue;
     const std::size_t body_start = out.size();
-    for (const PrimitiveObstacle& p : space_->primitives()) {
-      if (point_shape_distance(p.shape, bb.centre_W) - bb.radius > limit) continue;
-      ShapeDistance best;
-      best.distance = kInf;
-      int best_e = -1;
-      for (int e = bb.first; e < bb.first + bb.count; ++e) {
-        const ConvexShape& s = world_shape(e);
-        if (point_shape_distance(p.shape, s.X_WS.p) - elements_[e].bound >=
-            std::min(best.distance, limit + 1e-12)) {
-          continue;
+    const WorldLists against = world_lists(b);
+    for (int l = 0; l < against.count; ++l) {
+      for (const PrimitiveObstacle& p : *against.lists[l]) {
+        if (point_shape_distance(p.shape, bb.centre_W) - bb.radius > limit) continue;
+        ShapeDistance best;
+        best.distance = kInf;
+        int best_e = -1;
+        for (int e = bb.first; e < bb.first + bb.count; ++e) {
+          const ConvexShape& s = world_shape(e);
+          if (point_shape_distance(p.shape, s.X_WS.p) - elements_[e].bound >=
+              std::min(best.distance, limit + 1e-12)) {
+            continue;
+          }
+          const ShapeDistance d = shape_distance(s, p.shape);
+          if (d.distance < best.distance) {
+            best = d;
+            best_e = e;
+          }
         }
-        const ShapeDistance d = shape_distance(s, p.shape);
-        if (d.distance < best.distance) {
-          best = d;
-          best_e = e;
-        }
+        if (best_e < 0 || best.distance > limit) continue;
+        ProximityPair pp;
+        pp.body = b;
+        pp.shape = elements_[best_e].shape;
+        pp.obstacle = p.obstacle;
+        pp.p_robot = best.p_A;
+        pp.p_obstacle = best.p_B;
+        pp.normal = best.normal;
+        pp.distance = best.distance;
+        out.push_back(pp);
       }
-      if (best_e < 0 || best.distance > limit) continue;
-      ProximityPair pp;
-      pp.body = b;
-      pp.shape = elements_[best_e].shape;
-      pp.obstacle = p.obstacle;
-      pp.p_robot = best.p_A;
-      pp.p_obstacle = best.p_B;
-      pp.normal = best.normal;
-      pp.distance = best.distance;
-      out.push_back(pp);
     }
-    if (const DistanceField* field = space_->field()) {
+    if (const DistanceField* field = against.field ? space_->field() : nullptr) {
       if (field->lower_bound(bb.centre_W) - bb.radius <= limit) {
         VoxelHit best;
         int best_e = -1;

@@ -158,6 +158,18 @@ class CollisionChecker {
     double radius = 0.0, half_length = 0.0;
   };
 
+  // What a body is measured against. The root body never moves: in octomap mode, where the map
+  // holds only the primitives it was made of (CollisionSpace::rasterized_primitives), it is
+  // measured against those exactly and not through the map's voxels, whose reach would put a base
+  // resting on a table in collision. Every other body, and the root otherwise: the known
+  // primitives and the voxel field.
+  struct WorldLists {
+    const std::vector<PrimitiveObstacle>* lists[2];
+    int count;
+    bool field;
+  };
+  WorldLists world_lists(int body) const;
+
   void forward(const Eigen::Ref<const Eigen::VectorXd>& q);
   void update_bodies();
   const ConvexShape& world_shape(int element);
@@ -170,7 +182,7 @@ class CollisionChecker {
   // True when a hull element's sphere cover is certainly at least t from the obstacle.
   bool hull_beyond(int element, const ConvexShape& obstacle, double t) const;
   // Robot–world, the best pair below `cap` (exact or lower bound); stop early once below `stop`.
-  void world_query(double cap, double stop, Pair& best, bool include_root_cache);
+  void world_query(double cap, double stop, Pair& best);
   void self_query(double cap, double stop, Pair& best);
   // Distance of an element to the voxel obstacles: a lower bound from the field, made exact
   // (to the voxel cubes) when it falls below `threshold` (searched up to refine_reach_).

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -320,6 +321,17 @@ TEST(Checker, OctomapModeMeasuresTheRootAgainstThePrimitivesTheMapIsMadeOf) {
   EXPECT_TRUE(octo.is_valid(q));
   EXPECT_LE(o.world_clearance, e.world_clearance + 1e-9) << "never above the exact clearance";
   EXPECT_NEAR(o.world_clearance, e.world_clearance, 1e-9) << "the root's exact pair decides here too";
+  // The proximity pairs (what a controller reads) follow the same rule: the base's pair is its
+  // exact 5 mm to the table, as in exact mode, not the voxels' reach.
+  for (CollisionChecker* checker : {&exact, &octo}) {
+    checker->check(q);
+    std::vector<ProximityPair> pairs;
+    checker->proximity(ProximityOptions{}, pairs);
+    const auto root =
+        std::find_if(pairs.begin(), pairs.end(), [](const ProximityPair& p) { return p.body == 0; });
+    ASSERT_NE(root, pairs.end());
+    EXPECT_NEAR(root->distance, 0.005, 1e-9) << (checker == &octo ? "octomap" : "exact");
+  }
 
   // A point cloud far from the robot: the map holds a voxel source, the root is read in it.
   Obstacle cloud;

@@ -43,18 +43,13 @@ namespace {
 
 constexpr double kRestSpeed = 0.02;  // rad/s (m/s): below it a braking joint is held where it is
 
-PoseTaskOptions checked_pose(const RobotModel& model, PoseTaskOptions o) {
-  if (o.frame < 0) o.frame = model.default_tip_frame();
-  return o;
-}
-
 }  // namespace
 
 DynamicController::DynamicController(const RobotModel& model, const DynamicControllerOptions& options)
     : model_(model),
       options_(options),
       data_(model),
-      pose_(model, checked_pose(model, options.pose)),
+      pose_(model, options.pose),
       obstacles_(model, std::max(1, options.max_pairs)),
       forces_(model.dof(), std::max(1, options.max_pairs)),
       inv_(6, model.dof()),

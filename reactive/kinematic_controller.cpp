@@ -23,15 +23,6 @@ const char* to_string(ControlStatus status) {
   return "?";
 }
 
-namespace {
-
-PoseTaskOptions checked_pose(const RobotModel& model, PoseTaskOptions o) {
-  if (o.frame < 0) o.frame = model.default_tip_frame();
-  return o;
-}
-
-}  // namespace
-
 double avoidance_velocity_error(const ObstacleTasks& obstacles, const Eigen::VectorXd& qd_task,
                                 const Eigen::VectorXd& qd_null) {
   double error = 0.0;
@@ -136,7 +127,7 @@ KinematicController::KinematicController(const RobotModel& model, const Kinemati
     : model_(model),
       options_(options),
       data_(model),
-      pose_(model, checked_pose(model, options.pose)),
+      pose_(model, options.pose),
       obstacles_(model, std::max(1, options.max_pairs)),
       com_(model, options.com_axes, options.com_gain),
       posture_(model, options.posture_gain),

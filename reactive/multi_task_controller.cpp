@@ -11,11 +11,6 @@
 namespace nullspace::reactive {
 namespace {
 
-PoseTaskOptions checked_pose(const RobotModel& model, PoseTaskOptions o) {
-  if (o.frame < 0) o.frame = model.default_tip_frame();
-  return o;
-}
-
 const MultiTaskControllerOptions& checked(const RobotModel& model, const MultiTaskControllerOptions& o) {
   if (o.max_pairs < 1) throw std::invalid_argument("MultiTaskController: max_pairs must be at least 1");
   if (o.com_task) {
@@ -56,7 +51,7 @@ MultiTaskController::MultiTaskController(const RobotModel& model, const MultiTas
     : model_(model),
       options_(checked(model, options)),
       data_(model),
-      tracking_(model, checked_pose(model, options.pose)),
+      tracking_(model, options.pose),
       obstacles_(model, options.max_pairs),
       posture_(model, options.posture_gain),
       scheme_(options.scheme ? *options.scheme

@@ -29,9 +29,7 @@ std::vector<std::string> robots() {
           test::mbm_path("panda_spherized.urdf")};
 }
 
-double uniform(std::mt19937& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
+using test::uniform;
 
 /// A cluttered world of every primitive type around the robot's reach.
 SceneWorld random_world(std::mt19937& rng, int count, double reach) {

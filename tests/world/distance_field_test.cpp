@@ -11,14 +11,15 @@
 #include <cstdio>
 #include <random>
 
+#include "shape_util.hpp"
+
 namespace nullspace {
 namespace {
 
 using T = ConvexShape::Type;
 
-double uniform(std::mt19937& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
+using test::random_primitive;
+using test::uniform;
 
 TEST(DistanceField, CentreDistancesAreExact) {
   std::mt19937 rng(6);
@@ -48,28 +49,6 @@ TEST(DistanceField, CentreDistancesAreExact) {
       EXPECT_GE(owner, 0);
     }
   }
-}
-
-ConvexShape random_primitive(T type, std::mt19937& rng) {
-  const Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1),
-                             uniform(rng, -1, 1));
-  const Transform X(
-      q.normalized().toRotationMatrix(),
-      Eigen::Vector3d(uniform(rng, -0.1, 0.1), uniform(rng, -0.1, 0.1), uniform(rng, -0.1, 0.1)));
-  switch (type) {
-    case T::Sphere:
-      return ConvexShape::sphere(X.p, uniform(rng, 0.03, 0.2));
-    case T::Capsule:
-      return ConvexShape::capsule(X, uniform(rng, 0.02, 0.1), uniform(rng, 0.0, 0.2));
-    case T::Box:
-      return ConvexShape::box(
-          X, Eigen::Vector3d(uniform(rng, 0.01, 0.2), uniform(rng, 0.01, 0.2), uniform(rng, 0.01, 0.2)));
-    case T::Cylinder:
-      return ConvexShape::cylinder(X, uniform(rng, 0.02, 0.15), uniform(rng, 0.01, 0.2));
-    case T::Hull:  // robot geometry only, not an obstacle shape
-      break;
-  }
-  return {};
 }
 
 TEST(DistanceField, NeverOptimisticAgainstTheAnalyticDistance) {

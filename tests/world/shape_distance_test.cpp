@@ -9,21 +9,16 @@
 #include <Eigen/Geometry>
 #include <random>
 
+#include "test_util.hpp"
+
 namespace nullspace {
 namespace {
 
 using T = ConvexShape::Type;
 using Vec3 = Eigen::Vector3d;
 
-double uniform(std::mt19937& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
-
-Eigen::Matrix3d random_rotation(std::mt19937& rng) {
-  Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
-  if (q.norm() < 1e-3) q = Eigen::Quaterniond::Identity();
-  return q.normalized().toRotationMatrix();
-}
+using test::random_rotation;
+using test::uniform;
 
 ConvexShape random_shape(T type, std::mt19937& rng, const Vec3& centre) {
   Transform X(random_rotation(rng), centre);

@@ -17,6 +17,7 @@
 #include "nullspace/world/scene.hpp"
 #include "nullspace/world/voxel_files.hpp"
 #include "nullspace/world/voxel_grid.hpp"
+#include "shape_util.hpp"
 #include "temp_dir.hpp"
 #include "test_util.hpp"
 #include "voxel_keys.hpp"
@@ -28,31 +29,8 @@ namespace {
 using T = ConvexShape::Type;
 using Key = test::VoxelKey;
 
-double uniform(std::mt19937& rng, double lo, double hi) {
-  return std::uniform_real_distribution<double>(lo, hi)(rng);
-}
-
-ConvexShape random_primitive(T type, std::mt19937& rng) {
-  const Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1),
-                             uniform(rng, -1, 1));
-  const Transform X(
-      q.normalized().toRotationMatrix(),
-      Eigen::Vector3d(uniform(rng, -0.1, 0.1), uniform(rng, -0.1, 0.1), uniform(rng, -0.1, 0.1)));
-  switch (type) {
-    case T::Sphere:
-      return ConvexShape::sphere(X.p, uniform(rng, 0.03, 0.2));
-    case T::Capsule:
-      return ConvexShape::capsule(X, uniform(rng, 0.02, 0.1), uniform(rng, 0.0, 0.2));
-    case T::Box:
-      return ConvexShape::box(
-          X, Eigen::Vector3d(uniform(rng, 0.01, 0.2), uniform(rng, 0.01, 0.2), uniform(rng, 0.01, 0.2)));
-    case T::Cylinder:
-      return ConvexShape::cylinder(X, uniform(rng, 0.02, 0.15), uniform(rng, 0.01, 0.2));
-    case T::Hull:  // robot geometry only, not an obstacle shape
-      break;
-  }
-  return {};
-}
+using test::random_primitive;
+using test::uniform;
 
 using test::occupied_keys;
 

@@ -41,7 +41,12 @@ nullspace_build() {
     shift 2
   done
   local start=$SECONDS
-  cmake -S "$root" -B "$root/$dir" -DCMAKE_BUILD_TYPE=Release "$@" >&2
+  # A unity build, four source files to a compiler run: the Eigen, gtest and YAML headers are
+  # parsed and their templates instantiated once per four files instead of once per file, which
+  # takes about 30 % off a clean build (docs/reliability.md). A caller's -DCMAKE_UNITY_BUILD=OFF
+  # (scripts/test --tsan: one tree that still checks every file compiles on its own) wins.
+  cmake -S "$root" -B "$root/$dir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_UNITY_BUILD=ON \
+    -DCMAKE_UNITY_BUILD_BATCH_SIZE=4 "$@" >&2
   cmake --build "$root/$dir" --parallel "$(nproc)" "${targets[@]}" >&2
   echo "setup: $dir configured and built${targets:+ (${targets[*]})} in $((SECONDS - start)) s" >&2
 }

@@ -11,8 +11,12 @@ namespace nullspace {
 
 // DynamicEDT3D, its cells read in place (a row of z at a time) instead of through
 // getDistance/getClosestObstacle, and the stored distance of every squared cell distance it
-// can report looked up rather than computed.
-class EuclideanTransform : public DynamicEDT3D {
+// can report looked up rather than computed. DynamicEDT3D has virtual functions and a
+// non-virtual destructor; this class is final and owned as itself (never deleted through the
+// base), which is what -Wnon-virtual-dtor guards against.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wnon-virtual-dtor"
+class EuclideanTransform final : public DynamicEDT3D {
  public:
   EuclideanTransform(int reach, double resolution, double max_distance)
       : DynamicEDT3D(reach * reach), stored_(static_cast<std::size_t>(reach) * reach + 1) {
@@ -47,6 +51,7 @@ class EuclideanTransform : public DynamicEDT3D {
  private:
   std::vector<float> stored_;
 };
+#pragma GCC diagnostic pop
 
 namespace {
 constexpr double kSlack = 1e-9;  // m, covers rounding in the cell lookup

@@ -3,7 +3,7 @@
 #   nullspace_build BUILD_DIR [--target TARGET]... [extra cmake args...]
 
 nullspace_packages=(
-  build-essential cmake ninja-build pkg-config
+  build-essential cmake pkg-config
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   liburdfdom-dev libtinyxml-dev libconsole-bridge-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
@@ -41,16 +41,11 @@ nullspace_build() {
     shift 2
   done
   local start=$SECONDS
-  # Ninja for a new tree: a target's files compile as soon as the headers they need exist, not
-  # after the libraries it links to are linked (the Makefile generator's order), which keeps both
-  # cores busy through the chain of libraries. A tree configured before keeps its generator.
-  local generator=()
-  [ -f "$root/$dir/CMakeCache.txt" ] || generator=(-G Ninja)
   # A unity build, four source files to a compiler run: the Eigen, gtest and YAML headers are
   # parsed and their templates instantiated once per four files instead of once per file, which
   # takes about 30 % off a clean build (docs/reliability.md). A caller's -DCMAKE_UNITY_BUILD=OFF
   # (scripts/test --tsan: one tree that still checks every file compiles on its own) wins.
-  cmake -S "$root" -B "$root/$dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_UNITY_BUILD=ON \
+  cmake -S "$root" -B "$root/$dir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_UNITY_BUILD=ON \
     -DCMAKE_UNITY_BUILD_BATCH_SIZE=4 "$@" >&2
   cmake --build "$root/$dir" --parallel "$(nproc)" "${targets[@]}" >&2
   echo "setup: $dir configured and built${targets:+ (${targets[*]})} in $((SECONDS - start)) s" >&2

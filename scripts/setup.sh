@@ -42,8 +42,9 @@ nullspace_build() {
   done
   local start=$SECONDS
   # A unity build, four source files to a compiler run: the Eigen, gtest and YAML headers are
-  # parsed and their templates instantiated once per four files instead of once per file, which
-  # takes about 30 % off a clean build (docs/reliability.md). A caller's -DCMAKE_UNITY_BUILD=OFF
+  # parsed and their templates instantiated once per four files instead of once per file: 35 %
+  # off the plain tree's clean build, 6 % off the sanitizer tree's (docs/reliability.md, "What CI
+  # costs"). A caller's -DCMAKE_UNITY_BUILD=OFF
   # (scripts/test --tsan: one tree that still checks every file compiles on its own) wins.
   cmake -S "$root" -B "$root/$dir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_UNITY_BUILD=ON \
     -DCMAKE_UNITY_BUILD_BATCH_SIZE=4 "$@" >&2

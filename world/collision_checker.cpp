@@ -638,9 +638,10 @@ void CollisionChecker::proximity(const RobotData& data, const ProximityOptions& 
 }
 
 void CollisionChecker::proximity(const ProximityOptions& options, std::vector<ProximityPair>& out) {
-  const std::size_t most =
-      bodies_.size() * (space_->primitives().size() + space_->rasterized_primitives().size() + 1) +
-      self_pairs_.size();
+  // Per body a pair per known primitive and one from the field; the root, besides, one per
+  // rasterized primitive (world_lists).
+  const std::size_t most = bodies_.size() * (space_->primitives().size() + 1) +
+                           space_->rasterized_primitives().size() + self_pairs_.size();
   if (out.capacity() < most) out.reserve(most);
   out.clear();
   const double limit = options.max_distance;

@@ -5,6 +5,7 @@ find_package(ompl REQUIRED)
 add_library(nullspace_planning
   motion_bound.cpp
   collision_space_checker.cpp
+  flat_nearest_neighbors.cpp
   ik.cpp
   motion_certifier.cpp
   ompl_adapter.cpp
@@ -14,7 +15,7 @@ add_library(nullspace_planning
   simulated_clearance.cpp
   time_parameterization.cpp
 )
-nullspace_module(planning PATTERN ompl_adapter.hpp EXCLUDE)
+nullspace_module(planning PATTERN ompl_adapter.hpp EXCLUDE PATTERN flat_nearest_neighbors.hpp EXCLUDE)
 target_include_directories(nullspace_planning SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(nullspace_planning
   PUBLIC nullspace::models nullspace::world nullspace_options

@@ -15,6 +15,7 @@
 #include <cstring>
 #include <numbers>
 
+#include "nullspace/planning/flat_nearest_neighbors.hpp"
 #include "nullspace/planning/motion_bound.hpp"
 
 namespace nullspace::ompl_adapter {
@@ -48,6 +49,7 @@ JointStateSpace::JointStateSpace(const RobotModel& model, std::uint32_t seed)
     const Joint& j = model.joints()[i];
     if (j.type == JointType::Continuous) {
       wraps_[i] = 1;
+      any_wraps_ = true;
       bounds.setLow(i, -kPi);
       bounds.setHigh(i, kPi);
     } else {
@@ -64,6 +66,15 @@ double JointStateSpace::distance(const ob::State* a, const ob::State* b) const {
   const double* x = a->as<StateType>()->values;
   const double* y = b->as<StateType>()->values;
   double d2 = 0.0;
+  if (!any_wraps_) {
+    // The nearest-neighbour searches call this most (a sixth of a plan's instructions, with the
+    // per-joint test): without a continuous joint, the same sum in the same order, branch-free.
+    for (unsigned int i = 0; i < dimension_; ++i) {
+      const double d = y[i] - x[i];
+      d2 += d * d;
+    }
+    return std::sqrt(d2);
+  }
   for (unsigned int i = 0; i < dimension_; ++i) {
     double d = y[i] - x[i];
     if (wraps_[i]) d = wrap_angle(d);
@@ -233,14 +244,20 @@ bool CertifiedMotionValidator::checkMotion(const ob::State* s1, const ob::State*
 ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationPtr& si, double range) {
   namespace og = ompl::geometric;
   ob::PlannerPtr p;
+  // The tree planners that only ask for the nearest node scan flat joint values
+  // (FlatNearest) where the distance is the plain Euclidean one; OMPL's GNAT otherwise.
+  const auto joints = std::dynamic_pointer_cast<const JointStateSpace>(si->getStateSpace());
+  const int flat_dof = joints && !joints->any_wraps() ? static_cast<int>(joints->getDimension()) : 0;
+  auto tree_planner = [&]<class Planner>() -> std::shared_ptr<Planner> {
+    std::shared_ptr<Planner> r = make_with_flat_nearest<Planner>(flat_dof, si);
+    if (!r) r = std::make_shared<Planner>(si);
+    if (range > 0) r->setRange(range);
+    return r;
+  };
   if (name == "rrtconnect") {
-    auto r = std::make_shared<og::RRTConnect>(si);
-    if (range > 0) r->setRange(range);
-    p = r;
+    p = tree_planner.operator()<og::RRTConnect>();
   } else if (name == "rrt") {
-    auto r = std::make_shared<og::RRT>(si);
-    if (range > 0) r->setRange(range);
-    p = r;
+    p = tree_planner.operator()<og::RRT>();
   } else if (name == "rrtstar") {
     auto r = std::make_shared<og::RRTstar>(si);
     if (range > 0) r->setRange(range);

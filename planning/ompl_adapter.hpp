@@ -31,6 +31,8 @@ class JointStateSpace : public ob::RealVectorStateSpace {
   JointStateSpace(const RobotModel& model, std::uint32_t seed);
 
   bool wraps(unsigned int i) const { return wraps_[i] != 0; }
+  /// True with a continuous joint (the distance is not the plain Euclidean one then).
+  bool any_wraps() const { return any_wraps_; }
   double distance(const ob::State* a, const ob::State* b) const override;
   void interpolate(const ob::State* from, const ob::State* to, double t, ob::State* state) const override;
   void enforceBounds(ob::State* state) const override;
@@ -40,6 +42,7 @@ class JointStateSpace : public ob::RealVectorStateSpace {
 
  private:
   std::vector<char> wraps_;
+  bool any_wraps_ = false;
   std::uint32_t seed_;
   mutable std::uint32_t samplers_ = 0;
 };

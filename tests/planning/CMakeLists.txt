@@ -7,7 +7,7 @@ nullspace_add_test(planning_test
 # Planner tests: the planner on a test checker, paths re-checked by FCL. They hold the longest
 # unit test (the certifier's dense cross-check: 142 s under the sanitizers in CI), so they start first.
 nullspace_add_test(planning_planner_test
-  SOURCES planner_test.cpp motion_certifier_test.cpp
+  SOURCES planner_test.cpp motion_certifier_test.cpp flat_nearest_test.cpp
   LIBS nullspace::planning nullspace::world fcl fmt::fmt
   COST 100)
 # smooth_corners is compared with OMPL's own B-spline smoothing.

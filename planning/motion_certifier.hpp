@@ -74,7 +74,7 @@ class MotionCertifier {
   Decision straight_batch(const Eigen::Ref<const Eigen::VectorXd>& a,
                           const Eigen::Ref<const Eigen::VectorXd>& b, double invalid_below);
   /// The first level's largest spacing (m, in d-units).
-  static constexpr double kBatchSpacing = 0.06;
+  static constexpr double kBatchSpacing = 0.1;
   void set_batch_spacing(double spacing) { batch_spacing_ = spacing; }
   double batch_spacing() const { return batch_spacing_; }
 

@@ -126,6 +126,10 @@ TEST(Planner, InfeasibleSceneEndsWithinTheBudget) {
   const Scene scene =
       load_scene_from_string(planar_scene(walls, "[2.0, 0.3, 0.3, 0.3]", "[1.0, 0, 0, 0]"), "enclosed.yaml");
   test::SphereChecker checker(scene.model, scene.world.obstacles, 0.0, &scene.robot.start);
+  // How far past the budget a planner may end: its last iteration, which it does not cut short
+  // (a PRM roadmap step connects a milestone to up to ten neighbours). Under the sanitizers every
+  // check is many times slower, and CI runs two tests at a time: PRM ended 0.49 s late there once.
+  const double slack = test::kSanitized ? 2.0 : 0.3;
   for (const std::string name : {"rrtconnect", "prm"}) {
     PlannerOptions options;
     options.planner = name;
@@ -135,7 +139,7 @@ TEST(Planner, InfeasibleSceneEndsWithinTheBudget) {
     const PlanResult r = planner.plan(scene.robot.start, {scene.goal.joints});
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_EQ(r.status, PlanStatus::NotFound) << name << ": " << r.message;
-    EXPECT_LT(elapsed, options.time + 0.3) << name;
+    EXPECT_LT(elapsed, options.time + slack) << name;
     EXPECT_GE(elapsed, options.time * 0.9) << name;
     EXPECT_TRUE(r.trajectory.points.empty());
   }

@@ -66,18 +66,11 @@ double JointStateSpace::distance(const ob::State* a, const ob::State* b) const {
   const double* x = a->as<StateType>()->values;
   const double* y = b->as<StateType>()->values;
   double d2 = 0.0;
-  if (!any_wraps_) {
-    // The nearest-neighbour searches call this most (a sixth of a plan's instructions, with the
-    // per-joint test): without a continuous joint, the same sum in the same order, branch-free.
-    for (unsigned int i = 0; i < dimension_; ++i) {
-      const double d = y[i] - x[i];
-      d2 += d * d;
-    }
-    return std::sqrt(d2);
-  }
+  // any_wraps_ first: without a continuous joint the per-joint test is never read (the loop is
+  // unswitched on it), which the nearest-neighbour searches of the planners that use GNAT feel.
   for (unsigned int i = 0; i < dimension_; ++i) {
     double d = y[i] - x[i];
-    if (wraps_[i]) d = wrap_angle(d);
+    if (any_wraps_ && wraps_[i]) d = wrap_angle(d);
     d2 += d * d;
   }
   return std::sqrt(d2);
@@ -241,52 +234,43 @@ bool CertifiedMotionValidator::checkMotion(const ob::State* s1, const ob::State*
   return ok;
 }
 
+namespace {
+
+// A tree planner with the longest motion `range` (0: OMPL's default).
+template <class Planner>
+ob::PlannerPtr with_range(std::shared_ptr<Planner> planner, double range) {
+  if (range > 0) planner->setRange(range);
+  return planner;
+}
+
+// A tree planner that only asks for the nearest node: with FlatNearest trees where the joint
+// space's distance is the plain Euclidean one (flat_dof > 0), with OMPL's GNAT otherwise.
+template <class Planner>
+std::shared_ptr<Planner> nearest_node_planner(const ob::SpaceInformationPtr& si, int flat_dof) {
+  if (auto planner = make_with_flat_nearest<Planner>(flat_dof, si)) return planner;
+  return std::make_shared<Planner>(si);
+}
+
+}  // namespace
+
 ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationPtr& si, double range) {
   namespace og = ompl::geometric;
-  ob::PlannerPtr p;
-  // The tree planners that only ask for the nearest node scan flat joint values
-  // (FlatNearest) where the distance is the plain Euclidean one; OMPL's GNAT otherwise.
   const auto joints = std::dynamic_pointer_cast<const JointStateSpace>(si->getStateSpace());
   const int flat_dof = joints && !joints->any_wraps() ? static_cast<int>(joints->getDimension()) : 0;
-  auto tree_planner = [&]<class Planner>() -> std::shared_ptr<Planner> {
-    std::shared_ptr<Planner> r = make_with_flat_nearest<Planner>(flat_dof, si);
-    if (!r) r = std::make_shared<Planner>(si);
-    if (range > 0) r->setRange(range);
-    return r;
-  };
-  if (name == "rrtconnect") {
-    p = tree_planner.operator()<og::RRTConnect>();
-  } else if (name == "rrt") {
-    p = tree_planner.operator()<og::RRT>();
-  } else if (name == "rrtstar") {
-    auto r = std::make_shared<og::RRTstar>(si);
-    if (range > 0) r->setRange(range);
-    p = r;
-  } else if (name == "informedrrtstar") {
-    auto r = std::make_shared<og::InformedRRTstar>(si);
-    if (range > 0) r->setRange(range);
-    p = r;
-  } else if (name == "bitstar") {
-    p = std::make_shared<og::BITstar>(si);
-  } else if (name == "prm") {
-    p = std::make_shared<og::PRM>(si);
-  } else if (name == "prmstar") {
-    p = std::make_shared<og::PRMstar>(si);
-  } else if (name == "lazyprm") {
-    // Its range is the roadmap's connection radius, not a tree's step: a step-sized radius leaves
-    // a 7-D roadmap without edges for seconds, so it keeps OMPL's default (a fraction of the
-    // space's extent) and the motion validator certifies its long edges.
-    p = std::make_shared<og::LazyPRM>(si);
-  } else if (name == "kpiece") {
-    auto r = std::make_shared<og::KPIECE1>(si);
-    if (range > 0) r->setRange(range);
-    p = r;
-  } else if (name == "est") {
-    auto r = std::make_shared<og::EST>(si);
-    if (range > 0) r->setRange(range);
-    p = r;
-  }
-  return p;
+  if (name == "rrtconnect") return with_range(nearest_node_planner<og::RRTConnect>(si, flat_dof), range);
+  if (name == "rrt") return with_range(nearest_node_planner<og::RRT>(si, flat_dof), range);
+  if (name == "rrtstar") return with_range(std::make_shared<og::RRTstar>(si), range);
+  if (name == "informedrrtstar") return with_range(std::make_shared<og::InformedRRTstar>(si), range);
+  if (name == "bitstar") return std::make_shared<og::BITstar>(si);
+  if (name == "prm") return std::make_shared<og::PRM>(si);
+  if (name == "prmstar") return std::make_shared<og::PRMstar>(si);
+  // Its range is the roadmap's connection radius, not a tree's step: a step-sized radius leaves
+  // a 7-D roadmap without edges for seconds, so it keeps OMPL's default (a fraction of the
+  // space's extent) and the motion validator certifies its long edges.
+  if (name == "lazyprm") return std::make_shared<og::LazyPRM>(si);
+  if (name == "kpiece") return with_range(std::make_shared<og::KPIECE1>(si), range);
+  if (name == "est") return with_range(std::make_shared<og::EST>(si), range);
+  return nullptr;
 }
 
 }  // namespace nullspace::ompl_adapter
